@@ -1,0 +1,143 @@
+//! Command line: `sable run`, `sable check`, `sable info`.
+
+use crate::cpu::CpuEngine;
+use crate::math::{Dim, D2, D3};
+use crate::output::frames::FrameFormat;
+use crate::run::{run, RunError, RunOptions};
+use crate::scene::{Scene, SceneError};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "sable", version, about = "Discrete element simulation of granular materials")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene headless, writing series.csv, frames and a checkpoint into --out.
+    Run {
+        scene: PathBuf,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Frame format: VTK XML (.vtu, ParaView), CSV, or none.
+        #[arg(long, value_enum, default_value = "vtu")]
+        frames: FrameFormat,
+        /// Continue from a checkpoint written by an earlier run of the same scene.
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Worker threads of the CPU path (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Validate a scene and print what its run will be.
+    Check { scene: PathBuf },
+    /// Version and compute backends.
+    Info,
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run { scene, out, frames, resume, backend, threads } => {
+            (|| -> Result<(), RunError> {
+                if backend == Backend::Gpu {
+                    return Err(RunError::Resume(
+                        "--backend gpu: this build has no GPU path yet; use --backend cpu".into(),
+                    ));
+                }
+                if let Some(n) = threads {
+                    rayon::ThreadPoolBuilder::new().num_threads(n).build_global().ok();
+                }
+                let scene = Scene::load(&scene)?;
+                if backend == Backend::Auto {
+                    eprintln!("sable: no GPU backend in this build; running on the CPU reference path");
+                }
+                let opts = RunOptions { out, frames, resume };
+                let summary = match scene.file.dimension {
+                    2 => run(scene.build::<D2>()?, &opts)?,
+                    _ => run(scene.build::<D3>()?, &opts)?,
+                };
+                println!(
+                    "sable: backend {}, {} particles, {} steps in {:.3} s: {:.3e} particle-steps/s",
+                    summary.backend,
+                    summary.n_particles,
+                    summary.steps,
+                    summary.wall_seconds,
+                    summary.particle_steps_per_second()
+                );
+                Ok(())
+            })()
+        }
+        Command::Check { scene } => (|| -> Result<(), RunError> {
+            let scene = Scene::load(&scene)?;
+            match scene.file.dimension {
+                2 => check::<D2>(&scene)?,
+                _ => check::<D3>(&scene)?,
+            }
+            Ok(())
+        })(),
+        Command::Info => {
+            println!("sable {}", env!("CARGO_PKG_VERSION"));
+            println!("backends: cpu (f64 reference, rayon, {} threads)", rayon::current_num_threads());
+            println!("gpu: not built yet (coming with the wgpu path)");
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
+    let s = scene.build::<D>()?;
+    let p = &s.particles;
+    let n = p.len();
+    let masses: Vec<f64> = (0..n).map(|i| p.mass(i)).collect();
+    let (m_min, m_max) = masses.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &m| (a.min(m), b.max(m)));
+    let (r_min, r_max) = p.radius.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    let m = &s.model;
+    println!("scene           {}", scene.path.display());
+    println!("dimension       {}D ({})", D::DIM, if D::DIM == 2 { "disks, unit thickness" } else { "spheres" });
+    println!("particles       {n}");
+    println!("radius          {r_min:.4e} .. {r_max:.4e} m");
+    println!("mass            {m_min:.4e} .. {m_max:.4e} kg (total {:.4e} kg)", masses.iter().sum::<f64>());
+    println!("materials       {}", s.materials.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "));
+    println!("walls           {}", m.walls.len());
+    println!("friction        {}", if m.friction { "yes (tangential springs kept)" } else { "no (no tangential state)" });
+    println!("contact time    t_c = {:.4e} s (lightest, stiffest pair)", s.contact_time);
+    println!("time step       dt = {:.4e} s = t_c / {:.1}", m.dt, s.contact_time / m.dt);
+    println!("stability limit {:.4e} s (dt is {:.3} of it)", s.stability_limit, m.dt / s.stability_limit);
+    println!(
+        "run             {} steps ({:.4e} s), output every {} steps, {} outputs",
+        s.plan.n_steps,
+        s.plan.n_steps as f64 * m.dt,
+        s.plan.output_every,
+        s.plan.n_steps / s.plan.output_every + 1
+    );
+    println!("skin            {:.4e} m", m.skin);
+    let mut e = CpuEngine::new(s.model.clone(), s.particles.clone());
+    e.compute_forces();
+    let listed = e.listed_contacts();
+    let per_contact = 8 + 3 * D::DIM * 8 + D::ANG_DIM * 8 + 16 + 4;
+    let bytes = n * crate::state::Particles::<D>::bytes_per_particle() + listed * per_contact;
+    println!("contacts        {} touching, {} listed at start", e.observe().n_contacts, listed);
+    println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
+    Ok(())
+}

@@ -1,0 +1,36 @@
+//! Regularized Coulomb friction with a tangential spring (seed: "Regularized Coulomb law").
+
+use crate::math::Dim;
+
+/// f_t = −sign(u_t) min(|κ_t ξ_t + γ_t u_t|, μ f_n), with the spring ξ_t carried by the contact.
+///
+/// `spring` is ξ_t from the previous step; it is first rotated into the current tangent plane
+/// (normal `n`, keeping its length), then advanced by u_t δt. When the trial force exceeds the
+/// Coulomb limit the contact slides: the force is truncated to μ f_n and the spring shortened to
+/// match it, so sticking resumes without a jump. Returns (f_t on the first grain, new ξ_t).
+#[inline]
+pub fn coulomb_spring<D: Dim>(
+    spring: D::Vector,
+    tangential_velocity: D::Vector,
+    n: D::Vector,
+    stiffness: f64,
+    damping: f64,
+    friction: f64,
+    normal_force: f64,
+    dt: f64,
+) -> (D::Vector, D::Vector) {
+    let length = D::norm(spring);
+    let projected = spring - n * D::dot(spring, n);
+    let projected_length = D::norm(projected);
+    let rotated = if projected_length > 0.0 { projected * (length / projected_length) } else { projected };
+    let spring = rotated + tangential_velocity * dt;
+    let trial = -(spring * stiffness) - tangential_velocity * damping;
+    let trial_norm = D::norm(trial);
+    let limit = friction * normal_force;
+    if trial_norm <= limit {
+        return (trial, spring);
+    }
+    let force = if trial_norm > 0.0 { trial * (limit / trial_norm) } else { trial };
+    let spring = if stiffness > 0.0 { -(force + tangential_velocity * damping) * (1.0 / stiffness) } else { spring };
+    (force, spring)
+}

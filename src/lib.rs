@@ -1,0 +1,20 @@
+//! sable: a discrete element method (DEM) simulator for granular materials.
+//!
+//! The physics follows Radjai's lecture "Constitutive behavior and numerical methods" (the seed):
+//! smooth DEM ("molecular dynamics") with a linear spring-dashpot normal law, regularized Coulomb
+//! friction with a tangential spring, and leap-frog integration, for 2D disks and 3D spheres from
+//! one code generic over [`math::Dim`]. The CPU reference path ([`cpu`]) is written kernel by
+//! kernel, as the GPU path will be.
+
+pub mod boundary;
+pub mod cli;
+pub mod contact;
+pub mod cpu;
+pub mod material;
+pub mod math;
+pub mod model;
+pub mod neighbor;
+pub mod output;
+pub mod run;
+pub mod scene;
+pub mod state;

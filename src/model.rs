@@ -1,0 +1,44 @@
+//! Everything a time step needs besides the particle state: boundaries, gravity, contact
+//! parameters, the time step and the neighbour-list skin. Built from a scene, backend-independent.
+
+use crate::boundary::{Domain, Wall};
+use crate::material::{PairParams, PairTable};
+use crate::math::Dim;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct Model<D: Dim> {
+    pub domain: Domain<D>,
+    pub walls: Vec<Wall<D>>,
+    /// m/s².
+    pub gravity: D::Vector,
+    pub pairs: PairTable,
+    /// δt, s.
+    pub dt: f64,
+    /// Verlet-list skin, m: pairs closer than r_i + r_j + skin are listed.
+    pub skin: f64,
+    /// Some pair has μ > 0: tangential springs are kept and rotations integrated.
+    pub friction: bool,
+}
+
+impl<D: Dim> Model<D> {
+    #[inline]
+    pub fn pair(&self, a: u32, b: u32) -> &PairParams {
+        self.pairs.get(a, b)
+    }
+    /// Time of step `step`, s.
+    #[inline]
+    pub fn time(&self, step: u64) -> f64 {
+        step as f64 * self.dt
+    }
+    /// How far `velocity_half` lags behind the positions at step `step`: 0 at the start, δt/2 after.
+    #[inline]
+    pub fn velocity_lag(&self, step: u64) -> f64 {
+        if step == 0 {
+            0.0
+        } else {
+            0.5 * self.dt
+        }
+    }
+}

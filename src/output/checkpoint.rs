@@ -1,0 +1,117 @@
+//! Checkpoints: the particle state and the tangential springs at the start of a step, in a
+//! versioned binary file (magic, then postcard). A run resumed from one equals an uninterrupted
+//! run bit for bit: the forces of a step depend only on touching pairs, whose springs are stored.
+
+use super::write_atomic;
+use crate::cpu::neighbors::ContactList;
+use crate::math::Dim;
+use crate::state::Particles;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+const MAGIC: &[u8; 8] = b"SABLECK1";
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct Checkpoint<D: Dim> {
+    pub dimension: u32,
+    /// The step whose forces come next.
+    pub step: u64,
+    /// δt of the run that wrote it, s.
+    pub dt: f64,
+    pub particles: Particles<D>,
+    /// Particle pairs with a nonzero tangential spring, sorted by first member, and their springs.
+    pub pairs: Vec<[u32; 2]>,
+    pub pair_spring: Vec<D::Vector>,
+    /// (particle, wall) contacts with a nonzero spring, sorted by particle.
+    pub wall_pairs: Vec<[u32; 2]>,
+    pub wall_spring: Vec<D::Vector>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("{path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("{path}: not a valid sable checkpoint: {reason}")]
+    Invalid { path: String, reason: String },
+}
+
+impl<D: Dim> Checkpoint<D> {
+    pub fn new(step: u64, dt: f64, particles: Particles<D>, history: (ContactList<D>, ContactList<D>)) -> Self {
+        let (p, w) = history;
+        Self {
+            dimension: D::DIM as u32,
+            step,
+            dt,
+            particles,
+            pairs: p.pairs,
+            pair_spring: p.spring,
+            wall_pairs: w.pairs,
+            wall_spring: w.spring,
+        }
+    }
+
+    pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
+        let bytes = postcard::to_stdvec(self).map_err(|e| CheckpointError::Invalid {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        write_atomic(path, |w| {
+            w.write_all(MAGIC)?;
+            w.write_all(&bytes)
+        })
+        .map_err(|source| CheckpointError::Io { path: path.display().to_string(), source })
+    }
+
+    /// Reads and checks a checkpoint: magic, dimension, array lengths and contact indices.
+    pub fn load(path: &Path) -> Result<Self, CheckpointError> {
+        let name = path.display().to_string();
+        let invalid = |reason: String| CheckpointError::Invalid { path: name.clone(), reason };
+        let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
+        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            return Err(invalid("wrong magic bytes".into()));
+        }
+        let c: Self = postcard::from_bytes(&bytes[MAGIC.len()..]).map_err(|e| invalid(e.to_string()))?;
+        if c.dimension as usize != D::DIM {
+            return Err(invalid(format!("it is {}D, the scene is {}D", c.dimension, D::DIM)));
+        }
+        let p = &c.particles;
+        let n = p.len();
+        let lens = [
+            p.id.len(),
+            p.velocity.len(),
+            p.velocity_half.len(),
+            p.angular_velocity.len(),
+            p.angular_velocity_half.len(),
+            p.radius.len(),
+            p.inv_mass.len(),
+            p.inv_inertia.len(),
+            p.material.len(),
+            p.force.len(),
+            p.torque.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(invalid("particle arrays of different lengths".into()));
+        }
+        let sorted = |pairs: &[[u32; 2]]| pairs.windows(2).all(|w| w[0] <= w[1]);
+        if c.pairs.len() != c.pair_spring.len()
+            || c.wall_pairs.len() != c.wall_spring.len()
+            || c.pairs.iter().any(|&[i, j]| i as usize >= n || j as usize >= n || i >= j)
+            || c.wall_pairs.iter().any(|&[i, _]| i as usize >= n)
+            || !sorted(&c.pairs)
+            || !sorted(&c.wall_pairs)
+        {
+            return Err(invalid("inconsistent contact history".into()));
+        }
+        Ok(c)
+    }
+
+    /// The stored springs as contact lists an engine starts from.
+    pub fn history(&self) -> (ContactList<D>, ContactList<D>) {
+        let n = self.particles.len();
+        (
+            ContactList::from_sorted_pairs(n, self.pairs.clone(), self.pair_spring.clone()),
+            ContactList::from_sorted_pairs(n, self.wall_pairs.clone(), self.wall_spring.clone()),
+        )
+    }
+}

@@ -1,0 +1,102 @@
+//! Particle frames: VTK XML unstructured grids (`.vtu`, one vertex per particle, for ParaView)
+//! or CSV (`id,x,y,z,r,vx,vy,vz,wx,wy,wz,fx,fy,fz`, zeros for the missing 2D components).
+
+use super::write_atomic;
+use crate::math::Dim;
+use std::io::Write;
+use std::path::Path;
+
+/// What a frame shows of each particle, at the frame's time.
+pub struct Frame<'a, D: Dim> {
+    pub id: &'a [u32],
+    pub position: &'a [D::Vector],
+    pub radius: &'a [f64],
+    pub velocity: &'a [D::Vector],
+    pub angular_velocity: &'a [D::AngVector],
+    /// Resultant contact force, N.
+    pub force: &'a [D::Vector],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FrameFormat {
+    Vtu,
+    Csv,
+    None,
+}
+
+impl<D: Dim> Frame<'_, D> {
+    pub fn write(&self, format: FrameFormat, path_stem: &Path) -> std::io::Result<()> {
+        match format {
+            FrameFormat::Vtu => write_atomic(&path_stem.with_extension("vtu"), |w| self.write_vtu(w)),
+            FrameFormat::Csv => write_atomic(&path_stem.with_extension("csv"), |w| self.write_csv(w)),
+            FrameFormat::None => Ok(()),
+        }
+    }
+
+    fn write_csv(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(["id", "x", "y", "z", "r", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz"])?;
+        for i in 0..self.id.len() {
+            let mut row = vec![self.id[i].to_string()];
+            row.extend(D::to_xyz(self.position[i]).iter().map(|x| x.to_string()));
+            row.push(self.radius[i].to_string());
+            row.extend(D::to_xyz(self.velocity[i]).iter().map(|x| x.to_string()));
+            row.extend(D::ang_to_xyz(self.angular_velocity[i]).iter().map(|x| x.to_string()));
+            row.extend(D::to_xyz(self.force[i]).iter().map(|x| x.to_string()));
+            c.write_record(&row)?;
+        }
+        c.flush()
+    }
+
+    fn write_vtu(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        let n = self.id.len();
+        let vectors = |w: &mut dyn Write, name: &str, v: &mut dyn Iterator<Item = [f64; 3]>| -> std::io::Result<()> {
+            writeln!(w, r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#)?;
+            for x in v {
+                writeln!(w, "{} {} {}", x[0], x[1], x[2])?;
+            }
+            writeln!(w, "</DataArray>")
+        };
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(w, r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#)?;
+        writeln!(w, "<UnstructuredGrid>")?;
+        writeln!(w, r#"<Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)?;
+        writeln!(w, r#"<PointData Scalars="radius" Vectors="velocity">"#)?;
+        writeln!(w, r#"<DataArray type="Float64" Name="radius" format="ascii">"#)?;
+        for r in self.radius {
+            writeln!(w, "{r}")?;
+        }
+        writeln!(w, "</DataArray>")?;
+        writeln!(w, r#"<DataArray type="UInt32" Name="id" format="ascii">"#)?;
+        for id in self.id {
+            writeln!(w, "{id}")?;
+        }
+        writeln!(w, "</DataArray>")?;
+        vectors(w, "velocity", &mut self.velocity.iter().map(|&v| D::to_xyz(v)))?;
+        vectors(w, "angular_velocity", &mut self.angular_velocity.iter().map(|&v| D::ang_to_xyz(v)))?;
+        vectors(w, "force", &mut self.force.iter().map(|&v| D::to_xyz(v)))?;
+        writeln!(w, "</PointData>")?;
+        writeln!(w, "<Points>")?;
+        vectors(w, "position", &mut self.position.iter().map(|&v| D::to_xyz(v)))?;
+        writeln!(w, "</Points>")?;
+        writeln!(w, "<Cells>")?;
+        let ints = |w: &mut dyn Write, name: &str, f: &dyn Fn(usize) -> usize| -> std::io::Result<()> {
+            writeln!(w, r#"<DataArray type="Int64" Name="{name}" format="ascii">"#)?;
+            for i in 0..n {
+                writeln!(w, "{}", f(i))?;
+            }
+            writeln!(w, "</DataArray>")
+        };
+        ints(w, "connectivity", &|i| i)?;
+        ints(w, "offsets", &|i| i + 1)?;
+        writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
+        for _ in 0..n {
+            writeln!(w, "1")?;
+        }
+        writeln!(w, "</DataArray>")?;
+        writeln!(w, "</Cells>")?;
+        writeln!(w, "</Piece>")?;
+        writeln!(w, "</UnstructuredGrid>")?;
+        writeln!(w, "</VTKFile>")
+    }
+}

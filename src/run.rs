@@ -1,0 +1,155 @@
+//! The headless run loop: steps, series rows, frames, checkpoints and progress.
+
+use crate::cpu::CpuEngine;
+use crate::math::Dim;
+use crate::output::checkpoint::{Checkpoint, CheckpointError};
+use crate::output::frames::{Frame, FrameFormat};
+use crate::output::series::SeriesWriter;
+use crate::scene::{SceneError, Setup};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error("{path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("{0}")]
+    Resume(String),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io { path: path.display().to_string(), source }
+}
+
+pub struct RunOptions {
+    pub out: PathBuf,
+    pub frames: FrameFormat,
+    pub resume: Option<PathBuf>,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    pub backend: String,
+    pub n_particles: usize,
+    pub steps: u64,
+    pub wall_seconds: f64,
+}
+
+impl RunSummary {
+    pub fn particle_steps_per_second(&self) -> f64 {
+        self.n_particles as f64 * self.steps as f64 / self.wall_seconds.max(1e-12)
+    }
+}
+
+/// An engine for the setup, fresh or continued from `resume` (checked against the scene).
+pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>) -> Result<CpuEngine<D>, RunError> {
+    let Some(path) = resume else {
+        return Ok(CpuEngine::new(setup.model, setup.particles));
+    };
+    let c = Checkpoint::<D>::load(path)?;
+    let where_ = path.display();
+    if c.particles.len() != setup.particles.len() || c.particles.id != setup.particles.id {
+        return Err(RunError::Resume(format!(
+            "{where_}: holds {} particles, the scene {}: not a checkpoint of this scene",
+            c.particles.len(),
+            setup.particles.len()
+        )));
+    }
+    if c.dt.to_bits() != setup.model.dt.to_bits() {
+        return Err(RunError::Resume(format!(
+            "{where_}: written with dt = {} s, the scene gives {} s",
+            c.dt, setup.model.dt
+        )));
+    }
+    if c.step > setup.plan.n_steps {
+        return Err(RunError::Resume(format!(
+            "{where_}: is at step {}, past the scene's end ({} steps)",
+            c.step, setup.plan.n_steps
+        )));
+    }
+    let (pairs, walls) = c.history();
+    Ok(CpuEngine::with_history(setup.model, c.particles, c.step, pairs, walls))
+}
+
+/// Runs a validated scene to its end. Nothing is written before the inputs are checked.
+pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    let plan = setup.plan;
+    let n_walls = setup.model.walls.len();
+    let mut e = engine(setup, opts.resume.as_deref())?;
+    let start = e.step;
+    let frames_dir = opts.out.join("frames");
+    std::fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
+    let series_path = opts.out.join("series.csv");
+    let mut series = SeriesWriter::open::<D>(&series_path, n_walls, opts.resume.is_some()).map_err(io(&series_path))?;
+    let checkpoint_path = opts.out.join("checkpoint.bin");
+
+    let interactive = std::io::stderr().is_terminal();
+    let bar = interactive.then(|| {
+        let b = indicatif::ProgressBar::new(plan.n_steps);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed_precise} eta {eta} {msg}")
+                .expect("valid template"),
+        );
+        b.set_position(start);
+        b
+    });
+    let clock = Instant::now();
+    loop {
+        let step = e.step;
+        let interval = step / plan.output_every;
+        let on_output = step % plan.output_every == 0;
+        let on_checkpoint = step == plan.n_steps
+            || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
+        if on_checkpoint {
+            Checkpoint::new(step, e.model.dt, e.particles.clone(), e.history()).save(&checkpoint_path)?;
+        }
+        e.compute_forces();
+        // A resumed run's first step was written by the run that made the checkpoint.
+        if on_output && !(step == start && opts.resume.is_some()) {
+            let o = e.observe();
+            series.write(&o).map_err(io(&series_path))?;
+            let (v, w) = e.velocities_at_step();
+            let p = &e.particles;
+            let frame = Frame::<D> {
+                id: &p.id,
+                position: &p.position,
+                radius: &p.radius,
+                velocity: &v,
+                angular_velocity: &w,
+                force: &p.force,
+            };
+            let stem = frames_dir.join(format!("{interval:06}"));
+            frame.write(opts.frames, &stem).map_err(io(&stem))?;
+            let msg = format!(
+                "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}",
+                o.time, o.n_contacts, o.ke_trans + o.ke_rot, o.max_overlap_ratio
+            );
+            match &bar {
+                Some(b) => {
+                    b.set_position(step);
+                    b.set_message(msg);
+                }
+                None => eprintln!("step {step}/{}: {msg}", plan.n_steps),
+            }
+        }
+        if step == plan.n_steps {
+            break;
+        }
+        e.integrate();
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    Ok(RunSummary {
+        backend: format!("cpu (rayon, {} threads)", rayon::current_num_threads()),
+        n_particles: e.particles.len(),
+        steps: plan.n_steps - start,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,434 @@
+//! Scenes: the TOML schema ([`schema`]), validation into a [`Model`] and [`Particles`] with errors
+//! that name the file and the field, and packing generation ([`packing`]).
+
+pub mod packing;
+pub mod schema;
+
+use crate::boundary::{Domain, Wall};
+use crate::cpu::{bin_cells::bin_cells, neighbors};
+use crate::material::{self, Material, NormalDamping, PairTable};
+use crate::math::Dim;
+use crate::model::Model;
+use crate::neighbor::Grid;
+use crate::state::Particles;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use schema::{Angular, SceneFile};
+use std::path::{Path, PathBuf};
+
+/// A scene that could not be read or is not valid.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {field}: {message}")]
+pub struct SceneError {
+    pub file: String,
+    /// The offending field as a path, e.g. `material[0].restitution`.
+    pub field: String,
+    pub message: String,
+}
+
+/// A parsed scene file.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub path: PathBuf,
+    pub file: SceneFile,
+}
+
+/// How many steps to run and when to write.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunPlan {
+    pub n_steps: u64,
+    /// Steps between series rows and frames.
+    pub output_every: u64,
+    /// Output intervals between checkpoints.
+    pub checkpoint_every: Option<u64>,
+}
+
+/// Everything a run needs, validated.
+#[derive(Clone, Debug)]
+pub struct Setup<D: Dim> {
+    pub model: Model<D>,
+    pub particles: Particles<D>,
+    pub plan: RunPlan,
+    pub materials: Vec<Material>,
+    /// Contact time of the lightest, stiffest pair, s.
+    pub contact_time: f64,
+    /// Leap-frog stability limit on δt, s.
+    pub stability_limit: f64,
+}
+
+impl Scene {
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let file_name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: file_name.clone(),
+            field: "(file)".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
+        let file: SceneFile = toml::from_str(text).map_err(|e| SceneError {
+            file: path.display().to_string(),
+            field: e.span().map(|s| locate(text, s.start)).unwrap_or_else(|| "(document)".into()),
+            message: e.message().to_string(),
+        })?;
+        Ok(Self { path: path.to_path_buf(), file })
+    }
+
+    fn err(&self, field: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError { file: self.path.display().to_string(), field: field.into(), message: message.into() }
+    }
+
+    /// Validates the scene for dimension `D` (which must match `dimension`).
+    pub fn build<D: Dim>(&self) -> Result<Setup<D>, SceneError> {
+        let s = &self.file;
+        if s.dimension as usize != D::DIM {
+            return Err(self.err("dimension", format!("must be 2 or 3, got {}", s.dimension)));
+        }
+        let vector = |field: &str, v: &[f64]| -> Result<D::Vector, SceneError> {
+            if v.iter().any(|c| !c.is_finite()) {
+                return Err(self.err(field, "must be finite"));
+            }
+            D::from_slice(v).ok_or_else(|| {
+                self.err(field, format!("needs {} components for dimension {}, got {}", D::DIM, D::DIM, v.len()))
+            })
+        };
+        let opt_vector = |field: &str, v: &Option<Vec<f64>>| match v {
+            Some(v) => vector(field, v),
+            None => Ok(D::zero()),
+        };
+        let positive = |field: &str, x: f64| -> Result<f64, SceneError> {
+            if x.is_finite() && x > 0.0 {
+                Ok(x)
+            } else {
+                Err(self.err(field, format!("must be > 0, got {x}")))
+            }
+        };
+        let non_negative = |field: &str, x: f64| -> Result<f64, SceneError> {
+            if x.is_finite() && x >= 0.0 {
+                Ok(x)
+            } else {
+                Err(self.err(field, format!("must be ≥ 0, got {x}")))
+            }
+        };
+
+        // Domain.
+        let lo = vector("domain.lo", &s.domain.lo)?;
+        let hi = vector("domain.hi", &s.domain.hi)?;
+        for a in 0..D::DIM {
+            if hi[a] <= lo[a] {
+                return Err(self.err("domain.hi", format!("must exceed domain.lo along axis {a}")));
+            }
+        }
+        let mut periodic = [false; 3];
+        if let Some(p) = &s.domain.periodic {
+            if p.len() != D::DIM {
+                return Err(self.err("domain.periodic", format!("needs {} flags, got {}", D::DIM, p.len())));
+            }
+            periodic[..D::DIM].copy_from_slice(p);
+        }
+        let domain = Domain::<D> { lo, hi, periodic };
+        let gravity = opt_vector("gravity", &s.gravity)?;
+
+        // Materials.
+        if s.materials.is_empty() {
+            return Err(self.err("material", "at least one [[material]] is needed"));
+        }
+        let mut materials = Vec::new();
+        for (k, m) in s.materials.iter().enumerate() {
+            let f = |name: &str| format!("material[{k}].{name}");
+            if s.materials[..k].iter().any(|o| o.name == m.name) {
+                return Err(self.err(f("name"), format!("'{}' is defined twice", m.name)));
+            }
+            let normal_stiffness = positive(&f("normal_stiffness"), m.normal_stiffness)?;
+            let damping = match (m.restitution, m.normal_damping) {
+                (Some(e), None) => {
+                    if !(e > 0.0 && e <= 1.0) {
+                        return Err(self.err(f("restitution"), format!("must be in (0, 1], got {e}")));
+                    }
+                    NormalDamping::Restitution { restitution: e, mapping: m.restitution_mapping }
+                }
+                (None, Some(g)) => NormalDamping::Coefficient(non_negative(&f("normal_damping"), g)?),
+                _ => return Err(self.err(f("restitution"), "give exactly one of restitution and normal_damping")),
+            };
+            materials.push(Material {
+                name: m.name.clone(),
+                density: positive(&f("density"), m.density)?,
+                normal_stiffness,
+                tangential_stiffness: non_negative(
+                    &f("tangential_stiffness"),
+                    m.tangential_stiffness.unwrap_or(2.0 / 7.0 * normal_stiffness),
+                )?,
+                friction: non_negative(&f("friction"), m.friction)?,
+                damping,
+                tangential_damping_ratio: non_negative(&f("tangential_damping_ratio"), m.tangential_damping_ratio)?,
+            });
+        }
+        let pairs = PairTable::new(&materials).map_err(|e| self.err("material", e))?;
+        let material_index = |field: &str, name: &Option<String>| -> Result<u32, SceneError> {
+            match name {
+                None => Ok(0),
+                Some(n) => materials
+                    .iter()
+                    .position(|m| &m.name == n)
+                    .map(|i| i as u32)
+                    .ok_or_else(|| self.err(field, format!("no material named '{n}'"))),
+            }
+        };
+
+        // Walls.
+        let mut walls = Vec::new();
+        for (k, w) in s.walls.iter().enumerate() {
+            let normal = vector(&format!("wall[{k}].normal"), &w.normal)?;
+            let len = D::norm(normal);
+            if len == 0.0 {
+                return Err(self.err(format!("wall[{k}].normal"), "must not be zero"));
+            }
+            walls.push(Wall::<D> {
+                point: vector(&format!("wall[{k}].point"), &w.point)?,
+                normal: normal * (1.0 / len),
+                velocity: opt_vector(&format!("wall[{k}].velocity"), &w.velocity)?,
+                material: material_index(&format!("wall[{k}].material"), &w.material)?,
+            });
+        }
+
+        // Particles: explicit, lattices, random placements, in this order of ids.
+        let mut particles = Particles::<D>::default();
+        let mut origin: Vec<String> = Vec::new();
+        let density = |m: u32| materials[m as usize].density;
+        for (k, p) in s.particles.iter().enumerate() {
+            let f = |name: &str| format!("particle[{k}].{name}");
+            let m = material_index(&f("material"), &p.material)?;
+            let w = match &p.angular_velocity {
+                None => Default::default(),
+                Some(Angular::Scalar(x)) => D::ang_from_slice(&[*x]),
+                Some(Angular::Vector(v)) => D::ang_from_slice(v),
+            }
+            .ok_or_else(|| {
+                self.err(f("angular_velocity"), format!("needs {} component(s) for dimension {}", D::ANG_DIM, D::DIM))
+            })?;
+            particles.push(
+                vector(&f("position"), &p.position)?,
+                positive(&f("radius"), p.radius)?,
+                density(m),
+                opt_vector(&f("velocity"), &p.velocity)?,
+                w,
+                m,
+            );
+            origin.push(format!("particle[{k}]"));
+        }
+        for (k, l) in s.lattices.iter().enumerate() {
+            let f = |name: &str| format!("lattice[{k}].{name}");
+            let m = material_index(&f("material"), &l.material)?;
+            if l.counts.len() != D::DIM || l.counts.contains(&0) {
+                return Err(self.err(f("counts"), format!("needs {} counts ≥ 1", D::DIM)));
+            }
+            let r = positive(&f("radius"), l.radius)?;
+            let v = opt_vector(&f("velocity"), &l.velocity)?;
+            for x in packing::lattice::<D>(vector(&f("origin"), &l.origin)?, &l.counts, positive(&f("spacing"), l.spacing)?) {
+                particles.push(x, r, density(m), v, Default::default(), m);
+                origin.push(format!("lattice[{k}]"));
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+        for (k, g) in s.randoms.iter().enumerate() {
+            let f = |name: &str| format!("random[{k}].{name}");
+            let m = material_index(&f("material"), &g.material)?;
+            let (r_min, r_max) = match (g.radius, g.radius_min, g.radius_max) {
+                (Some(r), None, None) => (positive(&f("radius"), r)?, r),
+                (None, Some(a), Some(b)) => {
+                    let a = positive(&f("radius_min"), a)?;
+                    let b = positive(&f("radius_max"), b)?;
+                    if b < a {
+                        return Err(self.err(f("radius_max"), "must be ≥ radius_min"));
+                    }
+                    (a, b)
+                }
+                _ => return Err(self.err(f("radius"), "give radius, or radius_min and radius_max")),
+            };
+            let rlo = match &g.region_lo {
+                Some(v) => vector(&f("region_lo"), v)?,
+                None => lo,
+            };
+            let rhi = match &g.region_hi {
+                Some(v) => vector(&f("region_hi"), v)?,
+                None => hi,
+            };
+            let radii = packing::uniform_radii(&mut rng, g.count as usize, r_min, r_max);
+            let existing: Vec<(D::Vector, f64)> =
+                particles.position.iter().cloned().zip(particles.radius.iter().cloned()).collect();
+            let mut placer = packing::Placer::new(&domain, &walls, &existing, r_max);
+            let placed = placer.place(&mut rng, &radii, rlo, rhi, g.max_attempts.unwrap_or(1000));
+            if placed < radii.len() {
+                let vol: f64 = radii[..placed].iter().map(|&r| D::volume(r)).sum();
+                let region: f64 = (0..D::DIM).map(|a| rhi[a] - rlo[a]).product();
+                return Err(self.err(
+                    f("count"),
+                    format!(
+                        "placed only {placed} of {} particles without overlap (packing fraction {:.3} of \
+                         the region); enlarge the region, lower count or raise max_attempts",
+                        radii.len(),
+                        vol / region
+                    ),
+                ));
+            }
+            let v = opt_vector(&f("velocity"), &g.velocity)?;
+            for (&x, &r) in placer.position[existing.len()..].iter().zip(&placer.radius[existing.len()..]) {
+                particles.push(x, r, density(m), v, Default::default(), m);
+                origin.push(format!("random[{k}]"));
+            }
+        }
+        if particles.is_empty() {
+            return Err(self.err("particle", "the scene has no particles ([[particle]], [[lattice]] or [[random]])"));
+        }
+        for i in 0..particles.len() {
+            let x = particles.position[i];
+            for a in 0..D::DIM {
+                if x[a] < lo[a] || x[a] > hi[a] || (periodic[a] && x[a] >= hi[a]) {
+                    return Err(self.err(
+                        format!("{}.position", origin[i]),
+                        format!("particle {i} at {:?} is outside the domain along axis {a}", D::to_xyz(x)),
+                    ));
+                }
+            }
+        }
+
+        // Neighbour list skin and periodic lengths.
+        let n = particles.len() as f64;
+        let d_mean = 2.0 * particles.radius.iter().sum::<f64>() / n;
+        let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
+        let skin = match s.neighbor.skin {
+            Some(x) => positive("neighbor.skin", x)?,
+            None => 0.1 * d_mean,
+        };
+        for a in 0..D::DIM {
+            if periodic[a] && domain.length(a) <= 2.0 * (2.0 * r_max + skin) {
+                return Err(self.err(
+                    "domain.periodic",
+                    format!(
+                        "periodic axis {a} is {} m long; the minimum image needs more than twice the \
+                         largest diameter plus the skin ({} m)",
+                        domain.length(a),
+                        2.0 * (2.0 * r_max + skin)
+                    ),
+                ));
+            }
+        }
+
+        // Overlaps at start.
+        let tol = match s.check.overlap_tolerance {
+            Some(x) => non_negative("check.overlap_tolerance", x)?,
+            None => 1e-3,
+        };
+        let grid = Grid::new(&domain, 2.0 * r_max, particles.len());
+        let cells = bin_cells(&grid, &particles.position);
+        let touching = neighbors::neighbors(
+            &grid,
+            &cells,
+            &domain,
+            &particles.position,
+            &particles.radius,
+            0.0,
+            &neighbors::ContactList::empty(particles.len()),
+            false,
+        );
+        for &[i, j] in &touching.pairs {
+            let (i, j) = (i as usize, j as usize);
+            let d = D::norm(domain.minimum_image(particles.position[j] - particles.position[i]));
+            let ratio = (particles.radius[i] + particles.radius[j] - d) / (2.0 * particles.radius[i].min(particles.radius[j]));
+            if ratio > tol {
+                return Err(self.err(
+                    format!("{}.position", origin[j]),
+                    format!(
+                        "particles {i} and {j} overlap by {:.3} % of the smaller diameter at start \
+                         (check.overlap_tolerance = {} %)",
+                        100.0 * ratio,
+                        100.0 * tol
+                    ),
+                ));
+            }
+        }
+        for i in 0..particles.len() {
+            for (k, w) in walls.iter().enumerate() {
+                let ratio = (particles.radius[i] - w.distance(particles.position[i], 0.0)) / (2.0 * particles.radius[i]);
+                if ratio > tol {
+                    return Err(self.err(
+                        format!("{}.position", origin[i]),
+                        format!(
+                            "particle {i} overlaps wall[{k}] by {:.3} % of its diameter at start \
+                             (check.overlap_tolerance = {} %)",
+                            100.0 * ratio,
+                            100.0 * tol
+                        ),
+                    ));
+                }
+            }
+        }
+
+        // Time step: from the lightest, stiffest pair.
+        let n_mat = materials.len();
+        let mut m_min = vec![f64::INFINITY; n_mat];
+        for i in 0..particles.len() {
+            let m = &mut m_min[particles.material[i] as usize];
+            *m = m.min(particles.mass(i));
+        }
+        let mut contact_time = f64::INFINITY;
+        let mut stability_limit = f64::INFINITY;
+        let lightest = m_min.iter().cloned().fold(f64::INFINITY, f64::min);
+        let max_contacts = if D::DIM == 2 { 6.0 } else { 12.0 };
+        for a in (0..n_mat).filter(|&a| m_min[a].is_finite()) {
+            let partners = (0..n_mat)
+                .filter(|&b| m_min[b].is_finite())
+                .map(|b| (b, m_min[a] * m_min[b] / (m_min[a] + m_min[b])))
+                .chain(walls.iter().map(|w| (w.material as usize, m_min[a])));
+            for (b, m_eff) in partners {
+                let p = pairs.get(a as u32, b as u32);
+                contact_time = contact_time.min(p.binary_collision(m_eff).1);
+                stability_limit = stability_limit.min(material::stability_limit(p, lightest, max_contacts, D::INERTIA_FACTOR));
+            }
+        }
+        let dt = match (s.time.dt, s.time.steps_per_contact) {
+            (Some(dt), None) => positive("time.dt", dt)?,
+            (None, n) => contact_time / positive("time.steps_per_contact", n.unwrap_or(50.0))?,
+            (Some(_), Some(_)) => return Err(self.err("time.dt", "give dt or steps_per_contact, not both")),
+        };
+        if dt > stability_limit {
+            let field = if s.time.dt.is_some() { "time.dt" } else { "time.steps_per_contact" };
+            return Err(self.err(
+                field,
+                format!(
+                    "time step {dt:.4e} s is above the stability limit {stability_limit:.4e} s \
+                     (contact time t_c = {contact_time:.4e} s; use dt ≤ t_c/10, e.g. steps_per_contact = 50)"
+                ),
+            ));
+        }
+        let duration = positive("time.duration", s.time.duration)?;
+        let interval = positive("time.output_interval", s.time.output_interval)?;
+        let plan = RunPlan {
+            n_steps: (duration / dt).round().max(1.0) as u64,
+            output_every: (interval / dt).round().max(1.0) as u64,
+            checkpoint_every: match s.time.checkpoint_every {
+                Some(0) => return Err(self.err("time.checkpoint_every", "must be ≥ 1")),
+                k => k,
+            },
+        };
+        let friction = pairs.has_friction();
+        Ok(Setup {
+            model: Model { domain, walls, gravity, pairs, dt, skin, friction },
+            particles,
+            plan,
+            materials,
+            contact_time,
+            stability_limit,
+        })
+    }
+}
+
+/// "line L, column C" of a byte offset.
+fn locate(text: &str, offset: usize) -> String {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map(|p| p + 1).unwrap_or(0) + 1;
+    format!("line {line}, column {column}")
+}

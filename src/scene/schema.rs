@@ -1,0 +1,159 @@
+//! The scene file as written: a TOML document in SI units. Every table rejects unknown fields.
+
+use crate::material::RestitutionMapping;
+use serde::Deserialize;
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// 2 (disks) or 3 (spheres).
+    pub dimension: u32,
+    /// Seed of the PRNG that places random packings.
+    #[serde(default)]
+    pub seed: u64,
+    /// m/s²; default zero.
+    pub gravity: Option<Vec<f64>>,
+    pub domain: DomainSpec,
+    #[serde(rename = "material")]
+    pub materials: Vec<MaterialSpec>,
+    #[serde(default, rename = "wall")]
+    pub walls: Vec<WallSpec>,
+    #[serde(default, rename = "particle")]
+    pub particles: Vec<ParticleSpec>,
+    #[serde(default, rename = "lattice")]
+    pub lattices: Vec<LatticeSpec>,
+    #[serde(default, rename = "random")]
+    pub randoms: Vec<RandomSpec>,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub neighbor: NeighborSpec,
+    #[serde(default)]
+    pub check: CheckSpec,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// m.
+    pub lo: Vec<f64>,
+    /// m.
+    pub hi: Vec<f64>,
+    /// One flag per axis; default none periodic.
+    pub periodic: Option<Vec<bool>>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    pub name: String,
+    /// kg/m³.
+    pub density: f64,
+    /// k_n, N/m.
+    pub normal_stiffness: f64,
+    /// e_n (give this or `normal_damping`).
+    pub restitution: Option<f64>,
+    #[serde(default)]
+    pub restitution_mapping: RestitutionMapping,
+    /// γ_n, N s/m.
+    pub normal_damping: Option<f64>,
+    /// μ; default 0 (frictionless: no tangential state at all).
+    #[serde(default)]
+    pub friction: f64,
+    /// κ_t, N/m; default 2/7 k_n (equal normal and tangential periods for spheres).
+    pub tangential_stiffness: Option<f64>,
+    /// γ_t / γ_n; default 0 (the seed's law has no tangential dashpot).
+    #[serde(default)]
+    pub tangential_damping_ratio: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// m.
+    pub point: Vec<f64>,
+    /// Points into the domain; normalised on reading.
+    pub normal: Vec<f64>,
+    /// m/s; default at rest.
+    pub velocity: Option<Vec<f64>>,
+    /// Default: the first material.
+    pub material: Option<String>,
+}
+
+/// A scalar (2D) or a vector (3D) angular velocity, rad/s.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum Angular {
+    Scalar(f64),
+    Vector(Vec<f64>),
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    pub position: Vec<f64>,
+    pub radius: f64,
+    pub velocity: Option<Vec<f64>>,
+    pub angular_velocity: Option<Angular>,
+    pub material: Option<String>,
+}
+
+/// A regular (square / simple cubic) lattice of equal particles.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatticeSpec {
+    /// Centre of the first particle, m.
+    pub origin: Vec<f64>,
+    /// Particles along each axis.
+    pub counts: Vec<u32>,
+    /// Centre-to-centre distance, m.
+    pub spacing: f64,
+    pub radius: f64,
+    pub velocity: Option<Vec<f64>>,
+    pub material: Option<String>,
+}
+
+/// `count` particles placed at random without overlap in a region (default: the domain).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomSpec {
+    pub count: u32,
+    /// Equal radii (give this, or `radius_min` and `radius_max` for diameters uniform in between).
+    pub radius: Option<f64>,
+    pub radius_min: Option<f64>,
+    pub radius_max: Option<f64>,
+    pub region_lo: Option<Vec<f64>>,
+    pub region_hi: Option<Vec<f64>>,
+    pub velocity: Option<Vec<f64>>,
+    pub material: Option<String>,
+    /// Tries per particle before giving up; default 1000.
+    pub max_attempts: Option<u32>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// δt, s; default t_c / steps_per_contact.
+    pub dt: Option<f64>,
+    /// n in δt = t_c / n; default 50.
+    pub steps_per_contact: Option<f64>,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Time between rows of series.csv and frames, s.
+    pub output_interval: f64,
+    /// A checkpoint every this many output intervals (one is always written at the end).
+    pub checkpoint_every: Option<u64>,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NeighborSpec {
+    /// Verlet skin, m; default 0.1 × the mean diameter.
+    pub skin: Option<f64>,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckSpec {
+    /// Largest overlap allowed at start, as a fraction of the smaller diameter; default 1e-3.
+    pub overlap_tolerance: Option<f64>,
+}
