@@ -3,7 +3,7 @@
 use super::Dim;
 use glam::DVec2;
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct D2;
 
 impl Dim for D2 {

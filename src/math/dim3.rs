@@ -3,7 +3,7 @@
 use super::Dim;
 use glam::DVec3;
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct D3;
 
 impl Dim for D3 {

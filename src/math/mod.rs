@@ -52,7 +52,7 @@ impl<T> VectorOps for T where
 }
 
 /// A spatial dimension: 2 (disks, 3 degrees of freedom) or 3 (spheres, 6).
-pub trait Dim: Copy + Debug + Default + Send + Sync + 'static {
+pub trait Dim: Copy + Debug + Default + PartialEq + Send + Sync + 'static {
     /// Number of translational degrees of freedom.
     const DIM: usize;
     /// Number of rotational degrees of freedom (1 in 2D, 3 in 3D).

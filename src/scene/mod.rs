@@ -36,6 +36,7 @@ pub struct Scene {
 /// How many steps to run and when to write.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunPlan {
+    /// A whole number of output intervals (the duration rounded to one).
     pub n_steps: u64,
     /// Steps between series rows and frames.
     pub output_every: u64,
@@ -201,7 +202,7 @@ impl Scene {
             let f = |name: &str| format!("particle[{k}].{name}");
             let m = material_index(&f("material"), &p.material)?;
             let w = match &p.angular_velocity {
-                None => Default::default(),
+                None => Some(Default::default()),
                 Some(Angular::Scalar(x)) => D::ang_from_slice(&[*x]),
                 Some(Angular::Vector(v)) => D::ang_from_slice(v),
             }
@@ -405,9 +406,11 @@ impl Scene {
         }
         let duration = positive("time.duration", s.time.duration)?;
         let interval = positive("time.output_interval", s.time.output_interval)?;
+        // Whole output intervals, so the last row and frame fall on the end of the run.
+        let output_every = (interval / dt).round().max(1.0) as u64;
         let plan = RunPlan {
-            n_steps: (duration / dt).round().max(1.0) as u64,
-            output_every: (interval / dt).round().max(1.0) as u64,
+            n_steps: output_every * (duration / (output_every as f64 * dt)).round().max(1.0) as u64,
+            output_every,
             checkpoint_every: match s.time.checkpoint_every {
                 Some(0) => return Err(self.err("time.checkpoint_every", "must be ≥ 1")),
                 k => k,

@@ -1,0 +1,143 @@
+//! The `sable` binary: bad input gets a clear error and writes nothing; resume through the CLI
+//! continues a run bit for bit.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+const BASE: &str = r#"
+dimension = 2
+gravity = [0.0, -9.81]
+
+[domain]
+lo = [0.0, 0.0]
+hi = [0.02, 0.04]
+
+[[material]]
+name = "glass"
+density = 2500.0
+normal_stiffness = 1.0e5
+restitution = 0.5
+friction = 0.5
+tangential_damping_ratio = 0.5
+
+[[wall]]
+point = [0.0, 0.0]
+normal = [0.0, 1.0]
+
+[[wall]]
+point = [0.0, 0.0]
+normal = [1.0, 0.0]
+
+[[wall]]
+point = [0.02, 0.0]
+normal = [-1.0, 0.0]
+
+[[particle]]
+position = [0.005, 0.002]
+radius = 0.001
+velocity = [0.1, 0.0]
+
+[[random]]
+count = 60
+radius_min = 0.0006
+radius_max = 0.001
+region_lo = [0.0, 0.004]
+
+[time]
+duration = 0.02
+output_interval = 0.0025
+"#;
+
+fn sable(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sable")).args(args).output().expect("runs the binary")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+/// Runs `scene` and expects a failure whose message names the file and contains each of `needles`;
+/// the output folder must not exist afterwards.
+fn expect_error(scene: &str, needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "bad.toml", scene);
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "must fail: {scene}");
+    assert!(stderr.contains("bad.toml"), "message names the file: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "message must contain {n:?}: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!out.exists(), "nothing may be written on bad input");
+    let c = sable(&["check", &path]);
+    assert!(!c.status.success());
+}
+
+#[test]
+fn bad_input_gets_a_clear_error_and_writes_nothing() {
+    expect_error(&BASE.replace("friction = 0.5", "friction = 0.5\nfrobnicate = 1"), &["unknown field `frobnicate`", "line 15"]);
+    expect_error(&BASE.replace("radius = 0.001\nvelocity", "radius = -0.001\nvelocity"), &["particle[0].radius", "must be > 0"]);
+    expect_error(&BASE.replace("radius = 0.001\nvelocity", "radius = 0.0\nvelocity"), &["particle[0].radius", "must be > 0"]);
+    expect_error(&BASE.replace("radius_min = 0.0006", "radius_min = -0.0006"), &["random[0].radius_min", "must be > 0"]);
+    expect_error(
+        &BASE.replace("[[random]]", "[[particle]]\nposition = [0.0065, 0.002]\nradius = 0.001\n\n[[random]]"),
+        &["particle[1].position", "overlap by 25.000 %"],
+    );
+    expect_error(&BASE.replace("duration = 0.02", "duration = 0.02\ndt = 1e-3"), &["time.dt", "stability limit"]);
+    expect_error(&BASE.replace("position = [0.005, 0.002]", "position = [0.005, 0.05]"), &["particle[0].position", "outside the domain"]);
+    expect_error(&BASE.replace("position = [0.005, 0.002]", "position = [0.005, 0.002, 0.0]"), &["particle[0].position", "needs 2 components"]);
+    expect_error(&BASE.replace("restitution = 0.5", "restitution = 1.5"), &["material[0].restitution", "(0, 1]"]);
+    expect_error(&BASE.replace("count = 60", "count = 6000"), &["random[0].count", "placed only"]);
+    expect_error(&BASE.replace("dimension = 2", "dimension = 4"), &["dimension", "must be 2 or 3"]);
+    expect_error(&BASE.replace("normal = [0.0, 1.0]", "normal = [0.0, 0.0]"), &["wall[0].normal", "must not be zero"]);
+    expect_error("dimension = [", &["line 1"]);
+}
+
+#[test]
+fn check_and_info_describe_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "ok.toml", BASE);
+    let o = sable(&["check", &path]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for needle in ["particles       61", "contact time", "t_c / 50.0", "stability limit", "memory"] {
+        assert!(stdout.contains(needle), "{needle:?} in {stdout}");
+    }
+    let o = sable(&["info"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("sable 0.1.0"));
+}
+
+#[test]
+fn resumed_run_equals_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = write(dir.path(), "whole.toml", BASE);
+    let half = write(dir.path(), "half.toml", &BASE.replace("duration = 0.02", "duration = 0.01"));
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(sable(&["run", &whole, "--out", a.to_str().unwrap(), "--frames", "csv"]));
+    ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--frames", "csv"]));
+    let ckpt = b.join("checkpoint.bin");
+    ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--frames", "csv", "--resume", ckpt.to_str().unwrap()]));
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "final states differ");
+    assert_eq!(String::from_utf8(read(&a.join("series.csv"))).unwrap(), String::from_utf8(read(&b.join("series.csv"))).unwrap());
+    assert_eq!(read(&a.join("frames/000008.csv")), read(&b.join("frames/000008.csv")));
+    let rows = String::from_utf8(read(&a.join("series.csv"))).unwrap();
+    assert_eq!(rows.lines().count(), 1 + 9, "header and 9 rows");
+    assert!(rows.lines().next().unwrap().starts_with(
+        "step,t,n_particles,n_contacts,ke_trans,ke_rot,elastic_energy,max_overlap_ratio,wall0_fx,wall0_fy,wall1_fx"
+    ));
+    // A corrupted checkpoint is an error, not a panic, and leaves the folder as it was.
+    let mut bytes = read(&ckpt);
+    bytes.truncate(bytes.len() / 2);
+    std::fs::write(&ckpt, bytes).unwrap();
+    let before = read(&b.join("series.csv"));
+    let o = sable(&["run", &whole, "--out", b.to_str().unwrap(), "--resume", ckpt.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("not a valid sable checkpoint"), "{stderr}");
+    assert_eq!(read(&b.join("series.csv")), before);
+}

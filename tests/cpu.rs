@@ -1,0 +1,213 @@
+//! The CPU reference kernels against brute force, and their determinism.
+
+mod common;
+
+use common::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sable::boundary::{Domain, Wall};
+use sable::cpu::bin_cells::bin_cells;
+use sable::cpu::neighbors::{neighbors, wall_neighbors, ContactList};
+use sable::cpu::prefix_sum::prefix_sum;
+use sable::cpu::CpuEngine;
+use sable::material::RestitutionMapping;
+use sable::math::{Dim, D2, D3};
+use sable::neighbor::Grid;
+use sable::output::checkpoint::Checkpoint;
+use sable::state::Particles;
+
+fn random_set<D: Dim>(rng: &mut ChaCha8Rng, domain: &Domain<D>, n: usize, r_min: f64, r_max: f64) -> (Vec<D::Vector>, Vec<f64>) {
+    let x = (0..n)
+        .map(|_| {
+            let mut v = D::zero();
+            for a in 0..D::DIM {
+                v[a] = rng.gen_range(domain.lo[a]..domain.hi[a]);
+            }
+            v
+        })
+        .collect();
+    let r = (0..n).map(|_| rng.gen_range(r_min..=r_max)).collect();
+    (x, r)
+}
+
+fn check_neighbor_list<D: Dim>(periodic: bool, length: f64, n: usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(n as u64 + periodic as u64);
+    let domain = cube::<D>(0.0, length, periodic);
+    let (r_min, r_max, skin) = (0.1, 0.5, 0.07);
+    let (x, r) = random_set::<D>(&mut rng, &domain, n, r_min, r_max);
+    let grid = Grid::new(&domain, 2.0 * r_max + skin, n);
+    let cells = bin_cells(&grid, &x);
+    let list = neighbors(&grid, &cells, &domain, &x, &r, skin, &ContactList::empty(n), false);
+    let mut brute = vec![];
+    for i in 0..n {
+        for j in i + 1..n {
+            let d = domain.minimum_image(x[j] - x[i]);
+            let cut = r[i] + r[j] + skin;
+            if D::dot(d, d) < cut * cut {
+                brute.push([i as u32, j as u32]);
+            }
+        }
+    }
+    assert!(!brute.is_empty());
+    assert_eq!(list.pairs, brute, "{}D periodic={periodic} L={length}", D::DIM);
+    for i in 0..n {
+        let row = &list.pairs[list.row_start[i] as usize..list.row_start[i + 1] as usize];
+        assert!(row.iter().all(|p| p[0] == i as u32));
+    }
+}
+
+#[test]
+fn neighbor_list_equals_brute_force() {
+    for periodic in [false, true] {
+        // Many cells, and small boxes of 2 and 3 cells per axis (stencil wrapping onto itself).
+        for (length, n) in [(12.0, 600), (2.3, 40), (3.5, 60)] {
+            check_neighbor_list::<D2>(periodic, length, n);
+            check_neighbor_list::<D3>(periodic, length, n);
+        }
+    }
+}
+
+fn check_wall_list<D: Dim>() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let domain = cube::<D>(0.0, 10.0, false);
+    let (x, r) = random_set::<D>(&mut rng, &domain, 500, 0.1, 0.4);
+    let walls: Vec<Wall<D>> = (0..4)
+        .map(|_| {
+            let mut n = D::zero();
+            for a in 0..D::DIM {
+                n[a] = rng.gen_range(-1.0..1.0);
+            }
+            Wall { point: x[0], normal: n * (1.0 / D::norm(n)), velocity: n * 0.3, material: 0 }
+        })
+        .collect();
+    let (skin, t) = (0.05, 0.7);
+    let list = wall_neighbors(&walls, &x, &r, skin, t, &ContactList::empty(x.len()), false);
+    let mut brute = vec![];
+    for i in 0..x.len() {
+        for (w, wall) in walls.iter().enumerate() {
+            let d = D::dot(x[i] - (wall.point + wall.velocity * t), wall.normal);
+            if d < r[i] + skin {
+                brute.push([i as u32, w as u32]);
+            }
+        }
+    }
+    assert!(!brute.is_empty());
+    assert_eq!(list.pairs, brute);
+}
+
+#[test]
+fn wall_list_equals_brute_force() {
+    check_wall_list::<D2>();
+    check_wall_list::<D3>();
+}
+
+#[test]
+fn binning_is_a_stable_counting_sort() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let domain = cube::<D3>(-1.0, 4.0, true);
+    let (x, _) = random_set::<D3>(&mut rng, &domain, 3000, 0.1, 0.1);
+    let grid = Grid::new(&domain, 0.3, x.len());
+    let cells = bin_cells(&grid, &x);
+    assert_eq!(cells.cell_start.len(), grid.n_cells() + 1);
+    let mut seen = vec![false; x.len()];
+    for c in 0..grid.n_cells() {
+        let slice = &cells.particles[cells.cell_start[c] as usize..cells.cell_start[c + 1] as usize];
+        assert!(slice.windows(2).all(|w| w[0] < w[1]), "slot order within a cell");
+        for &i in slice {
+            assert_eq!(grid.cell_of(x[i as usize]), c as u32);
+            seen[i as usize] = true;
+        }
+    }
+    assert!(seen.iter().all(|&s| s));
+    let counts: Vec<u32> = (0..1000).map(|_| rng.gen_range(0..50)).collect();
+    let scan = prefix_sum(&counts);
+    for k in 0..counts.len() {
+        assert_eq!(scan[k], counts[..k].iter().sum::<u32>());
+    }
+}
+
+/// A small frictional, agitated packing under gravity in a box, for the determinism and resume tests.
+fn pour<D: Dim>() -> CpuEngine<D> {
+    let mut mat = material(if D::DIM == 2 { 1e5 } else { 1e3 }, 0.5, 0.5, RestitutionMapping::Seed);
+    mat.tangential_damping_ratio = 0.5;
+    let mut domain = cube::<D>(0.0, 0.02, false);
+    domain.hi[D::DIM - 1] = if D::DIM == 2 { 0.06 } else { 0.02 };
+    let mut walls = vec![floor::<D>()];
+    for a in 0..D::DIM - 1 {
+        for (point, sign) in [(0.0, 1.0), (0.02, -1.0)] {
+            let mut n = D::zero();
+            n[a] = sign;
+            let mut p = D::zero();
+            p[a] = point;
+            walls.push(Wall { point: p, normal: n, velocity: D::zero(), material: 0 });
+        }
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let radii = sable::scene::packing::uniform_radii(&mut rng, if D::DIM == 2 { 150 } else { 300 }, 0.0006, 0.001);
+    let mut placer = sable::scene::packing::Placer::<D>::new(&domain, &walls, &[], 0.001);
+    assert_eq!(placer.place(&mut rng, &radii, domain.lo, domain.hi, 1000), radii.len());
+    let mut p = Particles::<D>::default();
+    for (&x, &r) in placer.position.iter().zip(&placer.radius) {
+        let mut v = D::zero();
+        for a in 0..D::DIM {
+            v[a] = rng.gen_range(-1.0..1.0);
+        }
+        p.push(x, r, mat.density, v, Default::default(), 0);
+    }
+    CpuEngine::new(model(&mat, domain, walls, gravity::<D>(), 2e-6, 1e-4), p)
+}
+
+fn run_steps<D: Dim>(e: &mut CpuEngine<D>, n: u64) {
+    for _ in 0..n {
+        e.step();
+    }
+}
+
+fn check_thread_independence<D: Dim>() {
+    let with_threads = |t: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| {
+            let mut e = pour::<D>();
+            run_steps(&mut e, 3000);
+            e.compute_forces();
+            (e.particles.clone(), e.observe())
+        })
+    };
+    let (p1, o1) = with_threads(1);
+    let (p3, o3) = with_threads(3);
+    assert!(o1.n_contacts > 0, "the test must exercise contacts");
+    assert!(p1 == p3, "state differs between 1 and 3 threads");
+    assert_eq!(o1, o3);
+}
+
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    check_thread_independence::<D2>();
+    check_thread_independence::<D3>();
+}
+
+fn check_resume<D: Dim>() {
+    let mut whole = pour::<D>();
+    run_steps(&mut whole, 4000);
+    let mut first = pour::<D>();
+    run_steps(&mut first, 2500);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.bin");
+    Checkpoint::new(first.step, first.model.dt, first.particles.clone(), first.history()).save(&path).unwrap();
+    let c = Checkpoint::<D>::load(&path).unwrap();
+    eprintln!("{}D checkpoint: {} pair springs, {} wall springs", D::DIM, c.pairs.len(), c.wall_pairs.len());
+    let (pairs, walls) = c.history();
+    let mut resumed = CpuEngine::with_history(first.model.clone(), c.particles, c.step, pairs, walls);
+    run_steps(&mut resumed, 1500);
+    assert!(c.pairs.len() + c.wall_pairs.len() > 0, "springs must be active at the checkpoint");
+    assert!(whole.particles == resumed.particles, "{}D: resumed run differs", D::DIM);
+    // And the springs: the next forces agree too.
+    whole.compute_forces();
+    resumed.compute_forces();
+    assert!(whole.particles == resumed.particles);
+}
+
+#[test]
+fn resume_equals_uninterrupted_run() {
+    check_resume::<D2>();
+    check_resume::<D3>();
+}
