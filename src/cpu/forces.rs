@@ -4,7 +4,7 @@
 use super::neighbors::ContactList;
 use crate::boundary::Domain;
 use crate::contact::{contact_force, ContactPoint};
-use crate::material::PairTable;
+use crate::material::{PairParams, PairTable};
 use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
@@ -22,22 +22,35 @@ pub struct ContactForces<D: Dim> {
     pub overlap: Vec<f64>,
 }
 
-impl<D: Dim> ContactForces<D> {
-    pub(crate) fn from_parts(parts: Vec<(D::Vector, D::AngVector, f64, f64)>) -> Self {
-        let mut out = Self::default();
-        for (f, m, fn_, ov) in parts {
-            out.force.push(f);
-            out.moment.push(m);
-            out.normal_force.push(fn_);
-            out.overlap.push(ov);
+/// Evaluates every listed contact: `touch(pair)` gives its contact point and parameters, or
+/// `None` when it does not touch (zero force, spring reset). Springs in `list` are updated.
+pub(crate) fn evaluate<D, F>(list: &mut ContactList<D>, friction: bool, dt: f64, touch: F) -> ContactForces<D>
+where
+    D: Dim,
+    F: Fn([u32; 2]) -> Option<(ContactPoint<D>, PairParams)> + Sync,
+{
+    let results: Vec<_> = (0..list.pairs.len())
+        .into_par_iter()
+        .map(|k| match touch(list.pairs[k]) {
+            None => (D::zero(), Default::default(), 0.0, 0.0, D::zero()),
+            Some((c, params)) => {
+                let spring = if friction { list.spring[k] } else { D::zero() };
+                let cf = contact_force(&c, &params, spring, friction, dt);
+                (cf.force, cf.moment_arm_torque, cf.normal_force, c.overlap, cf.spring)
+            }
+        })
+        .collect();
+    let mut out = ContactForces::default();
+    for (k, (f, m, fn_, ov, spring)) in results.into_iter().enumerate() {
+        out.force.push(f);
+        out.moment.push(m);
+        out.normal_force.push(fn_);
+        out.overlap.push(ov);
+        if friction {
+            list.spring[k] = spring;
         }
-        out
     }
-}
-
-/// The zero result of a listed contact that does not touch.
-pub(crate) fn no_contact<D: Dim>() -> ((D::Vector, D::AngVector, f64, f64), D::Vector) {
-    ((D::zero(), Default::default(), 0.0, 0.0), D::zero())
+    out
 }
 
 /// Evaluates every listed pair (i, j) at the positions and velocity estimates of `p`, updating
@@ -50,36 +63,24 @@ pub fn pair_forces<D: Dim>(
     dt: f64,
     list: &mut ContactList<D>,
 ) -> ContactForces<D> {
-    let results: Vec<_> = (0..list.pairs.len())
-        .into_par_iter()
-        .map(|k| {
-            let [i, j] = list.pairs[k];
-            let (i, j) = (i as usize, j as usize);
-            let d = domain.minimum_image(p.position[j] - p.position[i]);
-            let dist = D::norm(d);
-            let overlap = p.radius[i] + p.radius[j] - dist;
-            if overlap <= 0.0 || dist == 0.0 {
-                return no_contact::<D>();
-            }
-            let n = d * (1.0 / dist);
-            let spin = p.angular_velocity[i] * p.radius[i] + p.angular_velocity[j] * p.radius[j];
-            let c = ContactPoint::<D> {
-                normal: n,
-                overlap,
-                relative_velocity: p.velocity[i] - p.velocity[j] + D::ang_cross(spin, n),
-                reduced_mass: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
-            };
-            let spring = if friction { list.spring[k] } else { D::zero() };
-            let cf = contact_force(&c, table.get(p.material[i], p.material[j]), spring, friction, dt);
-            ((cf.force, cf.moment_arm_torque, cf.normal_force, overlap), cf.spring)
-        })
-        .collect();
-    if friction {
-        for (s, r) in list.spring.iter_mut().zip(&results) {
-            *s = r.1;
+    evaluate(list, friction, dt, |[i, j]| {
+        let (i, j) = (i as usize, j as usize);
+        let d = domain.minimum_image(p.position[j] - p.position[i]);
+        let dist = D::norm(d);
+        let overlap = p.radius[i] + p.radius[j] - dist;
+        if overlap <= 0.0 || dist == 0.0 {
+            return None;
         }
-    }
-    ContactForces::from_parts(results.into_iter().map(|r| r.0).collect())
+        let n = d * (1.0 / dist);
+        let spin = p.angular_velocity[i] * p.radius[i] + p.angular_velocity[j] * p.radius[j];
+        let c = ContactPoint::<D> {
+            normal: n,
+            overlap,
+            relative_velocity: p.velocity[i] - p.velocity[j] + D::ang_cross(spin, n),
+            reduced_mass: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
+        };
+        Some((c, *table.get(p.material[i], p.material[j])))
+    })
 }
 
 /// Per particle: F = Σ own pairs − Σ incoming pairs + Σ wall contacts, τ = r (Σ n × f), written
