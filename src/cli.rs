@@ -58,18 +58,21 @@ pub fn main() -> ExitCode {
                         "--backend gpu: this build has no GPU path yet; use --backend cpu".into(),
                     ));
                 }
-                if let Some(n) = threads {
-                    rayon::ThreadPoolBuilder::new().num_threads(n).build_global().ok();
-                }
                 let scene = Scene::load(&scene)?;
                 if backend == Backend::Auto {
                     eprintln!("sable: no GPU backend in this build; running on the CPU reference path");
                 }
                 let opts = RunOptions { out, frames, resume };
-                let summary = match scene.file.dimension {
-                    2 => run(scene.build::<D2>()?, &opts)?,
-                    _ => run(scene.build::<D3>()?, &opts)?,
-                };
+                // The step loop runs on a worker of the pool, so its parallel loops start without a
+                // hand-over between threads.
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads.unwrap_or(0))
+                    .build()
+                    .map_err(|e| RunError::Resume(format!("--threads: {e}")))?;
+                let summary = pool.install(|| match scene.file.dimension {
+                    2 => run(scene.build::<D2>()?, &opts),
+                    _ => run(scene.build::<D3>()?, &opts),
+                })?;
                 println!(
                     "sable: backend {}, {} particles, {} steps in {:.3} s: {:.3e} particle-steps/s",
                     summary.backend,
