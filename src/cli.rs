@@ -137,10 +137,12 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     println!("skin            {:.4e} m", m.skin);
     let mut e = CpuEngine::new(s.model.clone(), s.particles.clone());
     e.compute_forces();
-    let listed = e.listed_contacts();
-    let per_contact = 8 + 3 * D::DIM * 8 + D::ANG_DIM * 8 + 16 + 4;
-    let bytes = n * crate::state::Particles::<D>::bytes_per_particle() + listed * per_contact;
-    println!("contacts        {} touching, {} listed at start", e.observe().n_contacts, listed);
+    let listed = e.listed_pairs();
+    // Per slot: partner, f_n, and the spring when there is friction; per wall slot the same.
+    let spring = if m.friction { D::DIM * 8 } else { 0 };
+    let per_particle = crate::state::Particles::<D>::bytes_per_particle() + m.walls.len() * (D::DIM * 8 + 8 + spring);
+    let bytes = n * per_particle + listed * (4 + 8 + spring);
+    println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
     println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
     Ok(())
 }

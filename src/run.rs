@@ -73,8 +73,10 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>) -> Result<CpuEngin
             c.step, setup.plan.n_steps
         )));
     }
-    let (pairs, walls) = c.history();
-    Ok(CpuEngine::with_history(setup.model, c.particles, c.step, pairs, walls))
+    if c.history.wall_pairs.iter().any(|&[_, w]| w as usize >= setup.model.walls.len()) {
+        return Err(RunError::Resume(format!("{where_}: has contacts with walls the scene does not have")));
+    }
+    Ok(CpuEngine::with_history(setup.model, c.particles, c.step, &c.history))
 }
 
 /// Runs a validated scene to its end. Nothing is written before the inputs are checked.

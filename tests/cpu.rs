@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sable::boundary::{Domain, Wall};
 use sable::cpu::bin_cells::bin_cells;
-use sable::cpu::neighbors::{neighbors, wall_neighbors, ContactList};
+use sable::cpu::neighbors::{neighbors, NeighborList};
 use sable::cpu::prefix_sum::prefix_sum;
 use sable::cpu::CpuEngine;
 use sable::material::RestitutionMapping;
@@ -37,10 +37,10 @@ fn check_neighbor_list<D: Dim>(periodic: bool, length: f64, n: usize) {
     let (x, r) = random_set::<D>(&mut rng, &domain, n, r_min, r_max);
     let grid = Grid::new(&domain, 2.0 * r_max + skin, n);
     let cells = bin_cells(&grid, &x);
-    let list = neighbors(&grid, &cells, &domain, &x, &r, skin, &ContactList::empty(n), false);
+    let list = neighbors(&grid, &cells, &domain, &x, &r, skin, &NeighborList::empty(n), false);
     let mut brute = vec![];
     for i in 0..n {
-        for j in i + 1..n {
+        for j in (0..n).filter(|&j| j != i) {
             let d = domain.minimum_image(x[j] - x[i]);
             let cut = r[i] + r[j] + skin;
             if D::dot(d, d) < cut * cut {
@@ -49,11 +49,9 @@ fn check_neighbor_list<D: Dim>(periodic: bool, length: f64, n: usize) {
         }
     }
     assert!(!brute.is_empty());
-    assert_eq!(list.pairs, brute, "{}D periodic={periodic} L={length}", D::DIM);
-    for i in 0..n {
-        let row = &list.pairs[list.row_start[i] as usize..list.row_start[i + 1] as usize];
-        assert!(row.iter().all(|p| p[0] == i as u32));
-    }
+    let listed: Vec<[u32; 2]> =
+        (0..n).flat_map(|i| list.row(i).map(move |k| (i, k))).map(|(i, k)| [i as u32, list.partner[k]]).collect();
+    assert_eq!(listed, brute, "{}D periodic={periodic} L={length}", D::DIM);
 }
 
 #[test]
@@ -65,40 +63,6 @@ fn neighbor_list_equals_brute_force() {
             check_neighbor_list::<D3>(periodic, length, n);
         }
     }
-}
-
-fn check_wall_list<D: Dim>() {
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let domain = cube::<D>(0.0, 10.0, false);
-    let (x, r) = random_set::<D>(&mut rng, &domain, 500, 0.1, 0.4);
-    let walls: Vec<Wall<D>> = (0..4)
-        .map(|_| {
-            let mut n = D::zero();
-            for a in 0..D::DIM {
-                n[a] = rng.gen_range(-1.0..1.0);
-            }
-            Wall { point: x[0], normal: n * (1.0 / D::norm(n)), velocity: n * 0.3, material: 0 }
-        })
-        .collect();
-    let (skin, t) = (0.05, 0.7);
-    let list = wall_neighbors(&walls, &x, &r, skin, t, &ContactList::empty(x.len()), false);
-    let mut brute = vec![];
-    for i in 0..x.len() {
-        for (w, wall) in walls.iter().enumerate() {
-            let d = D::dot(x[i] - (wall.point + wall.velocity * t), wall.normal);
-            if d < r[i] + skin {
-                brute.push([i as u32, w as u32]);
-            }
-        }
-    }
-    assert!(!brute.is_empty());
-    assert_eq!(list.pairs, brute);
-}
-
-#[test]
-fn wall_list_equals_brute_force() {
-    check_wall_list::<D2>();
-    check_wall_list::<D3>();
 }
 
 #[test]
@@ -194,11 +158,10 @@ fn check_resume<D: Dim>() {
     let path = dir.path().join("c.bin");
     Checkpoint::new(first.step, first.model.dt, first.particles.clone(), first.history()).save(&path).unwrap();
     let c = Checkpoint::<D>::load(&path).unwrap();
-    eprintln!("{}D checkpoint: {} pair springs, {} wall springs", D::DIM, c.pairs.len(), c.wall_pairs.len());
-    let (pairs, walls) = c.history();
-    let mut resumed = CpuEngine::with_history(first.model.clone(), c.particles, c.step, pairs, walls);
+    eprintln!("{}D checkpoint: {} pair springs, {} wall springs", D::DIM, c.history.pairs.len(), c.history.wall_pairs.len());
+    let mut resumed = CpuEngine::with_history(first.model.clone(), c.particles, c.step, &c.history);
     run_steps(&mut resumed, 1500);
-    assert!(c.pairs.len() + c.wall_pairs.len() > 0, "springs must be active at the checkpoint");
+    assert!(!c.history.pairs.is_empty() && !c.history.wall_pairs.is_empty(), "springs must be active at the checkpoint");
     assert!(whole.particles == resumed.particles, "{}D: resumed run differs", D::DIM);
     // And the springs: the next forces agree too.
     whole.compute_forces();

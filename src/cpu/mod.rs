@@ -13,8 +13,7 @@ use crate::math::Dim;
 use crate::model::Model;
 use crate::neighbor::Grid;
 use crate::state::Particles;
-use forces::ContactForces;
-use neighbors::ContactList;
+use neighbors::NeighborList;
 pub use reduce::Observation;
 
 /// A contact as seen from outside: members by id (`second` is a wall index when `wall`).
@@ -25,11 +24,20 @@ pub struct Contact {
     pub wall: bool,
     /// f_n, N.
     pub normal_force: f64,
-    /// ξ_n, m.
-    pub overlap: f64,
 }
 
-/// The smooth-DEM step on the CPU: state plus the neighbour lists and the last contact forces.
+/// Tangential springs of touching contacts, as a checkpoint keeps them: particle slots (i, j),
+/// both orders, sorted; and wall slots (i, w), sorted.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+pub struct History<D: Dim> {
+    pub pairs: Vec<[u32; 2]>,
+    pub pair_spring: Vec<D::Vector>,
+    pub wall_pairs: Vec<[u32; 2]>,
+    pub wall_spring: Vec<D::Vector>,
+}
+
+/// The smooth-DEM step on the CPU: state plus the neighbour list and the last contact forces.
 pub struct CpuEngine<D: Dim> {
     pub model: Model<D>,
     pub particles: Particles<D>,
@@ -38,42 +46,42 @@ pub struct CpuEngine<D: Dim> {
     /// Neighbour-list rebuilds so far.
     pub rebuilds: u64,
     grid: Grid<D>,
-    pairs: ContactList<D>,
-    incoming_start: Vec<u32>,
-    incoming: Vec<u32>,
-    walls: ContactList<D>,
-    pair_out: ContactForces<D>,
-    wall_out: ContactForces<D>,
+    list: NeighborList<D>,
+    /// f_n per list slot.
+    normal_force: Vec<f64>,
+    /// Per wall slot (i · n_walls + w): ξ_t (empty when frictionless), force on the particle, f_n.
+    wall_spring: Vec<D::Vector>,
+    wall_force: Vec<D::Vector>,
+    wall_normal_force: Vec<f64>,
     position_at_build: Vec<D::Vector>,
     time_at_build: f64,
     built: bool,
 }
 
 impl<D: Dim> CpuEngine<D> {
-    /// An engine at step `step` with the given particles and tangential springs (`pairs`, `walls`
-    /// may be compact lists, e.g. from a checkpoint).
-    pub fn with_history(
-        model: Model<D>,
-        particles: Particles<D>,
-        step: u64,
-        pairs: ContactList<D>,
-        walls: ContactList<D>,
-    ) -> Self {
+    /// An engine at step `step` with the given particles and tangential springs.
+    pub fn with_history(model: Model<D>, particles: Particles<D>, step: u64, history: &History<D>) -> Self {
         let n = particles.len();
+        let nw = model.walls.len();
         let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::new(&model.domain, 2.0 * r_max + model.skin, n);
+        let mut wall_spring = if model.friction { vec![D::zero(); n * nw] } else { vec![] };
+        if model.friction {
+            for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_spring) {
+                wall_spring[i as usize * nw + w as usize] = s;
+            }
+        }
         Self {
+            list: NeighborList::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone()),
             model,
             particles,
             step,
             rebuilds: 0,
             grid,
-            pairs,
-            incoming_start: vec![0; n + 1],
-            incoming: vec![],
-            walls,
-            pair_out: ContactForces::default(),
-            wall_out: ContactForces::default(),
+            normal_force: vec![],
+            wall_spring,
+            wall_force: vec![],
+            wall_normal_force: vec![],
             position_at_build: vec![],
             time_at_build: 0.0,
             built: false,
@@ -81,16 +89,15 @@ impl<D: Dim> CpuEngine<D> {
     }
 
     pub fn new(model: Model<D>, particles: Particles<D>) -> Self {
-        let n = particles.len();
-        Self::with_history(model, particles, 0, ContactList::empty(n), ContactList::empty(n))
+        Self::with_history(model, particles, 0, &History::default())
     }
 
     pub fn time(&self) -> f64 {
         self.model.time(self.step)
     }
 
-    /// Rebuilds the lists when a particle may have moved, relative to a partner, past the skin.
-    fn update_lists(&mut self) {
+    /// Rebuilds the list when a particle may have moved, relative to a partner, past the skin.
+    fn update_list(&mut self) {
         let t = self.time();
         if self.built {
             let moved = neighbors::max_displacement(
@@ -110,35 +117,31 @@ impl<D: Dim> CpuEngine<D> {
         }
         let (m, p) = (&self.model, &self.particles);
         let cells = bin_cells::bin_cells(&self.grid, &p.position);
-        self.pairs = neighbors::neighbors(
-            &self.grid, &cells, &m.domain, &p.position, &p.radius, m.skin, &self.pairs, m.friction,
+        self.list = neighbors::neighbors(
+            &self.grid, &cells, &m.domain, &p.position, &p.radius, m.skin, &self.list, m.friction,
         );
-        (self.incoming_start, self.incoming) = neighbors::incoming_index(&self.pairs, p.len());
-        self.walls =
-            neighbors::wall_neighbors(&m.walls, &p.position, &p.radius, m.skin, t, &self.walls, m.friction);
         self.position_at_build = p.position.clone();
         self.time_at_build = t;
         self.built = true;
         self.rebuilds += 1;
     }
 
-    /// Contact forces at the current step: lists, pair and wall forces, gather.
+    /// Contact forces at the current step: list, particle pairs, walls.
     pub fn compute_forces(&mut self) {
-        self.update_lists();
+        self.update_list();
         let t = self.time();
         let m = &self.model;
-        self.pair_out =
-            forces::pair_forces(&self.particles, &m.domain, &m.pairs, m.friction, m.dt, &mut self.pairs);
-        self.wall_out =
-            walls::wall_forces(&self.particles, &m.walls, &m.pairs, m.friction, m.dt, t, &mut self.walls);
-        forces::gather(
+        forces::forces(&mut self.particles, &m.domain, &m.pairs, m.friction, m.dt, &mut self.list, &mut self.normal_force);
+        walls::walls(
             &mut self.particles,
-            &self.pairs,
-            &self.incoming_start,
-            &self.incoming,
-            &self.pair_out,
-            &self.walls,
-            &self.wall_out,
+            &m.walls,
+            &m.pairs,
+            m.friction,
+            m.dt,
+            t,
+            &mut self.wall_spring,
+            &mut self.wall_force,
+            &mut self.wall_normal_force,
         );
     }
 
@@ -165,19 +168,20 @@ impl<D: Dim> CpuEngine<D> {
     /// The series quantities at the current step (after [`Self::compute_forces`]).
     pub fn observe(&self) -> Observation<D> {
         let m = &self.model;
-        let wall_material: Vec<u32> = m.walls.iter().map(|w| w.material).collect();
         reduce::reduce(
             &self.particles,
-            m.gravity,
-            m.velocity_lag(self.step),
-            &self.pairs,
-            &self.pair_out,
-            &self.walls,
-            &self.wall_out,
-            &wall_material,
-            &m.pairs,
-            self.step,
-            self.time(),
+            &reduce::ReduceInput {
+                domain: &m.domain,
+                walls: &m.walls,
+                table: &m.pairs,
+                gravity: m.gravity,
+                lag: m.velocity_lag(self.step),
+                list: &self.list,
+                wall_spring: &self.wall_spring,
+                wall_force: &self.wall_force,
+                step: self.step,
+                time: self.time(),
+            },
         )
     }
 
@@ -190,34 +194,43 @@ impl<D: Dim> CpuEngine<D> {
         (v, w)
     }
 
-    /// Touching contacts of the last force evaluation.
+    /// Touching contacts of the last force evaluation (each particle pair once).
     pub fn contacts(&self) -> Vec<Contact> {
         let id = &self.particles.id;
         let mut out = Vec::new();
-        for (list, res, wall) in [(&self.pairs, &self.pair_out, false), (&self.walls, &self.wall_out, true)] {
-            for (k, &[i, j]) in list.pairs.iter().enumerate() {
-                if res.overlap[k] > 0.0 {
-                    out.push(Contact {
-                        first: id[i as usize],
-                        second: if wall { j } else { id[j as usize] },
-                        wall,
-                        normal_force: res.normal_force[k],
-                        overlap: res.overlap[k],
-                    });
+        for i in 0..self.particles.len() {
+            for k in self.list.row(i) {
+                let j = self.list.partner[k] as usize;
+                if j > i && self.normal_force[k] > 0.0 {
+                    out.push(Contact { first: id[i], second: id[j], wall: false, normal_force: self.normal_force[k] });
                 }
+            }
+        }
+        let nw = self.model.walls.len();
+        for (k, &f) in self.wall_normal_force.iter().enumerate() {
+            if f > 0.0 {
+                out.push(Contact { first: id[k / nw], second: (k % nw) as u32, wall: true, normal_force: f });
             }
         }
         out
     }
 
-    /// Contacts in the neighbour lists (touching or within the skin).
-    pub fn listed_contacts(&self) -> usize {
-        self.pairs.pairs.len() + self.walls.pairs.len()
+    /// Slots in the neighbour list (touching or within the skin), both orders.
+    pub fn listed_pairs(&self) -> usize {
+        self.list.partner.len()
     }
 
-    /// The tangential springs worth keeping, for a checkpoint: (particle pairs, wall contacts).
-    pub fn history(&self) -> (ContactList<D>, ContactList<D>) {
-        let n = self.particles.len();
-        (self.pairs.compact(n), self.walls.compact(n))
+    /// The tangential springs worth keeping, for a checkpoint.
+    pub fn history(&self) -> History<D> {
+        let (pairs, pair_spring) = self.list.nonzero_springs();
+        let nw = self.model.walls.len();
+        let (mut wall_pairs, mut wall_spring) = (vec![], vec![]);
+        for (k, &s) in self.wall_spring.iter().enumerate() {
+            if s != D::zero() {
+                wall_pairs.push([(k / nw) as u32, (k % nw) as u32]);
+                wall_spring.push(s);
+            }
+        }
+        History { pairs, pair_spring, wall_pairs, wall_spring }
     }
 }

@@ -1,8 +1,8 @@
 //! Reductions over particles and contacts into the quantities of one `series.csv` row. Partial
 //! sums over fixed-size chunks, added in chunk order: the result does not depend on the threads.
 
-use super::forces::ContactForces;
-use super::neighbors::ContactList;
+use super::neighbors::NeighborList;
+use crate::boundary::{Domain, Wall};
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
@@ -45,73 +45,112 @@ where
     chunks.into_iter().fold(T::default(), |s, x| s + x)
 }
 
-/// Contact sums: (count, elastic energy, max overlap ratio) of one contact list.
-fn contact_sums<D: Dim>(
-    p: &Particles<D>,
-    list: &ContactList<D>,
-    out: &ContactForces<D>,
-    table: &PairTable,
-    partner: impl Fn(u32) -> (u32, f64) + Sync,
-) -> (usize, f64, f64) {
-    let energy = chunked_sum(list.pairs.len(), |k| {
-        let ov = out.overlap[k];
-        if ov <= 0.0 {
-            return 0.0;
-        }
-        let [i, j] = list.pairs[k];
-        let params = table.get(p.material[i as usize], partner(j).0);
-        let spring = if list.spring.is_empty() { 0.0 } else { D::dot(list.spring[k], list.spring[k]) };
-        0.5 * params.normal_stiffness * ov * ov + 0.5 * params.tangential_stiffness * spring
-    });
-    let count = out.overlap.par_iter().filter(|&&o| o > 0.0).count();
-    let ratio = (0..list.pairs.len())
-        .into_par_iter()
-        .map(|k| {
-            let [i, j] = list.pairs[k];
-            out.overlap[k] / (2.0 * p.radius[i as usize].min(partner(j).1))
-        })
-        .reduce(|| 0.0, f64::max);
-    (count, energy, ratio)
+/// Everything [`reduce`] reads besides the particles.
+pub struct ReduceInput<'a, D: Dim> {
+    pub domain: &'a Domain<D>,
+    pub walls: &'a [Wall<D>],
+    pub table: &'a PairTable,
+    pub gravity: D::Vector,
+    pub lag: f64,
+    pub list: &'a NeighborList<D>,
+    /// ξ_t per wall slot (empty when frictionless).
+    pub wall_spring: &'a [D::Vector],
+    /// Force of each wall slot on its particle.
+    pub wall_force: &'a [D::Vector],
+    pub step: u64,
+    pub time: f64,
 }
 
-#[allow(clippy::too_many_arguments)]
-pub fn reduce<D: Dim>(
-    p: &Particles<D>,
-    gravity: D::Vector,
-    lag: f64,
-    list: &ContactList<D>,
-    pair: &ContactForces<D>,
-    walls: &ContactList<D>,
-    wall: &ContactForces<D>,
-    wall_material: &[u32],
-    table: &PairTable,
-    step: u64,
-    time: f64,
-) -> Observation<D> {
+/// (contacts, elastic energy, max overlap ratio) of a contact of overlap `ov` (ignored when ≤ 0).
+#[inline]
+fn contact_terms(ov: f64, k_n: f64, k_t: f64, spring2: f64, smaller_radius: f64) -> (usize, f64, f64) {
+    if ov <= 0.0 {
+        return (0, 0.0, 0.0);
+    }
+    (1, 0.5 * k_n * ov * ov + 0.5 * k_t * spring2, ov / (2.0 * smaller_radius))
+}
+
+/// Adds (count, energy, max ratio) triples.
+fn merge(a: (usize, f64, f64), b: (usize, f64, f64)) -> (usize, f64, f64) {
+    (a.0 + b.0, a.1 + b.1, a.2.max(b.2))
+}
+
+pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
     let ke_trans = chunked_sum(p.len(), |i| {
-        let v = velocity_at(p, gravity, lag, i);
+        let v = velocity_at(p, q.gravity, q.lag, i);
         0.5 * D::dot(v, v) / p.inv_mass[i]
     });
     let ke_rot = chunked_sum(p.len(), |i| {
-        let w = angular_velocity_at(p, lag, i);
+        let w = angular_velocity_at(p, q.lag, i);
         0.5 * D::ang_dot(w, w) / p.inv_inertia[i]
     });
-    let (n_pp, e_pp, r_pp) = contact_sums(p, list, pair, table, |j| (p.material[j as usize], p.radius[j as usize]));
-    let (n_pw, e_pw, r_pw) = contact_sums(p, walls, wall, table, |w| (wall_material[w as usize], f64::INFINITY));
-    let mut wall_force = vec![D::zero(); wall_material.len()];
-    for (k, &[_, w]) in walls.pairs.iter().enumerate() {
-        wall_force[w as usize] -= wall.force[k];
-    }
+    let spring2 = |s: &[D::Vector], k: usize| if s.is_empty() { 0.0 } else { D::dot(s[k], s[k]) };
+    let nw = q.walls.len();
+    // Per particle: its pairs with a larger partner (each pair once) and its wall slots.
+    let per_particle: Vec<(usize, f64, f64)> = (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            let mut acc = (0, 0.0, 0.0);
+            for k in q.list.row(i) {
+                let j = q.list.partner[k] as usize;
+                if j < i {
+                    continue;
+                }
+                let d = D::norm(q.domain.minimum_image(p.position[j] - p.position[i]));
+                let pp = q.table.get(p.material[i], p.material[j]);
+                let t = contact_terms(
+                    p.radius[i] + p.radius[j] - d,
+                    pp.normal_stiffness,
+                    pp.tangential_stiffness,
+                    spring2(&q.list.spring, k),
+                    p.radius[i].min(p.radius[j]),
+                );
+                acc = merge(acc, t);
+            }
+            for (w, wall) in q.walls.iter().enumerate() {
+                let pw = q.table.get(p.material[i], wall.material);
+                let t = contact_terms(
+                    p.radius[i] - wall.distance(p.position[i], q.time),
+                    pw.normal_stiffness,
+                    pw.tangential_stiffness,
+                    spring2(q.wall_spring, i * nw + w),
+                    p.radius[i],
+                );
+                acc = merge(acc, t);
+            }
+            acc
+        })
+        .collect();
+    let (n_contacts, elastic_energy, max_overlap_ratio) =
+        per_particle.chunks(CHUNK).map(|c| c.iter().fold((0, 0.0, 0.0), |a, &b| merge(a, b))).fold((0, 0.0, 0.0), merge);
+    let wall_force = (0..nw)
+        .map(|w| -chunked_sum(p.len(), |i| Sum::<D>(q.wall_force[i * nw + w])).0)
+        .collect();
     Observation {
-        step,
-        time,
+        step: q.step,
+        time: q.time,
         n_particles: p.len(),
-        n_contacts: n_pp + n_pw,
+        n_contacts,
         ke_trans,
         ke_rot,
-        elastic_energy: e_pp + e_pw,
-        max_overlap_ratio: r_pp.max(r_pw),
+        elastic_energy,
+        max_overlap_ratio,
         wall_force,
+    }
+}
+
+/// A vector that [`chunked_sum`] can add.
+#[derive(Clone, Copy)]
+struct Sum<D: Dim>(D::Vector);
+impl<D: Dim> Default for Sum<D> {
+    fn default() -> Self {
+        Self(D::zero())
+    }
+}
+impl<D: Dim> std::ops::Add for Sum<D> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self(self.0 + o.0)
     }
 }
 

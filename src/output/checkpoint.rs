@@ -3,7 +3,7 @@
 //! run bit for bit: the forces of a step depend only on touching pairs, whose springs are stored.
 
 use super::write_atomic;
-use crate::cpu::neighbors::ContactList;
+use crate::cpu::History;
 use crate::math::Dim;
 use crate::state::Particles;
 use serde::{Deserialize, Serialize};
@@ -20,12 +20,8 @@ pub struct Checkpoint<D: Dim> {
     /// δt of the run that wrote it, s.
     pub dt: f64,
     pub particles: Particles<D>,
-    /// Particle pairs with a nonzero tangential spring, sorted by first member, and their springs.
-    pub pairs: Vec<[u32; 2]>,
-    pub pair_spring: Vec<D::Vector>,
-    /// (particle, wall) contacts with a nonzero spring, sorted by particle.
-    pub wall_pairs: Vec<[u32; 2]>,
-    pub wall_spring: Vec<D::Vector>,
+    /// Springs of the touching contacts.
+    pub history: History<D>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -37,18 +33,8 @@ pub enum CheckpointError {
 }
 
 impl<D: Dim> Checkpoint<D> {
-    pub fn new(step: u64, dt: f64, particles: Particles<D>, history: (ContactList<D>, ContactList<D>)) -> Self {
-        let (p, w) = history;
-        Self {
-            dimension: D::DIM as u32,
-            step,
-            dt,
-            particles,
-            pairs: p.pairs,
-            pair_spring: p.spring,
-            wall_pairs: w.pairs,
-            wall_spring: w.spring,
-        }
+    pub fn new(step: u64, dt: f64, particles: Particles<D>, history: History<D>) -> Self {
+        Self { dimension: D::DIM as u32, step, dt, particles, history }
     }
 
     pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
@@ -93,25 +79,17 @@ impl<D: Dim> Checkpoint<D> {
         if lens.iter().any(|&l| l != n) {
             return Err(invalid("particle arrays of different lengths".into()));
         }
-        let sorted = |pairs: &[[u32; 2]]| pairs.windows(2).all(|w| w[0] <= w[1]);
-        if c.pairs.len() != c.pair_spring.len()
-            || c.wall_pairs.len() != c.wall_spring.len()
-            || c.pairs.iter().any(|&[i, j]| i as usize >= n || j as usize >= n || i >= j)
-            || c.wall_pairs.iter().any(|&[i, _]| i as usize >= n)
-            || !sorted(&c.pairs)
-            || !sorted(&c.wall_pairs)
+        let h = &c.history;
+        let sorted = |pairs: &[[u32; 2]]| pairs.windows(2).all(|w| w[0] < w[1]);
+        if h.pairs.len() != h.pair_spring.len()
+            || h.wall_pairs.len() != h.wall_spring.len()
+            || h.pairs.iter().any(|&[i, j]| i as usize >= n || j as usize >= n || i == j)
+            || h.wall_pairs.iter().any(|&[i, _]| i as usize >= n)
+            || !sorted(&h.pairs)
+            || !sorted(&h.wall_pairs)
         {
             return Err(invalid("inconsistent contact history".into()));
         }
         Ok(c)
-    }
-
-    /// The stored springs as contact lists an engine starts from.
-    pub fn history(&self) -> (ContactList<D>, ContactList<D>) {
-        let n = self.particles.len();
-        (
-            ContactList::from_sorted_pairs(n, self.pairs.clone(), self.pair_spring.clone()),
-            ContactList::from_sorted_pairs(n, self.wall_pairs.clone(), self.wall_spring.clone()),
-        )
     }
 }

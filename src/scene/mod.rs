@@ -331,11 +331,14 @@ impl Scene {
             &particles.position,
             &particles.radius,
             0.0,
-            &neighbors::ContactList::empty(particles.len()),
+            &neighbors::NeighborList::empty(particles.len()),
             false,
         );
-        for &[i, j] in &touching.pairs {
-            let (i, j) = (i as usize, j as usize);
+        for (i, j) in (0..particles.len()).flat_map(|i| touching.row(i).map(move |k| (i, k))) {
+            let j = touching.partner[j] as usize;
+            if j < i {
+                continue;
+            }
             let d = D::norm(domain.minimum_image(particles.position[j] - particles.position[i]));
             let ratio = (particles.radius[i] + particles.radius[j] - d) / (2.0 * particles.radius[i].min(particles.radius[j]));
             if ratio > tol {
