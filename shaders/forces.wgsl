@@ -1,0 +1,60 @@
+// Particle–particle contact forces: one invocation per particle sums the contacts of its row of
+// the full neighbour list in row order (no atomics), updating the row's springs.
+// keep in sync with src/cpu/forces.rs
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;         // xyz, radius
+@group(0) @binding(2) var<storage, read> vel: array<vec4<f32>>;         // U(t) estimate, inverse mass
+@group(0) @binding(3) var<storage, read> omega: array<vec4<f32>>;       // ω(t) estimate, inverse inertia
+@group(0) @binding(4) var<storage, read> material: array<u32>;
+@group(0) @binding(5) var<storage, read> pairs: array<PairParams>;
+@group(0) @binding(6) var<storage, read> row_start: array<u32>;
+@group(0) @binding(7) var<storage, read> partner: array<u32>;
+@group(0) @binding(8) var<storage, read_write> spring: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> normal_force: array<f32>;
+@group(0) @binding(10) var<storage, read_write> force: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read_write> torque: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let xi = pos[i];
+    let vi = vel[i];
+    let wi = omega[i];
+    let mi = material[i];
+    var f = vec3<f32>(0.0);
+    var m = vec3<f32>(0.0);
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let j = partner[k];
+        let xj = pos[j];
+        let d = minimum_image(xj.xyz - xi.xyz);
+        let dist = length(d);
+        let overlap = xi.w + xj.w - dist;
+        if (overlap <= 0.0 || dist == 0.0) {
+            normal_force[k] = 0.0;
+            if (FRICTION) {
+                spring[k] = vec4<f32>(0.0);
+            }
+            continue;
+        }
+        let n = d * (1.0 / dist);
+        let vj = vel[j];
+        let wj = omega[j];
+        let v_rel = vi.xyz - vj.xyz + cross(wi.xyz * xi.w + wj.xyz * xj.w, n);
+        var s = vec3<f32>(0.0);
+        if (FRICTION) {
+            s = spring[k].xyz;
+        }
+        let c = contact_force(n, overlap, v_rel, 1.0 / (vi.w + vj.w), pairs[pair_params(mi, material[j])], s);
+        if (FRICTION) {
+            spring[k] = vec4<f32>(c.spring, 0.0);
+        }
+        normal_force[k] = c.normal_force;
+        f = f + c.force;
+        m = m + c.moment;
+    }
+    force[i] = vec4<f32>(f, 0.0);
+    torque[i] = vec4<f32>(m * xi.w, 0.0);
+}

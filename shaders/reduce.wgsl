@@ -1,0 +1,121 @@
+// Reductions into one series.csv row: per_particle (one invocation per particle) writes its
+// column values, sum_blocks (one workgroup per 256 particles) sums them per block (max for the
+// overlap ratio); the host adds the block totals in order, in f64.
+// Columns: ke_trans, ke_rot, elastic_energy, n_contacts, max_overlap_ratio, then per wall the
+// force on it (x, y, z). keep in sync with src/cpu/reduce.rs
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> vel: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> vel_half: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> omega: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> omega_half: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> force: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> torque: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> material: array<u32>;
+@group(0) @binding(9) var<storage, read> pairs: array<PairParams>;
+@group(0) @binding(10) var<storage, read> row_start: array<u32>;
+@group(0) @binding(11) var<storage, read> partner: array<u32>;
+@group(0) @binding(12) var<storage, read> spring: array<vec4<f32>>;
+@group(0) @binding(13) var<storage, read> walls: array<Wall>;
+@group(0) @binding(14) var<storage, read> wall_spring: array<vec4<f32>>;
+@group(0) @binding(15) var<storage, read> wall_force: array<vec4<f32>>;
+@group(0) @binding(16) var<storage, read_write> scratch: array<f32>;
+@group(0) @binding(17) var<storage, read_write> partials: array<f32>;
+
+const MAX_COLUMN: u32 = 4u;
+
+struct Terms {
+    count: f32,
+    energy: f32,
+    ratio: f32,
+}
+
+fn contact_terms(overlap: f32, k_n: f32, k_t: f32, spring2: f32, smaller_radius: f32) -> Terms {
+    if (overlap <= 0.0) {
+        return Terms(0.0, 0.0, 0.0);
+    }
+    return Terms(1.0, 0.5 * k_n * overlap * overlap + 0.5 * k_t * spring2, overlap / (2.0 * smaller_radius));
+}
+
+@compute @workgroup_size(64)
+fn per_particle(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let base = i * params.n_columns;
+    let xi = pos[i];
+    let inv_m = vel[i].w;
+    let v = vel_half[i].xyz + (force[i].xyz * inv_m + params.gravity.xyz) * params.lag;
+    let w = omega_half[i].xyz + torque[i].xyz * (omega[i].w * params.lag);
+    scratch[base] = 0.5 * dot(v, v) / inv_m;
+    scratch[base + 1u] = 0.5 * dot(w, w) / omega[i].w;
+    var acc = Terms(0.0, 0.0, 0.0);
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let j = partner[k];
+        if (j < i) {
+            continue;
+        }
+        let xj = pos[j];
+        let p = pairs[pair_params(material[i], material[j])];
+        var s2 = 0.0;
+        if (FRICTION) {
+            s2 = dot(spring[k].xyz, spring[k].xyz);
+        }
+        let dist = length(minimum_image(xj.xyz - xi.xyz));
+        let t = contact_terms(xi.w + xj.w - dist, p.normal_stiffness, p.tangential_stiffness, s2, min(xi.w, xj.w));
+        acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
+    }
+    for (var wi = 0u; wi < params.n_walls; wi++) {
+        let slot = i * params.n_walls + wi;
+        let wall = walls[wi];
+        let p = pairs[pair_params(material[i], wall.material)];
+        var s2 = 0.0;
+        if (FRICTION) {
+            s2 = dot(wall_spring[slot].xyz, wall_spring[slot].xyz);
+        }
+        let point = wall.point.xyz + wall.velocity.xyz * params.time;
+        let overlap = xi.w - dot(xi.xyz - point, wall.normal.xyz);
+        let t = contact_terms(overlap, p.normal_stiffness, p.tangential_stiffness, s2, xi.w);
+        acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
+        let fw = -wall_force[slot].xyz;
+        scratch[base + 5u + 3u * wi] = fw.x;
+        scratch[base + 6u + 3u * wi] = fw.y;
+        scratch[base + 7u + 3u * wi] = fw.z;
+    }
+    scratch[base + 2u] = acc.energy;
+    scratch[base + 3u] = acc.count;
+    scratch[base + MAX_COLUMN] = acc.ratio;
+}
+
+const BLOCK: u32 = 256u;
+var<workgroup> tile: array<f32, 256>;
+
+@compute @workgroup_size(256)
+fn sum_blocks(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>,
+              @builtin(num_workgroups) groups: vec3<u32>) {
+    let block = wid.x + wid.y * groups.x;
+    let i = block * BLOCK + lid.x;
+    for (var q = 0u; q < params.n_columns; q++) {
+        var v = 0.0;
+        if (i < params.n) {
+            v = scratch[i * params.n_columns + q];
+        }
+        tile[lid.x] = v;
+        workgroupBarrier();
+        for (var half = BLOCK / 2u; half > 0u; half = half / 2u) {
+            if (lid.x < half) {
+                if (q == MAX_COLUMN) {
+                    tile[lid.x] = max(tile[lid.x], tile[lid.x + half]);
+                } else {
+                    tile[lid.x] = tile[lid.x] + tile[lid.x + half];
+                }
+            }
+            workgroupBarrier();
+        }
+        if (lid.x == 0u) {
+            partials[block * params.n_columns + q] = tile[0];
+        }
+        workgroupBarrier();
+    }
+}

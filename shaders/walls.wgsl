@@ -1,0 +1,55 @@
+// Particle–wall contact forces: one invocation per particle visits every wall (an infinite-mass
+// partner at its imposed velocity) and adds to the particle's force and torque. Slot i·W + w.
+// keep in sync with src/cpu/walls.rs
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> vel: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> omega: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> material: array<u32>;
+@group(0) @binding(5) var<storage, read> pairs: array<PairParams>;
+@group(0) @binding(6) var<storage, read> walls: array<Wall>;
+@group(0) @binding(7) var<storage, read_write> wall_spring: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> wall_force: array<vec4<f32>>;  // xyz, f_n
+@group(0) @binding(9) var<storage, read_write> force: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read_write> torque: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let xi = pos[i];
+    let vi = vel[i];
+    let wi = omega[i];
+    var f = force[i].xyz;
+    var tq = torque[i].xyz;
+    for (var w = 0u; w < params.n_walls; w++) {
+        let slot = i * params.n_walls + w;
+        let wall = walls[w];
+        let point = wall.point.xyz + wall.velocity.xyz * params.time;
+        let overlap = xi.w - dot(xi.xyz - point, wall.normal.xyz);
+        if (overlap <= 0.0) {
+            wall_force[slot] = vec4<f32>(0.0);
+            if (FRICTION) {
+                wall_spring[slot] = vec4<f32>(0.0);
+            }
+            continue;
+        }
+        let n = -wall.normal.xyz;
+        let v_rel = vi.xyz - wall.velocity.xyz + cross(wi.xyz * xi.w, n);
+        var s = vec3<f32>(0.0);
+        if (FRICTION) {
+            s = wall_spring[slot].xyz;
+        }
+        let c = contact_force(n, overlap, v_rel, 1.0 / vi.w, pairs[pair_params(material[i], wall.material)], s);
+        if (FRICTION) {
+            wall_spring[slot] = vec4<f32>(c.spring, 0.0);
+        }
+        wall_force[slot] = vec4<f32>(c.force, c.normal_force);
+        f = f + c.force;
+        tq = tq + c.moment * xi.w;
+    }
+    force[i] = vec4<f32>(f, 0.0);
+    torque[i] = vec4<f32>(tq, 0.0);
+}

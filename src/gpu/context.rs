@@ -1,0 +1,79 @@
+//! The headless wgpu adapter and device. `SABLE_ADAPTER=software` picks a CPU adapter (lavapipe),
+//! `gpu` a hardware one, unset or `auto` the first hardware adapter, else the software one. The
+//! device gets the adapter's real limits, so large packings fit.
+
+use wgpu::{Adapter, Backends, Device, DeviceType, Instance, InstanceDescriptor, Queue};
+
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error("no GPU adapter found{0}")]
+    NoAdapter(String),
+    #[error("GPU device request failed: {0}")]
+    Device(String),
+    #[error("SABLE_ADAPTER must be auto, gpu or software, got '{0}'")]
+    BadPreference(String),
+    #[error("the scene needs {needed} bytes in one GPU buffer ({what}, N = {n}); the adapter allows {limit}")]
+    TooLarge { what: String, n: usize, needed: u64, limit: u64 },
+    #[error("GPU error: {0}")]
+    Runtime(String),
+}
+
+pub struct GpuContext {
+    pub device: Device,
+    pub queue: Queue,
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub features: wgpu::Features,
+}
+
+fn instance() -> Instance {
+    let mut desc = InstanceDescriptor::new_without_display_handle();
+    desc.backends = Backends::VULKAN | Backends::METAL | Backends::DX12;
+    Instance::new(desc)
+}
+
+fn is_software(a: &Adapter) -> bool {
+    a.get_info().device_type == DeviceType::Cpu
+}
+
+/// Every adapter wgpu sees, for `sable info`.
+pub fn adapters() -> Vec<wgpu::AdapterInfo> {
+    pollster::block_on(instance().enumerate_adapters(Backends::all())).iter().map(|a| a.get_info()).collect()
+}
+
+impl GpuContext {
+    /// An adapter chosen by `SABLE_ADAPTER` and its device.
+    pub fn new() -> Result<Self, GpuError> {
+        let preference = std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "auto".into());
+        let adapters = pollster::block_on(instance().enumerate_adapters(Backends::VULKAN | Backends::METAL | Backends::DX12));
+        let pick = match preference.as_str() {
+            "auto" => adapters.iter().find(|a| !is_software(a)).or_else(|| adapters.iter().find(|a| is_software(a))),
+            "gpu" => adapters.iter().find(|a| !is_software(a)),
+            "software" => adapters.iter().find(|a| is_software(a)),
+            other => return Err(GpuError::BadPreference(other.into())),
+        };
+        let adapter = pick.ok_or_else(|| {
+            GpuError::NoAdapter(if adapters.is_empty() {
+                String::from(" (is a Vulkan driver installed? e.g. mesa-vulkan-drivers)")
+            } else {
+                format!(" matching SABLE_ADAPTER={preference}")
+            })
+        })?;
+        let limits = adapter.limits();
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("sable"),
+            required_features: features,
+            required_limits: limits.clone(),
+            ..Default::default()
+        };
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&desc)).map_err(|e| GpuError::Device(e.to_string()))?;
+        Ok(Self { device, queue, info: adapter.get_info(), limits, features })
+    }
+
+    /// "name (type, backend)".
+    pub fn describe(&self) -> String {
+        format!("{} ({:?}, {:?})", self.info.name, self.info.device_type, self.info.backend)
+    }
+}

@@ -1,0 +1,155 @@
+//! Host side of the WGSL kernels: one file per `shaders/<name>.wgsl`, each a [`KernelSpec`] (its
+//! source, entry points and bindings in `@binding` order). A [`Kernel`] is a spec compiled for one
+//! [`Variant`] of the scene.
+
+pub mod bin_cells;
+pub mod forces;
+pub mod integrate;
+pub mod neighbors;
+pub mod prefix_sum;
+pub mod reduce;
+pub mod walls;
+
+use super::context::GpuContext;
+use wgpu::{BindGroup, BindGroupLayout, Buffer, ComputePass, ComputePipeline};
+
+/// How a binding is used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    Uniform,
+    Read,
+    ReadWrite,
+}
+
+pub struct KernelSpec {
+    pub name: &'static str,
+    pub source: &'static str,
+    pub entries: &'static [&'static str],
+    /// Binding 0 is always the step parameters.
+    pub bindings: &'static [Access],
+}
+
+/// Every kernel, for the shader tests.
+pub const ALL: &[&KernelSpec] = &[
+    &bin_cells::SPEC,
+    &prefix_sum::SPEC,
+    &neighbors::SPEC,
+    &forces::SPEC,
+    &walls::SPEC,
+    &integrate::SPEC,
+    &reduce::SPEC,
+];
+
+/// What the scene needs: the kernels are specialised by override constants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Variant {
+    pub friction: bool,
+    pub dim: u32,
+}
+
+impl Variant {
+    /// Every variant there is, for the shader tests.
+    pub const ALL: [Variant; 4] = [
+        Variant { friction: false, dim: 2 },
+        Variant { friction: true, dim: 2 },
+        Variant { friction: false, dim: 3 },
+        Variant { friction: true, dim: 3 },
+    ];
+    pub fn constants(&self) -> [(&'static str, f64); 2] {
+        [("FRICTION", if self.friction { 1.0 } else { 0.0 }), ("DIM", self.dim as f64)]
+    }
+}
+
+/// The WGSL module of a kernel: the shared prelude, then the kernel's source.
+pub fn module_source(spec: &KernelSpec) -> String {
+    format!("{}\n{}", include_str!("../../../shaders/shared/common.wgsl"), spec.source)
+}
+
+pub struct Kernel {
+    layout: BindGroupLayout,
+    pipelines: Vec<(&'static str, ComputePipeline)>,
+}
+
+/// Workgroups for `invocations` at `size` per group, as (x, y) within the 65 535 limit per axis.
+pub fn groups(invocations: u32, size: u32) -> (u32, u32) {
+    let g = invocations.div_ceil(size).max(1);
+    let x = g.min(65_535);
+    (x, g.div_ceil(x))
+}
+
+impl Kernel {
+    pub fn new(ctx: &GpuContext, spec: &KernelSpec, variant: Variant) -> Self {
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = spec
+            .bindings
+            .iter()
+            .enumerate()
+            .map(|(b, a)| wgpu::BindGroupLayoutEntry {
+                binding: b as u32,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: match a {
+                        Access::Uniform => wgpu::BufferBindingType::Uniform,
+                        Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
+                        Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                    },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            })
+            .collect();
+        let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(spec.name),
+            entries: &entries,
+        });
+        let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(spec.name),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(spec.name),
+            source: wgpu::ShaderSource::Wgsl(module_source(spec).into()),
+        });
+        let constants = variant.constants();
+        let pipelines = spec
+            .entries
+            .iter()
+            .map(|&entry| {
+                let p = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                });
+                (entry, p)
+            })
+            .collect();
+        Self { layout, pipelines }
+    }
+
+    /// A bind group of `buffers` in binding order.
+    pub fn bind(&self, ctx: &GpuContext, buffers: &[&Buffer]) -> BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(b, buf)| wgpu::BindGroupEntry { binding: b as u32, resource: buf.as_entire_binding() })
+            .collect();
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &self.layout, entries: &entries })
+    }
+
+    /// Runs `entry` over `invocations` (workgroup `size`: 64 for per-element kernels, 256 for
+    /// per-block ones).
+    pub fn dispatch(&self, pass: &mut ComputePass, entry: &str, bind: &BindGroup, invocations: u32, size: u32) {
+        let pipeline = &self.pipelines.iter().find(|p| p.0 == entry).expect("entry point of this kernel").1;
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, bind, &[]);
+        let (x, y) = groups(invocations, size);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}

@@ -1,0 +1,53 @@
+//! Host mirrors of the WGSL structs (`#[repr(C)]`, checked against naga's layout in
+//! tests/shaders.rs). keep in sync with shaders/shared/common.wgsl
+
+use bytemuck::{Pod, Zeroable};
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Params {
+    pub lo: [f32; 4],
+    pub length: [f32; 4],
+    pub gravity: [f32; 4],
+    pub cell_size: [f32; 4],
+    pub grid: [u32; 4],
+    pub periodic: [u32; 4],
+    pub n: u32,
+    pub n_walls: u32,
+    pub n_materials: u32,
+    pub n_columns: u32,
+    pub dt: f32,
+    pub lag: f32,
+    pub time: f32,
+    pub skin: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Wall {
+    pub point: [f32; 4],
+    pub normal: [f32; 4],
+    pub velocity: [f32; 4],
+    pub material: u32,
+    pub pad: [u32; 3],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PairParams {
+    pub normal_stiffness: f32,
+    pub tangential_stiffness: f32,
+    pub friction: f32,
+    pub damping_ratio: f32,
+    pub damping_coefficient: f32,
+    pub tangential_damping_ratio: f32,
+    pub pad: [f32; 2],
+}
+
+/// Uniform of one prefix-sum level. keep in sync with shaders/prefix_sum.wgsl
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ScanInfo {
+    pub len: u32,
+    pub pad: [u32; 3],
+}

@@ -1,0 +1,6 @@
+//! The GPU path: particle state in wgpu buffers, every stage of the step a WGSL kernel
+//! (`shaders/`), each with its CPU twin in `src/cpu/`.
+
+pub mod context;
+pub mod kernels;
+pub mod layout;
