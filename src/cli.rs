@@ -5,7 +5,8 @@ use crate::math::{Dim, D2, D3};
 use crate::output::frames::FrameFormat;
 use crate::run::{run, RunError, RunOptions};
 use crate::scene::{Scene, SceneError};
-use clap::{Parser, Subcommand, ValueEnum};
+use crate::engine::Backend;
+use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -14,13 +15,6 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum Backend {
-    Auto,
-    Cpu,
-    Gpu,
 }
 
 #[derive(Subcommand)]
@@ -53,16 +47,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run { scene, out, frames, resume, backend, threads } => {
             (|| -> Result<(), RunError> {
-                if backend == Backend::Gpu {
-                    return Err(RunError::Resume(
-                        "--backend gpu: this build has no GPU path yet; use --backend cpu".into(),
-                    ));
-                }
                 let scene = Scene::load(&scene)?;
-                if backend == Backend::Auto {
-                    eprintln!("sable: no GPU backend in this build; running on the CPU reference path");
-                }
-                let opts = RunOptions { out, frames, resume };
+                let opts = RunOptions { out, frames, resume, backend };
                 // The step loop runs on a worker of the pool, so its parallel loops start without a
                 // hand-over between threads.
                 let pool = rayon::ThreadPoolBuilder::new()
@@ -94,8 +80,15 @@ pub fn main() -> ExitCode {
         })(),
         Command::Info => {
             println!("sable {}", env!("CARGO_PKG_VERSION"));
-            println!("backends: cpu (f64 reference, rayon, {} threads)", rayon::current_num_threads());
-            println!("gpu: not built yet (coming with the wgpu path)");
+            println!("cpu: f64 reference, rayon, {} threads", rayon::current_num_threads());
+            let adapters = crate::gpu::context::adapters();
+            if adapters.is_empty() {
+                println!("gpu: no adapter (install a Vulkan driver, e.g. mesa-vulkan-drivers for lavapipe)");
+            }
+            for a in adapters {
+                println!("gpu: {} ({:?}, {:?}, driver {})", a.name, a.device_type, a.backend, a.driver_info);
+            }
+            println!("pick one with SABLE_ADAPTER=auto|gpu|software");
             Ok(())
         }
     };

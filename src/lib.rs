@@ -10,6 +10,7 @@ pub mod boundary;
 pub mod cli;
 pub mod contact;
 pub mod cpu;
+pub mod engine;
 pub mod gpu;
 pub mod material;
 pub mod math;

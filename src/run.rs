@@ -1,6 +1,9 @@
 //! The headless run loop: steps, series rows, frames, checkpoints and progress.
 
-use crate::cpu::CpuEngine;
+use crate::cpu::reduce::velocities_at;
+use crate::cpu::History;
+use crate::engine::{make_engine, Backend, Engine};
+use crate::gpu::context::GpuError;
 use crate::math::Dim;
 use crate::output::checkpoint::{Checkpoint, CheckpointError};
 use crate::output::frames::{Frame, FrameFormat};
@@ -20,6 +23,8 @@ pub enum RunError {
     Io { path: String, source: std::io::Error },
     #[error("{0}")]
     Resume(String),
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -30,6 +35,7 @@ pub struct RunOptions {
     pub out: PathBuf,
     pub frames: FrameFormat,
     pub resume: Option<PathBuf>,
+    pub backend: Backend,
 }
 
 /// What a finished run reports.
@@ -48,9 +54,9 @@ impl RunSummary {
 }
 
 /// An engine for the setup, fresh or continued from `resume` (checked against the scene).
-pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>) -> Result<CpuEngine<D>, RunError> {
+pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) -> Result<Box<dyn Engine<D>>, RunError> {
     let Some(path) = resume else {
-        return Ok(CpuEngine::new(setup.model, setup.particles));
+        return Ok(make_engine(backend, setup.model, setup.particles, 0, &History::default())?);
     };
     let c = Checkpoint::<D>::load(path)?;
     let where_ = path.display();
@@ -76,15 +82,16 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>) -> Result<CpuEngin
     if c.history.wall_pairs.iter().any(|&[_, w]| w as usize >= setup.model.walls.len()) {
         return Err(RunError::Resume(format!("{where_}: has contacts with walls the scene does not have")));
     }
-    Ok(CpuEngine::with_history(setup.model, c.particles, c.step, &c.history))
+    Ok(make_engine(backend, setup.model, c.particles, c.step, &c.history)?)
 }
 
 /// Runs a validated scene to its end. Nothing is written before the inputs are checked.
 pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let plan = setup.plan;
     let n_walls = setup.model.walls.len();
-    let mut e = engine(setup, opts.resume.as_deref())?;
-    let start = e.step;
+    let mut e = engine(setup, opts.resume.as_deref(), opts.backend)?;
+    let start = e.step_index();
+    let (dt, gravity) = (e.model().dt, e.model().gravity);
     let frames_dir = opts.out.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
     let series_path = opts.out.join("series.csv");
@@ -103,21 +110,21 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     });
     let clock = Instant::now();
     loop {
-        let step = e.step;
+        let step = e.step_index();
         let interval = step / plan.output_every;
         let on_output = step % plan.output_every == 0;
         let on_checkpoint = step == plan.n_steps
             || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
         if on_checkpoint {
-            Checkpoint::new(step, e.model.dt, e.particles.clone(), e.history()).save(&checkpoint_path)?;
+            Checkpoint::new(step, dt, e.snapshot()?, e.history()?).save(&checkpoint_path)?;
         }
-        e.compute_forces();
+        e.compute_forces()?;
         // A resumed run's first step was written by the run that made the checkpoint.
         if on_output && !(step == start && opts.resume.is_some()) {
-            let o = e.observe();
+            let o = e.observe()?;
             series.write(&o).map_err(io(&series_path))?;
-            let (v, w) = e.velocities_at_step();
-            let p = &e.particles;
+            let p = e.snapshot()?;
+            let (v, w) = velocities_at(&p, gravity, e.model().velocity_lag(step));
             let frame = Frame::<D> {
                 id: &p.id,
                 position: &p.position,
@@ -143,14 +150,14 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         if step == plan.n_steps {
             break;
         }
-        e.integrate();
+        e.integrate()?;
     }
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     Ok(RunSummary {
-        backend: format!("cpu (rayon, {} threads)", rayon::current_num_threads()),
-        n_particles: e.particles.len(),
+        backend: e.backend(),
+        n_particles: e.snapshot()?.len(),
         steps: plan.n_steps - start,
         wall_seconds: clock.elapsed().as_secs_f64(),
     })

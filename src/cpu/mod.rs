@@ -187,32 +187,17 @@ impl<D: Dim> CpuEngine<D> {
 
     /// U(t) and ω(t) of every particle (after [`Self::compute_forces`]).
     pub fn velocities_at_step(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-        let lag = self.model.velocity_lag(self.step);
-        let n = self.particles.len();
-        let v = (0..n).map(|i| reduce::velocity_at(&self.particles, self.model.gravity, lag, i)).collect();
-        let w = (0..n).map(|i| reduce::angular_velocity_at(&self.particles, lag, i)).collect();
-        (v, w)
+        reduce::velocities_at(&self.particles, self.model.gravity, self.model.velocity_lag(self.step))
     }
 
     /// Touching contacts of the last force evaluation (each particle pair once).
     pub fn contacts(&self) -> Vec<Contact> {
-        let id = &self.particles.id;
-        let mut out = Vec::new();
-        for i in 0..self.particles.len() {
-            for k in self.list.row(i) {
-                let j = self.list.partner[k] as usize;
-                if j > i && self.normal_force[k] > 0.0 {
-                    out.push(Contact { first: id[i], second: id[j], wall: false, normal_force: self.normal_force[k] });
-                }
-            }
-        }
-        let nw = self.model.walls.len();
-        for (k, &f) in self.wall_normal_force.iter().enumerate() {
-            if f > 0.0 {
-                out.push(Contact { first: id[k / nw], second: (k % nw) as u32, wall: true, normal_force: f });
-            }
-        }
-        out
+        contacts(&self.particles.id, &self.list, &self.normal_force, &self.wall_normal_force, self.model.walls.len())
+    }
+
+    /// The neighbour list and f_n per slot of the last evaluation.
+    pub fn list(&self) -> (&NeighborList<D>, &[f64]) {
+        (&self.list, &self.normal_force)
     }
 
     /// Slots in the neighbour list (touching or within the skin), both orders.
@@ -222,15 +207,46 @@ impl<D: Dim> CpuEngine<D> {
 
     /// The tangential springs worth keeping, for a checkpoint.
     pub fn history(&self) -> History<D> {
-        let (pairs, pair_spring) = self.list.nonzero_springs();
-        let nw = self.model.walls.len();
-        let (mut wall_pairs, mut wall_spring) = (vec![], vec![]);
-        for (k, &s) in self.wall_spring.iter().enumerate() {
+        History::from_parts(&self.list, &self.wall_spring, self.model.walls.len())
+    }
+}
+
+impl<D: Dim> History<D> {
+    /// The nonzero springs of a neighbour list and of the wall slots (`n_walls` per particle).
+    pub fn from_parts(list: &NeighborList<D>, wall_spring: &[D::Vector], n_walls: usize) -> Self {
+        let (pairs, pair_spring) = list.nonzero_springs();
+        let (mut wall_pairs, mut springs) = (vec![], vec![]);
+        for (k, &s) in wall_spring.iter().enumerate() {
             if s != D::zero() {
-                wall_pairs.push([(k / nw) as u32, (k % nw) as u32]);
-                wall_spring.push(s);
+                wall_pairs.push([(k / n_walls) as u32, (k % n_walls) as u32]);
+                springs.push(s);
             }
         }
-        History { pairs, pair_spring, wall_pairs, wall_spring }
+        History { pairs, pair_spring, wall_pairs, wall_spring: springs }
     }
+}
+
+/// Touching contacts from a list's f_n per slot (each pair once) and the wall slots' f_n.
+pub fn contacts<D: Dim>(
+    id: &[u32],
+    list: &NeighborList<D>,
+    normal_force: &[f64],
+    wall_normal_force: &[f64],
+    n_walls: usize,
+) -> Vec<Contact> {
+    let mut out = Vec::new();
+    for i in 0..id.len() {
+        for k in list.row(i) {
+            let j = list.partner[k] as usize;
+            if j > i && normal_force[k] > 0.0 {
+                out.push(Contact { first: id[i], second: id[j], wall: false, normal_force: normal_force[k] });
+            }
+        }
+    }
+    for (k, &f) in wall_normal_force.iter().enumerate() {
+        if f > 0.0 {
+            out.push(Contact { first: id[k / n_walls], second: (k % n_walls) as u32, wall: true, normal_force: f });
+        }
+    }
+    out
 }

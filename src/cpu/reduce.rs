@@ -154,6 +154,13 @@ impl<D: Dim> std::ops::Add for Sum<D> {
     }
 }
 
+/// U(t) and ω(t) of every particle once F(t) is known.
+pub fn velocities_at<D: Dim>(p: &Particles<D>, gravity: D::Vector, lag: f64) -> (Vec<D::Vector>, Vec<D::AngVector>) {
+    let v = (0..p.len()).map(|i| velocity_at(p, gravity, lag, i)).collect();
+    let w = (0..p.len()).map(|i| angular_velocity_at(p, lag, i)).collect();
+    (v, w)
+}
+
 /// U(t) of particle i once F(t) is known: U(t − lag) + a(t) lag.
 #[inline]
 pub fn velocity_at<D: Dim>(p: &Particles<D>, gravity: D::Vector, lag: f64, i: usize) -> D::Vector {

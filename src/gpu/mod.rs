@@ -4,3 +4,6 @@
 pub mod context;
 pub mod kernels;
 pub mod layout;
+mod engine;
+
+pub use engine::{memory_estimate, GpuEngine};

@@ -50,7 +50,8 @@ impl SeriesWriter {
             o.max_overlap_ratio.to_string(),
         ];
         for f in &o.wall_force {
-            row.extend((0..D::DIM).map(|a| f[a].to_string()));
+            // + 0.0 turns −0 into 0.
+            row.extend((0..D::DIM).map(|a| (f[a] + 0.0).to_string()));
         }
         self.file.write_all(record(&row).as_bytes())?;
         self.file.flush()

@@ -61,3 +61,39 @@ pub fn gravity<D: Dim>() -> D::Vector {
     g[D::DIM - 1] = -9.81;
     g
 }
+
+/// A GPU context, or `None` with a notice when there is no adapter and `SABLE_REQUIRE_GPU` is
+/// not 1 (with it, a missing adapter fails the test).
+pub fn gpu_available(test: &str) -> bool {
+    match sable::gpu::context::GpuContext::new() {
+        Ok(_) => true,
+        Err(e) => {
+            if std::env::var("SABLE_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("{test}: SABLE_REQUIRE_GPU=1 but no GPU: {e}");
+            }
+            eprintln!("{test}: SKIPPED, no GPU adapter ({e}); set SABLE_REQUIRE_GPU=1 to make this a failure");
+            false
+        }
+    }
+}
+
+/// The same particles with every stored number rounded to f32, so the CPU (f64) and the GPU
+/// (f32) start from identical values.
+pub fn f32_rounded<D: Dim>(p: &sable::state::Particles<D>) -> sable::state::Particles<D> {
+    let r = |x: f64| x as f32 as f64;
+    let rv = |v: D::Vector| {
+        let mut o = v;
+        for a in 0..D::DIM {
+            o[a] = r(v[a]);
+        }
+        o
+    };
+    let mut q = p.clone();
+    q.position = p.position.iter().map(|&v| rv(v)).collect();
+    q.velocity = p.velocity.iter().map(|&v| rv(v)).collect();
+    q.velocity_half = p.velocity_half.iter().map(|&v| rv(v)).collect();
+    q.radius = p.radius.iter().map(|&x| r(x)).collect();
+    q.inv_mass = p.inv_mass.iter().map(|&x| r(x)).collect();
+    q.inv_inertia = p.inv_inertia.iter().map(|&x| r(x)).collect();
+    q
+}

@@ -1,0 +1,112 @@
+//! What the run loop needs of a backend, the CPU reference ([`CpuEngine`]) or the GPU
+//! ([`GpuEngine`]), and how one is picked.
+
+use crate::cpu::{CpuEngine, History, Observation};
+use crate::gpu::context::GpuError;
+use crate::gpu::GpuEngine;
+use crate::math::Dim;
+use crate::model::Model;
+use crate::state::Particles;
+
+pub trait Engine<D: Dim> {
+    /// "cpu (...)" or "gpu (adapter)".
+    fn backend(&self) -> String;
+    fn model(&self) -> &Model<D>;
+    /// The step whose forces come next.
+    fn step_index(&self) -> u64;
+    fn compute_forces(&mut self) -> Result<(), GpuError>;
+    fn integrate(&mut self) -> Result<(), GpuError>;
+    /// The series row of the current step (after `compute_forces`).
+    fn observe(&mut self) -> Result<Observation<D>, GpuError>;
+    /// The particle state, with the forces of the last evaluation.
+    fn snapshot(&mut self) -> Result<Particles<D>, GpuError>;
+    fn history(&mut self) -> Result<History<D>, GpuError>;
+}
+
+impl<D: Dim> Engine<D> for CpuEngine<D> {
+    fn backend(&self) -> String {
+        format!("cpu (f64, rayon, {} threads)", rayon::current_num_threads())
+    }
+    fn model(&self) -> &Model<D> {
+        &self.model
+    }
+    fn step_index(&self) -> u64 {
+        self.step
+    }
+    fn compute_forces(&mut self) -> Result<(), GpuError> {
+        CpuEngine::compute_forces(self);
+        Ok(())
+    }
+    fn integrate(&mut self) -> Result<(), GpuError> {
+        CpuEngine::integrate(self);
+        Ok(())
+    }
+    fn observe(&mut self) -> Result<Observation<D>, GpuError> {
+        Ok(CpuEngine::observe(self))
+    }
+    fn snapshot(&mut self) -> Result<Particles<D>, GpuError> {
+        Ok(self.particles.clone())
+    }
+    fn history(&mut self) -> Result<History<D>, GpuError> {
+        Ok(CpuEngine::history(self))
+    }
+}
+
+impl<D: Dim> Engine<D> for GpuEngine<D> {
+    fn backend(&self) -> String {
+        GpuEngine::backend(self)
+    }
+    fn model(&self) -> &Model<D> {
+        &self.model
+    }
+    fn step_index(&self) -> u64 {
+        self.step
+    }
+    fn compute_forces(&mut self) -> Result<(), GpuError> {
+        GpuEngine::compute_forces(self)
+    }
+    fn integrate(&mut self) -> Result<(), GpuError> {
+        GpuEngine::integrate(self)
+    }
+    fn observe(&mut self) -> Result<Observation<D>, GpuError> {
+        GpuEngine::observe(self)
+    }
+    fn snapshot(&mut self) -> Result<Particles<D>, GpuError> {
+        GpuEngine::snapshot(self)
+    }
+    fn history(&mut self) -> Result<History<D>, GpuError> {
+        GpuEngine::history(self)
+    }
+}
+
+/// Which backend runs a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The GPU when an adapter exists, else the CPU with a notice.
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+/// An engine of the chosen backend at `step` with the given state and springs.
+pub fn make_engine<D: Dim>(
+    backend: Backend,
+    model: Model<D>,
+    particles: Particles<D>,
+    step: u64,
+    history: &History<D>,
+) -> Result<Box<dyn Engine<D>>, GpuError> {
+    let cpu = |model, particles| Box::new(CpuEngine::with_history(model, particles, step, history));
+    match backend {
+        Backend::Cpu => Ok(cpu(model, particles)),
+        Backend::Gpu => Ok(Box::new(GpuEngine::with_history(model, particles, step, history)?)),
+        Backend::Auto => match GpuEngine::with_history(model.clone(), particles.clone(), step, history) {
+            Ok(g) => Ok(Box::new(g)),
+            Err(GpuError::NoAdapter(why)) => {
+                eprintln!("sable: no GPU adapter found{why}; running on the CPU reference path");
+                Ok(cpu(model, particles))
+            }
+            Err(e) => Err(e),
+        },
+    }
+}

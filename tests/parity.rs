@@ -1,0 +1,280 @@
+//! The GPU (f32, WGSL) against its CPU twin (f64) on identical input: kernel by kernel through the
+//! engines' buffers, then whole runs. Integers must agree exactly; floats within tolerances
+//! derived from f32 rounding (ε = 2⁻²⁴):
+//! - a contact's overlap ξ = r_i + r_j − |x_j − x_i| (or r − (x − p)·n for a wall) loses about
+//!   4ε(d + L) to rounding of the positions (L the domain size) and the cancellation, so a force
+//!   may differ by k_n · 8ε(d + L) per contact, plus 10⁻⁵ of its size, and a velocity by that force
+//!   error times δt/m;
+//! - a step moves positions by rounding of |x| ε, and 1000 steps of a non-chaotic scene keep
+//!   trajectories within 10⁻⁴ of a diameter.
+
+mod common;
+
+use common::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sable::boundary::Wall;
+use sable::cpu::CpuEngine;
+use sable::gpu::GpuEngine;
+use sable::material::{Material, RestitutionMapping};
+use sable::math::{Dim, D2, D3};
+use sable::model::Model;
+use sable::state::Particles;
+
+const EPS: f64 = 1.0 / (1u64 << 24) as f64;
+
+/// A frictional polydisperse packing: random positions (slight overlaps allowed), random
+/// velocities and spins, in a box with walls, or periodic.
+fn packing<D: Dim>(periodic: bool, n: usize, seed: u64) -> (Model<D>, Particles<D>, Material) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut mat = material(if D::DIM == 2 { 1e5 } else { 1e3 }, 0.5, 0.4, RestitutionMapping::Seed);
+    mat.tangential_damping_ratio = 0.5;
+    let l = 0.02;
+    let domain = cube::<D>(0.0, l, periodic);
+    let mut walls = vec![];
+    if !periodic {
+        for a in 0..D::DIM {
+            for (point, sign) in [(0.0, 1.0), (l, -1.0)] {
+                let (mut nrm, mut p) = (D::zero(), D::zero());
+                nrm[a] = sign;
+                p[a] = point;
+                walls.push(Wall { point: p, normal: nrm, velocity: nrm * 0.01, material: 0 });
+            }
+        }
+    }
+    let mut p = Particles::<D>::default();
+    for _ in 0..n {
+        let r = rng.gen_range(0.0004..0.0008);
+        let mut x = D::zero();
+        let mut v = D::zero();
+        for a in 0..D::DIM {
+            x[a] = rng.gen_range(0.0005..l - 0.0005);
+            v[a] = rng.gen_range(-0.05..0.05);
+        }
+        p.push(x, r, mat.density, v, Default::default(), 0);
+    }
+    let p = f32_rounded(&p);
+    (model(&mat, domain, walls, gravity::<D>(), 2e-6, 2e-4), p, mat)
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol
+}
+
+fn check_kernels<D: Dim>(periodic: bool) {
+    let (model, p, mat) = packing::<D>(periodic, if D::DIM == 2 { 500 } else { 800 }, 7 + periodic as u64);
+    let mut cpu = CpuEngine::new(model.clone(), p.clone());
+    let mut gpu = GpuEngine::new(model, p).unwrap();
+    for round in 0..3 {
+        cpu.compute_forces();
+        gpu.compute_forces().unwrap();
+        // bin_cells + prefix_sum + neighbors: the lists are equal, slot for slot.
+        let (cl, cfn) = cpu.list();
+        let (gl, gfn) = gpu.list().unwrap();
+        assert_eq!(cl.row_start, gl.row_start, "{}D row starts", D::DIM);
+        assert_eq!(cl.partner, gl.partner, "{}D partners", D::DIM);
+        let touching = cfn.iter().filter(|&&f| f > 0.0).count();
+        assert!(touching > 50, "the test must exercise contacts ({touching})");
+        // forces + walls.
+        let cp = &cpu.particles;
+        let gp = gpu.snapshot().unwrap();
+        let (d_max, l) = (0.0016, 0.02);
+        let per_contact = mat.normal_stiffness * 8.0 * EPS * (d_max + l);
+        for i in 0..cp.len() {
+            let n_contacts = cl.row(i).filter(|&k| cfn[k] > 0.0).count() + 2 * D::DIM;
+            let scale = D::norm(cp.force[i]);
+            let tol = per_contact * n_contacts as f64 + 1e-5 * scale + 1e-12;
+            for a in 0..D::DIM {
+                assert!(close(cp.force[i][a], gp.force[i][a], tol), "{}D force {i}.{a}: {} vs {} (tol {tol})", D::DIM, cp.force[i][a], gp.force[i][a]);
+            }
+        }
+        for (k, (&a, &b)) in cfn.iter().zip(&gfn).enumerate() {
+            assert!(close(a, b, per_contact + 1e-5 * a), "{}D f_n slot {k}: {a} vs {b}", D::DIM);
+        }
+        // reduce.
+        let (co, go) = (cpu.observe(), gpu.observe().unwrap());
+        assert_eq!(co.n_contacts, go.n_contacts);
+        assert!(close(co.ke_trans, go.ke_trans, 1e-5 * co.ke_trans), "ke {} vs {}", co.ke_trans, go.ke_trans);
+        assert!(close(co.elastic_energy, go.elastic_energy, 1e-3 * co.elastic_energy), "elastic {} vs {}", co.elastic_energy, go.elastic_energy);
+        assert!(close(co.max_overlap_ratio, go.max_overlap_ratio, 1e-3 * co.max_overlap_ratio));
+        for (wc, wg) in co.wall_force.iter().zip(&go.wall_force) {
+            let tol = 1e-4 * D::norm(*wc) + per_contact * 50.0;
+            assert!(D::norm(*wc - *wg) <= tol, "wall force {wc:?} vs {wg:?}");
+        }
+        // integrate.
+        let cl_counts: Vec<usize> = (0..cp.len()).map(|i| cl.row(i).filter(|&k| cfn[k] > 0.0).count()).collect();
+        cpu.integrate();
+        gpu.integrate().unwrap();
+        let gp = gpu.snapshot().unwrap();
+        let cp = &cpu.particles;
+        for i in 0..cp.len() {
+            let tol = 4.0 * EPS * 0.02;
+            assert!(D::norm(cp.position[i] - gp.position[i]) <= tol, "{}D position {i} after round {round}", D::DIM);
+            let n_contacts = cl_counts[i] + 2 * D::DIM;
+            let vt = 1e-5 * D::norm(cp.velocity[i]) + per_contact * n_contacts as f64 * cp.inv_mass[i] * 2e-6 + 1e-9;
+            assert!(D::norm(cp.velocity[i] - gp.velocity[i]) <= vt, "{}D velocity {i}: {:?} vs {:?}, tol {vt}, force {:?} vs {:?}", D::DIM, cp.velocity[i], gp.velocity[i], cp.force[i], gp.force[i]);
+        }
+        // Start the next round from identical state again.
+        let p = f32_rounded(&cpu.particles);
+        let h = cpu.history();
+        let step = cpu.step;
+        cpu = CpuEngine::with_history(cpu.model.clone(), p.clone(), step, &h);
+        gpu = GpuEngine::with_history(gpu.model.clone(), p, step, &h).unwrap();
+    }
+}
+
+#[test]
+fn kernels_match_cpu_twins() {
+    if !gpu_available("kernels_match_cpu_twins") {
+        return;
+    }
+    for periodic in [false, true] {
+        check_kernels::<D2>(periodic);
+        check_kernels::<D3>(periodic);
+    }
+}
+
+/// Runs `steps` steps on both backends from the same state; the largest position difference
+/// relative to the smallest diameter.
+fn whole_run<D: Dim>(model: Model<D>, p: Particles<D>, steps: usize) -> f64 {
+    let p = f32_rounded(&p);
+    let mut cpu = CpuEngine::new(model.clone(), p.clone());
+    let mut gpu = GpuEngine::new(model, p).unwrap();
+    for _ in 0..steps {
+        cpu.step();
+        gpu.step().unwrap();
+    }
+    let g = gpu.snapshot().unwrap();
+    let d_min = 2.0 * cpu.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    (0..g.len()).map(|i| D::norm(cpu.particles.position[i] - g.position[i]) / d_min).fold(0.0, f64::max)
+}
+
+fn column<D: Dim>(n: usize) -> (Model<D>, Particles<D>) {
+    let r = 1e-3;
+    let mat = material(if D::DIM == 2 { 1e5 } else { 1e4 }, 0.3, 0.3, RestitutionMapping::Seed);
+    let mut p = Particles::<D>::default();
+    for i in 0..n {
+        let mut x = D::zero();
+        x[D::DIM - 1] = r + 2.0 * r * i as f64 + 1e-5 * i as f64;
+        p.push(x, r, mat.density, D::zero(), Default::default(), 0);
+    }
+    let mut domain = cube::<D>(-0.01, 0.05, false);
+    domain.lo[D::DIM - 1] = 0.0;
+    (model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-5, 1e-4), p)
+}
+
+fn lattice<D: Dim>() -> (Model<D>, Particles<D>) {
+    let r = 1e-3;
+    let mat = material(if D::DIM == 2 { 1e5 } else { 1e4 }, 0.5, 0.0, RestitutionMapping::Seed);
+    let counts = if D::DIM == 2 { vec![8, 6] } else { vec![5, 5, 4] };
+    let mut p = Particles::<D>::default();
+    let mut origin = D::zero();
+    for a in 0..D::DIM {
+        origin[a] = r + 0.002;
+    }
+    origin[D::DIM - 1] = r;
+    for x in sable::scene::packing::lattice::<D>(origin, &counts, 2.0 * r) {
+        p.push(x, r, mat.density, D::zero(), Default::default(), 0);
+    }
+    let mut domain = cube::<D>(0.0, 0.03, false);
+    domain.lo[D::DIM - 1] = 0.0;
+    let mut walls = vec![floor::<D>()];
+    let (mut n, mut q) = (D::zero(), D::zero());
+    n[0] = 1.0;
+    walls.push(Wall { point: q, normal: n, velocity: D::zero(), material: 0 });
+    q[0] = 0.004 + 2.0 * r * counts[0] as f64;
+    walls.push(Wall { point: q, normal: -n, velocity: D::zero(), material: 0 });
+    (model(&mat, domain, walls, gravity::<D>(), 1e-5, 1e-4), p)
+}
+
+fn collision<D: Dim>() -> (Model<D>, Particles<D>) {
+    let mat = material(1e3, 0.5, 0.3, RestitutionMapping::Seed);
+    let mut p = Particles::<D>::default();
+    p.push(vec_of::<D>(&[0.0, 0.0001]), 1e-3, mat.density, vec_of::<D>(&[0.1]), Default::default(), 0);
+    p.push(vec_of::<D>(&[0.0021]), 1e-3, mat.density, vec_of::<D>(&[-0.1]), Default::default(), 0);
+    (model(&mat, cube::<D>(-0.01, 0.01, false), vec![], D::zero(), 2e-6, 1e-4), p)
+}
+
+#[test]
+fn whole_runs_of_non_chaotic_scenes_agree() {
+    if !gpu_available("whole_runs_of_non_chaotic_scenes_agree") {
+        return;
+    }
+    fn all<D: Dim>() {
+        let (m, p) = collision::<D>();
+        let e = whole_run(m, p, 1000);
+        eprintln!("{}D oblique collision, 1000 steps: {e:.2e} d", D::DIM);
+        assert!(e < 1e-4);
+        let (m, p) = column::<D>(10);
+        let e = whole_run(m, p, 1000);
+        eprintln!("{}D resting column, 1000 steps: {e:.2e} d", D::DIM);
+        assert!(e < 1e-4);
+        let (m, p) = lattice::<D>();
+        let e = whole_run(m, p, 1000);
+        eprintln!("{}D lattice settling, 1000 steps: {e:.2e} d", D::DIM);
+        // A simple-cubic stack is an unstable equilibrium: it amplifies rounding differences.
+        assert!(e < 1e-3);
+    }
+    all::<D2>();
+    all::<D3>();
+}
+
+#[test]
+fn gpu_runs_are_bit_identical() {
+    if !gpu_available("gpu_runs_are_bit_identical") {
+        return;
+    }
+    let run = || {
+        let (m, p, _) = packing::<D3>(false, 600, 3);
+        let mut g = GpuEngine::new(m, p).unwrap();
+        for _ in 0..200 {
+            g.step().unwrap();
+        }
+        g.compute_forces().unwrap();
+        (g.snapshot().unwrap(), g.history().unwrap())
+    };
+    let (a, ha) = run();
+    let (b, hb) = run();
+    assert!(a == b, "particle state differs between two GPU runs");
+    assert!(ha == hb, "springs differ between two GPU runs");
+}
+
+/// A chaotic scene: a frictionless 2D polydisperse pour (the frictionless kernel variants)
+/// settles to the same packing on both backends: contacts per grain, centre-of-mass height and
+/// the floor force (averaged over the last tenth of the run) within 1 %.
+#[test]
+fn chaotic_pour_settles_alike() {
+    if !gpu_available("chaotic_pour_settles_alike") {
+        return;
+    }
+    let text = include_str!("../examples/pour_2d.toml")
+        .replace("friction = 0.4", "friction = 0.0")
+        .replace("restitution = 0.5", "restitution = 0.2")
+        .replace("normal_stiffness = 2.0e5", "normal_stiffness = 5.0e4")
+        .replace("duration = 0.3 ", "duration = 0.5 ");
+    let s = sable::scene::Scene::parse(&text, std::path::Path::new("pour_2d.toml")).unwrap().build::<D2>().unwrap();
+    let steps = s.plan.n_steps;
+    let settle = |mut e: Box<dyn sable::engine::Engine<D2>>| {
+        let (mut floor, mut samples) = (0.0, 0);
+        for k in 0..=steps {
+            e.compute_forces().unwrap();
+            if k >= steps - steps / 10 && k % 100 == 0 {
+                floor -= e.observe().unwrap().wall_force[0][1];
+                samples += 1;
+            }
+            e.integrate().unwrap();
+        }
+        e.compute_forces().unwrap();
+        let o = e.observe().unwrap();
+        let p = e.snapshot().unwrap();
+        let mass: f64 = (0..p.len()).map(|i| p.mass(i)).sum();
+        let height = (0..p.len()).map(|i| p.position[i][1] * p.mass(i)).sum::<f64>() / mass;
+        (o.n_contacts as f64 / p.len() as f64, height, floor / samples as f64, mass * 9.81)
+    };
+    let c = settle(Box::new(CpuEngine::new(s.model.clone(), f32_rounded(&s.particles))));
+    let g = settle(Box::new(GpuEngine::new(s.model.clone(), f32_rounded(&s.particles)).unwrap()));
+    eprintln!("contacts per grain, centre-of-mass height, mean floor force, weight: cpu {c:?}, gpu {g:?}");
+    assert!((c.0 - g.0).abs() / c.0 < 0.01, "coordination");
+    assert!((c.1 - g.1).abs() / c.1 < 0.01, "packing height");
+    assert!((c.2 - g.2).abs() / c.2 < 0.01, "floor force");
+}
