@@ -1,7 +1,7 @@
 //! What the run loop needs of a backend, the CPU reference ([`CpuEngine`]) or the GPU
 //! ([`GpuEngine`]), and how one is picked.
 
-use crate::cpu::{CpuEngine, History, Observation};
+use crate::cpu::{Contact, CpuEngine, History, Observation};
 use crate::gpu::context::GpuError;
 use crate::gpu::GpuEngine;
 use crate::math::Dim;
@@ -21,6 +21,8 @@ pub trait Engine<D: Dim> {
     /// The particle state, with the forces of the last evaluation.
     fn snapshot(&mut self) -> Result<Particles<D>, GpuError>;
     fn history(&mut self) -> Result<History<D>, GpuError>;
+    /// Touching contacts of the last force evaluation.
+    fn contacts(&mut self) -> Result<Vec<Contact>, GpuError>;
 }
 
 impl<D: Dim> Engine<D> for CpuEngine<D> {
@@ -50,6 +52,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn history(&mut self) -> Result<History<D>, GpuError> {
         Ok(CpuEngine::history(self))
     }
+    fn contacts(&mut self) -> Result<Vec<Contact>, GpuError> {
+        Ok(CpuEngine::contacts(self))
+    }
 }
 
 impl<D: Dim> Engine<D> for GpuEngine<D> {
@@ -76,6 +81,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn history(&mut self) -> Result<History<D>, GpuError> {
         GpuEngine::history(self)
+    }
+    fn contacts(&mut self) -> Result<Vec<Contact>, GpuError> {
+        GpuEngine::contacts(self)
     }
 }
 

@@ -3,14 +3,38 @@
 mod common;
 
 use common::*;
-use sable::cpu::CpuEngine;
+use sable::cpu::reduce::velocities_at;
+use sable::cpu::{CpuEngine, History};
+use sable::engine::{make_engine, Backend, Engine};
 use sable::material::{PairTable, RestitutionMapping};
+use sable::model::Model;
 use sable::math::{Dim, D2, D3};
 use sable::state::Particles;
 
+/// An engine of `backend` at step 0.
+fn engine<D: Dim>(backend: Backend, model: Model<D>, p: Particles<D>) -> Box<dyn Engine<D>> {
+    let p = if backend == Backend::Gpu { f32_rounded(&p) } else { p };
+    make_engine(backend, model, p, 0, &History::default()).unwrap()
+}
+
+/// U(t) of every particle and their positions (after `compute_forces`).
+fn state<D: Dim>(e: &mut Box<dyn Engine<D>>) -> (Vec<D::Vector>, Vec<D::Vector>) {
+    let p = e.snapshot().unwrap();
+    let lag = e.model().velocity_lag(e.step_index());
+    (p.position.clone(), velocities_at(&p, e.model().gravity, lag).0)
+}
+
+/// Runs `f` for the CPU, and for the GPU when there is one.
+fn on_backends(test: &str, f: impl Fn(Backend)) {
+    f(Backend::Cpu);
+    if gpu_available(test) {
+        f(Backend::Gpu);
+    }
+}
+
 /// Measured (restitution, contact time) of a head-on collision of two equal grains, with the
 /// contact start and end interpolated between steps (start: ξ_n crosses 0; end: k ξ + γ ξ̇ does).
-fn binary_collision<D: Dim>(mapping: RestitutionMapping, steps_per_contact: f64) -> ((f64, f64), (f64, f64)) {
+fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, steps_per_contact: f64) -> ((f64, f64), (f64, f64)) {
     let (r, k, e, v) = (1e-3, 1e3, 0.5, 0.1);
     let mat = material(k, e, 0.0, mapping);
     let mut p = Particles::<D>::default();
@@ -22,14 +46,13 @@ fn binary_collision<D: Dim>(mapping: RestitutionMapping, steps_per_contact: f64)
     let gap = 2.0 * v * 7.3 * dt;
     p.push(vec_of::<D>(&[2.0 * r + gap]), r, mat.density, vec_of::<D>(&[-v]), Default::default(), 0);
     let domain = cube::<D>(-0.01, 0.01, false);
-    let mut eng = CpuEngine::new(model(&mat, domain, vec![], D::zero(), dt, 0.1 * r), p);
+    let mut eng = engine(backend, model(&mat, domain, vec![], D::zero(), dt, 0.1 * r), p);
     let gamma = params.normal_damping(m_eff);
     let (mut prev, mut start, mut end) = (None::<(f64, f64, f64)>, None, None);
     for _ in 0..(20.0 * steps_per_contact) as usize {
-        eng.compute_forces();
-        let (vel, _) = eng.velocities_at_step();
-        let x = &eng.particles.position;
-        let t = eng.time();
+        eng.compute_forces().unwrap();
+        let (x, vel) = state(&mut eng);
+        let t = eng.model().time(eng.step_index());
         let overlap = 2.0 * r - (x[1][0] - x[0][0]);
         let raw = k * overlap + gamma * (vel[0][0] - vel[1][0]);
         if let Some((t0, ov0, raw0)) = prev {
@@ -41,21 +64,21 @@ fn binary_collision<D: Dim>(mapping: RestitutionMapping, steps_per_contact: f64)
             }
         }
         prev = Some((t, overlap, raw));
-        eng.integrate();
+        eng.integrate().unwrap();
     }
-    eng.compute_forces();
-    let (vel, _) = eng.velocities_at_step();
+    eng.compute_forces().unwrap();
+    let (_, vel) = state(&mut eng);
     let restitution = (vel[1][0] - vel[0][0]) / (2.0 * v);
     ((restitution, end.unwrap() - start.unwrap()), expected)
 }
 
-fn check_binary_collision<D: Dim>() {
+fn check_binary_collision<D: Dim>(backend: Backend) {
     for mapping in [RestitutionMapping::Seed, RestitutionMapping::Clamped] {
-        let ((e50, t50), (e_exp, t_exp)) = binary_collision::<D>(mapping, 50.0);
-        let ((e200, t200), _) = binary_collision::<D>(mapping, 200.0);
+        let ((e50, t50), (e_exp, t_exp)) = binary_collision::<D>(backend, mapping, 50.0);
+        let ((e200, t200), _) = binary_collision::<D>(backend, mapping, 200.0);
         let (de50, dt50) = ((e50 - e_exp).abs() / e_exp, (t50 - t_exp).abs() / t_exp);
         let (de200, dt200) = ((e200 - e_exp).abs() / e_exp, (t200 - t_exp).abs() / t_exp);
-        eprintln!("{}D {mapping:?}: e {e50:.6} vs {e_exp:.6} ({de50:.2e} -> {de200:.2e}), t_c {t50:.4e} vs {t_exp:.4e} ({dt50:.2e} -> {dt200:.2e})", D::DIM);
+        eprintln!("{backend:?} {}D {mapping:?}: e {e50:.6} vs {e_exp:.6} ({de50:.2e} -> {de200:.2e}), t_c {t50:.4e} vs {t_exp:.4e} ({dt50:.2e} -> {dt200:.2e})", D::DIM);
         assert!(de50 < 0.01 && dt50 < 0.01, "1 % at t_c/50");
         assert!(de200 < de50 && dt200 < dt50, "the error must shrink with dt");
         if mapping == RestitutionMapping::Clamped {
@@ -68,16 +91,16 @@ fn check_binary_collision<D: Dim>() {
 
 #[test]
 fn binary_collision_2d() {
-    check_binary_collision::<D2>();
+    on_backends("binary_collision_2d", check_binary_collision::<D2>);
 }
 #[test]
 fn binary_collision_3d() {
-    check_binary_collision::<D3>();
+    on_backends("binary_collision_3d", check_binary_collision::<D3>);
 }
 
 /// A grain launched sliding along a floor ends rolling at 5/7 (sphere) or 2/3 (disk) of its speed.
-fn check_sliding_to_rolling<D: Dim>() {
-    let (r, k, v0, mu) = (1e-3, 1e4, 0.5, 0.3);
+fn check_sliding_to_rolling<D: Dim>(backend: Backend) {
+    let (r, k, v0, mu) = (1e-3, 1e3, 0.5, 0.3);
     let mut mat = material(k, 0.5, mu, RestitutionMapping::Seed);
     mat.tangential_damping_ratio = 1.0;
     let mut p = Particles::<D>::default();
@@ -90,34 +113,39 @@ fn check_sliding_to_rolling<D: Dim>() {
     let dt = params.binary_collision(mass).1 / 50.0;
     let mut domain = cube::<D>(-1.0, 1.0, false);
     domain.lo[D::DIM - 1] = 0.0;
-    let mut eng = CpuEngine::new(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), dt, 0.1 * r), p);
+    let mut eng = engine(backend, model(&mat, domain, vec![floor::<D>()], gravity::<D>(), dt, 0.1 * r), p);
     let inertia = D::INERTIA_FACTOR;
     // Sliding ends when v0 − μ g t = ω r = μ g t m r²/I.
     let slide_time = v0 * inertia / ((1.0 + inertia) * mu * 9.81);
     let steps = (3.0 * slide_time / dt) as usize;
     for _ in 0..steps {
-        eng.step();
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
     }
-    eng.compute_forces();
-    let (v, _) = eng.velocities_at_step();
+    eng.compute_forces().unwrap();
+    let (_, v) = state(&mut eng);
     let expected = v0 / (1.0 + inertia);
     let rel = (v[0][0] - expected).abs() / expected;
-    eprintln!("{}D: final speed {:.6} m/s, expected {expected:.6} ({rel:.2e})", D::DIM, v[0][0]);
+    eprintln!("{backend:?} {}D: final speed {:.6} m/s, expected {expected:.6} ({rel:.2e})", D::DIM, v[0][0]);
     assert!(rel < 0.01);
 }
 
 #[test]
 fn sliding_to_rolling_2d() {
-    check_sliding_to_rolling::<D2>();
+    on_backends("sliding_to_rolling_2d", check_sliding_to_rolling::<D2>);
 }
 #[test]
 fn sliding_to_rolling_3d() {
-    check_sliding_to_rolling::<D3>();
+    on_backends("sliding_to_rolling_3d", check_sliding_to_rolling::<D3>);
 }
 
 /// A column of equal grains on a floor: once settled, each contact carries the weight above it.
-fn check_resting_column<D: Dim>() {
-    let (r, k, n) = (1e-3, 1e4, 10usize);
+/// The stiffness makes the top overlap 0.5 % of the radius (5 µm), so f32 positions (rounding
+/// about 10⁻⁹ m here) still resolve it to 0.1 %.
+fn check_resting_column<D: Dim>(backend: Backend) {
+    let (r, n) = (1e-3, 10usize);
+    let m = 2500.0 * D::volume(r);
+    let k = m * 9.81 / (0.005 * r);
     let mat = material(k, 0.3, 0.0, RestitutionMapping::Seed);
     let mut p = Particles::<D>::default();
     for i in 0..n {
@@ -130,12 +158,13 @@ fn check_resting_column<D: Dim>() {
     let dt = params.binary_collision(0.5 * p.mass(0)).1 / 50.0;
     let mut domain = cube::<D>(-0.01, 0.05, false);
     domain.lo[D::DIM - 1] = 0.0;
-    let mut eng = CpuEngine::new(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), dt, 0.1 * r), p);
+    let mut eng = engine(backend, model(&mat, domain, vec![floor::<D>()], gravity::<D>(), dt, 0.1 * r), p);
     for _ in 0..40_000 {
-        eng.step();
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
     }
-    eng.compute_forces();
-    let contacts = eng.contacts();
+    eng.compute_forces().unwrap();
+    let contacts = eng.contacts().unwrap();
     assert_eq!(contacts.len(), n);
     let mut worst = 0.0f64;
     for c in &contacts {
@@ -143,17 +172,17 @@ fn check_resting_column<D: Dim>() {
         let expected = above as f64 * weight;
         worst = worst.max((c.normal_force - expected).abs() / expected);
     }
-    eprintln!("{}D column of {n}: worst relative force error {worst:.2e}", D::DIM);
+    eprintln!("{backend:?} {}D column of {n}: worst relative force error {worst:.2e}", D::DIM);
     assert!(worst < 1e-3);
 }
 
 #[test]
 fn resting_column_2d() {
-    check_resting_column::<D2>();
+    on_backends("resting_column_2d", check_resting_column::<D2>);
 }
 #[test]
 fn resting_column_3d() {
-    check_resting_column::<D3>();
+    on_backends("resting_column_3d", check_resting_column::<D3>);
 }
 
 /// Free fall: leap-frog with a half kick at the start is exact for constant acceleration.
