@@ -137,5 +137,13 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     let bytes = n * per_particle + listed * (4 + 8 + spring);
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
     println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
+    let slots = listed.max(crate::gpu::initial_slots::<D>(n));
+    let (total, largest) = crate::gpu::memory_estimate(n, slots, m.walls.len(), m.friction);
+    println!(
+        "memory (gpu)    {:.2} MiB, largest buffer {:.2} MiB (a run fails before it starts if the adapter's \
+         binding limit is smaller)",
+        total as f64 / (1 << 20) as f64,
+        largest as f64 / (1 << 20) as f64
+    );
     Ok(())
 }

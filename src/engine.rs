@@ -2,7 +2,7 @@
 //! ([`GpuEngine`]), and how one is picked.
 
 use crate::cpu::{Contact, CpuEngine, History, Observation};
-use crate::gpu::context::GpuError;
+use crate::gpu::context::{GpuContext, GpuError};
 use crate::gpu::GpuEngine;
 use crate::math::Dim;
 use crate::model::Model;
@@ -108,13 +108,20 @@ pub fn make_engine<D: Dim>(
     match backend {
         Backend::Cpu => Ok(cpu(model, particles)),
         Backend::Gpu => Ok(Box::new(GpuEngine::with_history(model, particles, step, history)?)),
-        Backend::Auto => match GpuEngine::with_history(model.clone(), particles.clone(), step, history) {
-            Ok(g) => Ok(Box::new(g)),
-            Err(GpuError::NoAdapter(why)) => {
-                eprintln!("sable: no GPU adapter found{why}; running on the CPU reference path");
-                Ok(cpu(model, particles))
+        Backend::Auto => {
+            // Unless told otherwise, a software adapter does not count: the CPU path is faster.
+            let preference = std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "gpu".into());
+            match GpuContext::with_preference(&preference) {
+                Ok(ctx) => Ok(Box::new(GpuEngine::on(ctx, model, particles, step, history)?)),
+                Err(GpuError::NoAdapter(_)) => {
+                    eprintln!(
+                        "sable: no hardware GPU adapter; running on the CPU reference path \
+                         (--backend gpu runs on a software adapter such as lavapipe if there is one)"
+                    );
+                    Ok(cpu(model, particles))
+                }
+                Err(e) => Err(e),
             }
-            Err(e) => Err(e),
-        },
+        }
     }
 }

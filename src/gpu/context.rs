@@ -1,6 +1,7 @@
 //! The headless wgpu adapter and device. `SABLE_ADAPTER=software` picks a CPU adapter (lavapipe),
 //! `gpu` a hardware one, unset or `auto` the first hardware adapter, else the software one. The
-//! device gets the adapter's real limits, so large packings fit.
+//! device gets the adapter's real limits, so large packings fit. (`--backend auto` with
+//! `SABLE_ADAPTER` unset asks for hardware only: a software adapter is slower than the CPU path.)
 
 use wgpu::{Adapter, Backends, Device, DeviceType, Instance, InstanceDescriptor, Queue};
 
@@ -44,9 +45,13 @@ pub fn adapters() -> Vec<wgpu::AdapterInfo> {
 impl GpuContext {
     /// An adapter chosen by `SABLE_ADAPTER` and its device.
     pub fn new() -> Result<Self, GpuError> {
-        let preference = std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "auto".into());
+        Self::with_preference(&std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "auto".into()))
+    }
+
+    /// An adapter chosen by `preference` (auto, gpu or software) and its device.
+    pub fn with_preference(preference: &str) -> Result<Self, GpuError> {
         let adapters = pollster::block_on(instance().enumerate_adapters(Backends::VULKAN | Backends::METAL | Backends::DX12));
-        let pick = match preference.as_str() {
+        let pick = match preference {
             "auto" => adapters.iter().find(|a| !is_software(a)).or_else(|| adapters.iter().find(|a| is_software(a))),
             "gpu" => adapters.iter().find(|a| !is_software(a)),
             "software" => adapters.iter().find(|a| is_software(a)),

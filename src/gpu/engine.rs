@@ -54,6 +54,12 @@ pub fn memory_estimate(n: usize, slots: usize, n_walls: usize, friction: bool) -
     (n * per_particle + slots * per_slot, largest)
 }
 
+/// List slots allocated before the first build: room for 12 (2D) or 24 (3D) partners per
+/// particle; a list that needs more grows.
+pub fn initial_slots<D: Dim>(n: usize) -> usize {
+    n * if D::DIM == 2 { 12 } else { 24 }
+}
+
 /// One of the two neighbour lists (the current one and the one it was rebuilt from).
 struct List {
     row_start: Buffer,
@@ -122,9 +128,14 @@ impl<D: Dim> GpuEngine<D> {
         Self::with_history(model, particles, 0, &History::default())
     }
 
-    /// An engine at step `step` with the given particles and tangential springs.
+    /// An engine at step `step` with the given particles and tangential springs, on the adapter
+    /// `SABLE_ADAPTER` picks.
     pub fn with_history(model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
-        let ctx = GpuContext::new()?;
+        Self::on(GpuContext::new()?, model, p, step, history)
+    }
+
+    /// The same on a given device.
+    pub fn on(ctx: GpuContext, model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
         let n = p.len();
         let nw = model.walls.len();
         let friction = model.friction;
@@ -132,8 +143,7 @@ impl<D: Dim> GpuEngine<D> {
         let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::<D>::new(&model.domain, 2.0 * r_max + model.skin, n);
         let columns = 5 + 3 * nw as u32;
-        // Room for 12 (2D) or 24 (3D) partners per particle at first; grown on demand.
-        let initial_slots = n * if D::DIM == 2 { 12 } else { 24 };
+        let initial_slots = initial_slots::<D>(n);
         let (_, largest) = memory_estimate(n, initial_slots, nw, friction);
         let limit = ctx.limits.max_storage_buffer_binding_size as u64;
         if largest > limit {
@@ -581,6 +591,16 @@ impl<D: Dim> GpuEngine<D> {
             .fold(0.0, f64::max);
         self.need_rebuild = moved + wall_moved > 0.5 * self.model.skin;
         Ok(())
+    }
+
+    /// Makes the next [`Self::compute_forces`] rebuild the list (for benchmarks and tests).
+    pub fn request_rebuild(&mut self) {
+        self.need_rebuild = true;
+    }
+
+    /// Waits for the queue with a 4-byte readback: what the rebuild decision costs per step.
+    pub fn sync(&self) -> Result<(), GpuError> {
+        self.read(&self.flags, 0, 4).map(|_| ())
     }
 
     pub fn step(&mut self) -> Result<(), GpuError> {

@@ -6,4 +6,4 @@ pub mod kernels;
 pub mod layout;
 mod engine;
 
-pub use engine::{memory_estimate, GpuEngine};
+pub use engine::{initial_slots, memory_estimate, GpuEngine};
