@@ -32,6 +32,11 @@ impl<D: Dim> Model<D> {
     pub fn time(&self, step: u64) -> f64 {
         step as f64 * self.dt
     }
+    /// The largest distance (m) a wall plane moves along its normal in `elapsed` seconds: part of
+    /// the neighbour-list rebuild criterion.
+    pub fn wall_displacement(&self, elapsed: f64) -> f64 {
+        self.walls.iter().map(|w| D::dot(w.velocity, w.normal).abs() * elapsed).fold(0.0, f64::max)
+    }
     /// How far `velocity_half` lags behind the positions at step `step`: 0 at the start, δt/2 after.
     #[inline]
     pub fn velocity_lag(&self, step: u64) -> f64 {

@@ -278,3 +278,27 @@ fn chaotic_pour_settles_alike() {
     assert!((c.1 - g.1).abs() / c.1 < 0.01, "packing height");
     assert!((c.2 - g.2).abs() / c.2 < 0.01, "floor force");
 }
+
+/// A GPU run continued from a checkpoint (state and springs, through f64) equals the
+/// uninterrupted GPU run bit for bit.
+#[test]
+fn gpu_resume_equals_uninterrupted_run() {
+    if !gpu_available("gpu_resume_equals_uninterrupted_run") {
+        return;
+    }
+    let (m, p, _) = packing::<D3>(false, 600, 4);
+    let mut whole = GpuEngine::new(m.clone(), p.clone()).unwrap();
+    let mut first = GpuEngine::new(m.clone(), p).unwrap();
+    for _ in 0..150 {
+        whole.step().unwrap();
+        first.step().unwrap();
+    }
+    let h = first.history().unwrap();
+    assert!(!h.pairs.is_empty() && !h.wall_pairs.is_empty(), "springs must be active at the split");
+    let mut resumed = GpuEngine::with_history(m, first.snapshot().unwrap(), first.step, &h).unwrap();
+    for _ in 0..150 {
+        whole.step().unwrap();
+        resumed.step().unwrap();
+    }
+    assert!(whole.snapshot().unwrap() == resumed.snapshot().unwrap(), "resumed GPU run differs");
+}

@@ -105,13 +105,7 @@ impl<D: Dim> CpuEngine<D> {
                 &self.particles.position,
                 &self.position_at_build,
             );
-            let wall_moved = self
-                .model
-                .walls
-                .iter()
-                .map(|w| D::dot(w.velocity, w.normal).abs() * (t - self.time_at_build))
-                .fold(0.0, f64::max);
-            if moved + wall_moved <= 0.5 * self.model.skin {
+            if moved + self.model.wall_displacement(t - self.time_at_build) <= 0.5 * self.model.skin {
                 return;
             }
         }

@@ -69,6 +69,14 @@ struct List {
     capacity: u64,
 }
 
+/// The bind groups the per-step kernels use.
+struct StepBinds {
+    forces: BindGroup,
+    walls: BindGroup,
+    integrate: BindGroup,
+    displacement: BindGroup,
+}
+
 /// One prefix sum over a fixed buffer: its levels' uniforms, block-sum buffers and bind groups.
 struct Scan {
     levels: Vec<(u32, BindGroup)>,
@@ -118,6 +126,8 @@ pub struct GpuEngine<D: Dim> {
     current: usize,
     cell_scan: Scan,
     row_scans: [Scan; 2],
+    /// Bind groups of the per-step kernels for the current list (made again on each rebuild).
+    binds: Option<StepBinds>,
     /// Set when the last displacement check asks for a rebuild (and before the first build).
     need_rebuild: bool,
     time_at_build: f64,
@@ -277,6 +287,7 @@ impl<D: Dim> GpuEngine<D> {
             current: 0,
             cell_scan: Scan { levels: vec![] },
             row_scans: [Scan { levels: vec![] }, Scan { levels: vec![] }],
+            binds: None,
             need_rebuild: true,
             time_at_build: 0.0,
             statics: p,
@@ -481,6 +492,7 @@ impl<D: Dim> GpuEngine<D> {
         }
         self.submit(enc);
         self.current = new;
+        self.binds = Some(self.step_binds());
         self.time_at_build = self.time();
         self.rebuilds += 1;
         Ok(())
@@ -519,77 +531,77 @@ impl<D: Dim> GpuEngine<D> {
             self.rebuild()?;
             self.need_rebuild = false;
         }
-        let l = &self.lists[self.current];
-        let bind_forces = self.forces.bind(
-            &self.ctx,
-            &[
-                &self.params,
-                &self.pos,
-                &self.vel,
-                &self.omega,
-                &self.material,
-                &self.pairs,
-                &l.row_start,
-                &l.partner,
-                &l.spring,
-                &l.normal_force,
-                &self.force,
-                &self.torque,
-            ],
-        );
+        let binds = self.binds.as_ref().expect("made by the first rebuild");
         let mut enc = self.encoder();
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            self.forces.dispatch(&mut pass, "forces", &bind_forces, self.n, WORKGROUP);
+            self.forces.dispatch(&mut pass, "forces", &binds.forces, self.n, WORKGROUP);
             if self.n_walls > 0 {
-                let bind_walls = self.walls.bind(
-                    &self.ctx,
-                    &[
-                        &self.params,
-                        &self.pos,
-                        &self.vel,
-                        &self.omega,
-                        &self.material,
-                        &self.pairs,
-                        &self.wall_buf,
-                        &self.wall_spring,
-                        &self.wall_force,
-                        &self.force,
-                        &self.torque,
-                    ],
-                );
-                self.walls.dispatch(&mut pass, "walls_main", &bind_walls, self.n, WORKGROUP);
+                self.walls.dispatch(&mut pass, "walls_main", &binds.walls, self.n, WORKGROUP);
             }
         }
         self.submit(enc);
         Ok(())
     }
 
+    fn step_binds(&self) -> StepBinds {
+        let l = &self.lists[self.current];
+        StepBinds {
+            forces: self.forces.bind(
+                &self.ctx,
+                &[
+                    &self.params,
+                    &self.pos,
+                    &self.vel,
+                    &self.omega,
+                    &self.material,
+                    &self.pairs,
+                    &l.row_start,
+                    &l.partner,
+                    &l.spring,
+                    &l.normal_force,
+                    &self.force,
+                    &self.torque,
+                ],
+            ),
+            walls: self.walls.bind(
+                &self.ctx,
+                &[
+                    &self.params,
+                    &self.pos,
+                    &self.vel,
+                    &self.omega,
+                    &self.material,
+                    &self.pairs,
+                    &self.wall_buf,
+                    &self.wall_spring,
+                    &self.wall_force,
+                    &self.force,
+                    &self.torque,
+                ],
+            ),
+            integrate: self.integrate.bind(
+                &self.ctx,
+                &[&self.params, &self.force, &self.torque, &self.pos, &self.vel, &self.vel_half, &self.omega, &self.omega_half],
+            ),
+            displacement: self.neighbors_bind(self.current, 1 - self.current),
+        }
+    }
+
     /// Advances one step, then reads back the largest displacement to decide the next rebuild.
     pub fn integrate(&mut self) -> Result<(), GpuError> {
-        let bind = self.integrate.bind(
-            &self.ctx,
-            &[&self.params, &self.force, &self.torque, &self.pos, &self.vel, &self.vel_half, &self.omega, &self.omega_half],
-        );
-        let bind_neighbors = self.neighbors_bind(self.current, 1 - self.current);
+        let binds = self.binds.as_ref().expect("made by the first rebuild");
         let mut enc = self.encoder();
         enc.clear_buffer(&self.flags, 0, None);
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            self.integrate.dispatch(&mut pass, "integrate", &bind, self.n, WORKGROUP);
-            self.neighbors.dispatch(&mut pass, "max_displacement", &bind_neighbors, self.n, WORKGROUP);
+            self.integrate.dispatch(&mut pass, "integrate", &binds.integrate, self.n, WORKGROUP);
+            self.neighbors.dispatch(&mut pass, "max_displacement", &binds.displacement, self.n, WORKGROUP);
         }
         self.submit(enc);
         self.step += 1;
         let moved = f32::from_bits(self.read_u32_at(&self.flags, 0)?) as f64;
-        let t = self.time();
-        let wall_moved = self
-            .model
-            .walls
-            .iter()
-            .map(|w| D::dot(w.velocity, w.normal).abs() * (t - self.time_at_build))
-            .fold(0.0, f64::max);
-        self.need_rebuild = moved + wall_moved > 0.5 * self.model.skin;
+        self.need_rebuild = moved + self.model.wall_displacement(self.time() - self.time_at_build) > 0.5 * self.model.skin;
         Ok(())
     }
 
