@@ -94,6 +94,11 @@ fn bad_input_gets_a_clear_error_and_writes_nothing() {
     expect_error(&BASE.replace("count = 60", "count = 6000"), &["random[0].count", "placed only"]);
     expect_error(&BASE.replace("dimension = 2", "dimension = 4"), &["dimension", "must be 2 or 3"]);
     expect_error(&BASE.replace("normal = [0.0, 1.0]", "normal = [0.0, 0.0]"), &["wall[0].normal", "must not be zero"]);
+    expect_error(
+        &BASE.replace("hi = [0.02, 0.04]", "hi = [0.02, 0.04]\nperiodic = [false, true]").replace("count = 60", "count = 0")
+            .replace("hi = [0.02, 0.04]", "hi = [0.02, 0.004]"),
+        &["domain.periodic", "minimum image"],
+    );
     expect_error("dimension = [", &["line 1"]);
 }
 
