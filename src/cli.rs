@@ -128,6 +128,17 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         s.plan.n_steps / s.plan.output_every + 1
     );
     println!("skin            {:.4e} m", m.skin);
+    for g in &s.gradings {
+        for (of, d) in [("target", &g.target), ("sample", &g.sample)] {
+            println!(
+                "grading         {} {of}: d10 {:.4e}, d30 {:.4e}, d60 {:.4e} m, C_u {:.3}, C_c {:.3}, span {:.3}",
+                g.group, d.d10, d.d30, d.d60, d.uniformity, d.curvature, d.span
+            );
+        }
+    }
+    for w in &s.warnings {
+        println!("warning         {w}");
+    }
     let mut e = CpuEngine::new(s.model.clone(), s.particles.clone());
     e.compute_forces();
     let listed = e.listed_pairs();

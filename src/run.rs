@@ -89,11 +89,18 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) 
 pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let plan = setup.plan;
     let n_walls = setup.model.walls.len();
+    let gradings = setup.gradings.clone();
+    for w in &setup.warnings {
+        eprintln!("sable: warning: {w}");
+    }
     let mut e = engine(setup, opts.resume.as_deref(), opts.backend)?;
     let start = e.step_index();
     let (dt, gravity) = (e.model().dt, e.model().gravity);
     let frames_dir = opts.out.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
+    if !gradings.is_empty() {
+        crate::output::grading::write(&opts.out, &gradings, D::DIM).map_err(io(&opts.out))?;
+    }
     let series_path = opts.out.join("series.csv");
     let mut series = SeriesWriter::open::<D>(&series_path, n_walls, opts.resume.is_some()).map_err(io(&series_path))?;
     let checkpoint_path = opts.out.join("checkpoint.bin");

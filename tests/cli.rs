@@ -99,6 +99,14 @@ fn bad_input_gets_a_clear_error_and_writes_nothing() {
             .replace("hi = [0.02, 0.04]", "hi = [0.02, 0.004]"),
         &["domain.periodic", "minimum image"],
     );
+    expect_error(
+        &BASE.replace("radius_min = 0.0006\nradius_max = 0.001", "grading = { kind = \"uniform_volume\", d_min = 2e-3, d_max = 1e-3 }"),
+        &["random[0].grading", "d_min ≤ d_max"],
+    );
+    expect_error(
+        &BASE.replace("radius_min = 0.0006\nradius_max = 0.001", "grading = { kind = \"gaussian\", d_min = 1e-3 }"),
+        &["unknown variant `gaussian`"],
+    );
     expect_error("dimension = [", &["line 1"]);
 }
 
@@ -145,4 +153,30 @@ fn resumed_run_equals_uninterrupted_run() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && stderr.contains("not a valid sable checkpoint"), "{stderr}");
     assert_eq!(read(&b.join("series.csv")), before);
+}
+
+#[test]
+fn graded_scene_reports_its_grading() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = BASE.replace(
+        "radius_min = 0.0006\nradius_max = 0.001",
+        "grading = { kind = \"uniform_volume\", d_min = 1.0e-3, d_max = 2.0e-3 }\nclasses = 10",
+    );
+    let path = write(dir.path(), "graded.toml", &text);
+    let o = sable(&["check", &path]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("grading         random[0] target: d10"), "{stdout}");
+    assert!(stdout.contains("span 0.333"), "{stdout}");
+    assert!(stdout.contains("fewer than 10 grains"), "60 grains in 10 classes is thin: {stdout}");
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("grading.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 10);
+    assert!(csv.starts_with("group,class,d_lo,d_hi,n_target,n_sample,h_target,h_sample"));
+    let last = csv.lines().last().unwrap();
+    assert!(last.ends_with(",1,1"), "h reaches 1 at d_max: {last}");
+    let summary = std::fs::read_to_string(out.join("grading_summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 3);
 }

@@ -174,3 +174,77 @@ fn resume_equals_uninterrupted_run() {
     check_resume::<D2>();
     check_resume::<D3>();
 }
+
+mod grading {
+    use rand::SeedableRng;
+    use sable::scene::grading::{Descriptors, Grading, Weight};
+
+    fn continuous() -> Vec<Grading> {
+        vec![
+            Grading::UniformDiameter { d_min: 1e-3, d_max: 3e-3 },
+            Grading::UniformVolume { d_min: 1e-3, d_max: 3e-3 },
+            Grading::UniformVolume { d_min: 1e-3, d_max: 19e-3 },
+            Grading::Lognormal { median: 2e-3, sigma: 0.3, d_min: 1e-3, d_max: 5e-3 },
+            Grading::PowerLaw { d_min: 0.5e-3, d_max: 8e-3, exponent: 0.5 },
+            Grading::Table { d: vec![1e-3, 2e-3, 4e-3], h: vec![0.0, 0.3, 1.0] },
+        ]
+    }
+
+    /// Samples of 2·10⁴ grains follow their curves: d₁₀, d₃₀, d₆₀ within 2 %, and the number
+    /// distribution passes Kolmogorov–Smirnov at the 1 % level (D < 1.63/√N).
+    #[test]
+    fn samples_follow_their_grading_curves() {
+        let n = 20_000;
+        for dim in [2, 3] {
+            for g in continuous() {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+                let (d, classes) = g.sample(n, 50, dim, &mut rng);
+                assert_eq!(d.len(), n);
+                assert_eq!(classes.iter().map(|c| c.count).sum::<usize>(), n);
+                let (t, s) = (g.descriptors(dim), Descriptors::of_sample(&d, dim));
+                for (a, b, name) in [(t.d10, s.d10, "d10"), (t.d30, s.d30, "d30"), (t.d60, s.d60, "d60")] {
+                    assert!((a - b).abs() / a < 0.02, "{g:?} {dim}D {name}: target {a}, sample {b}");
+                }
+                let mut sorted = d.clone();
+                sorted.sort_by(f64::total_cmp);
+                let ks = sorted
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &x)| {
+                        let f = g.number_fraction_below(x, dim);
+                        (f - k as f64 / n as f64).abs().max((f - (k + 1) as f64 / n as f64).abs())
+                    })
+                    .fold(0.0, f64::max);
+                assert!(ks < 1.63 / (n as f64).sqrt(), "{g:?} {dim}D: KS statistic {ks}");
+            }
+        }
+    }
+
+    #[test]
+    fn monodisperse_and_span() {
+        let g = Grading::UniformDiameter { d_min: 2e-3, d_max: 2e-3 };
+        let d = g.descriptors(3);
+        assert_eq!((d.uniformity, d.curvature, d.span), (1.0, 1.0, 0.0));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let s = Descriptors::of_sample(&g.sample(100, 10, 3, &mut rng).0, 3);
+        assert_eq!(s.uniformity, 1.0);
+        // The seed's span: s = 0.5 for d_max = 3 d_min, s = 0.9 for d_max = 19 d_min.
+        assert_eq!(Grading::UniformVolume { d_min: 1.0, d_max: 3.0 }.descriptors(3).span, 0.5);
+        assert_eq!(Grading::UniformVolume { d_min: 1.0, d_max: 19.0 }.descriptors(3).span, 0.9);
+    }
+
+    /// Bidisperse 50:50 by number and by volume (size ratio 1.4, 2D).
+    #[test]
+    fn discrete_classes() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let by_number = Grading::Classes { diameters: vec![1.0, 1.4], fractions: vec![1.0, 1.0], by: Weight::Number };
+        let (d, _) = by_number.sample(1000, 0, 2, &mut rng);
+        assert_eq!(d.iter().filter(|&&x| x == 1.4).count(), 500);
+        let by_volume = Grading::Classes { diameters: vec![1.0, 1.4], fractions: vec![1.0, 1.0], by: Weight::Volume };
+        let (d, _) = by_volume.sample(1000, 0, 2, &mut rng);
+        let big = d.iter().filter(|&&x| x == 1.4).count() as f64;
+        let small = 1000.0 - big;
+        assert!(((big * 1.96) / (small * 1.0) - 1.0).abs() < 0.01, "equal volumes: {big} large, {small} small");
+        assert!((by_volume.volume_fraction_below(1.0, 2) - 0.5).abs() < 1e-12);
+    }
+}

@@ -1,8 +1,9 @@
 //! Output: the time series ([`series`]), particle frames ([`frames`]), checkpoints
-//! ([`checkpoint`]). Whole files are written under a temporary name and renamed into place.
+//! ([`checkpoint`]), grading curves ([`grading`]). Whole files are written under a temporary name and renamed into place.
 
 pub mod checkpoint;
 pub mod frames;
+pub mod grading;
 pub mod series;
 
 use std::io::Write;

@@ -1,6 +1,7 @@
 //! Scenes: the TOML schema ([`schema`]), validation into a [`Model`] and [`Particles`] with errors
 //! that name the file and the field, and packing generation ([`packing`]).
 
+pub mod grading;
 pub mod packing;
 pub mod schema;
 
@@ -44,9 +45,26 @@ pub struct RunPlan {
     pub checkpoint_every: Option<u64>,
 }
 
+/// A generated sample against its grading curve.
+#[derive(Clone, Debug)]
+pub struct GradingReport {
+    /// The scene group, e.g. `random[0]`.
+    pub group: String,
+    pub grading: grading::Grading,
+    pub target: grading::Descriptors,
+    pub sample: grading::Descriptors,
+    pub classes: Vec<grading::Class>,
+    /// The sample's diameters, m.
+    pub diameters: Vec<f64>,
+}
+
 /// Everything a run needs, validated.
 #[derive(Clone, Debug)]
 pub struct Setup<D: Dim> {
+    /// Graded groups' reports (grading.csv).
+    pub gradings: Vec<GradingReport>,
+    /// Things worth telling the user that do not stop the run.
+    pub warnings: Vec<String>,
     pub model: Model<D>,
     pub particles: Particles<D>,
     pub plan: RunPlan,
@@ -233,12 +251,13 @@ impl Scene {
             }
         }
         let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+        let (mut gradings, mut warnings) = (Vec::new(), Vec::new());
         for (k, g) in s.randoms.iter().enumerate() {
             let f = |name: &str| format!("random[{k}].{name}");
             let m = material_index(&f("material"), &g.material)?;
-            let (r_min, r_max) = match (g.radius, g.radius_min, g.radius_max) {
-                (Some(r), None, None) => (positive(&f("radius"), r)?, r),
-                (None, Some(a), Some(b)) => {
+            let (r_min, r_max) = match (g.radius, g.radius_min, g.radius_max, &g.grading) {
+                (Some(r), None, None, None) => (positive(&f("radius"), r)?, r),
+                (None, Some(a), Some(b), None) => {
                     let a = positive(&f("radius_min"), a)?;
                     let b = positive(&f("radius_max"), b)?;
                     if b < a {
@@ -246,7 +265,12 @@ impl Scene {
                     }
                     (a, b)
                 }
-                _ => return Err(self.err(f("radius"), "give radius, or radius_min and radius_max")),
+                (None, None, None, Some(gr)) => {
+                    gr.validate().map_err(|e| self.err(f("grading"), e))?;
+                    let (a, b) = gr.bounds();
+                    (0.5 * a, 0.5 * b)
+                }
+                _ => return Err(self.err(f("radius"), "give radius, radius_min and radius_max, or grading")),
             };
             let rlo = match &g.region_lo {
                 Some(v) => vector(&f("region_lo"), v)?,
@@ -256,7 +280,40 @@ impl Scene {
                 Some(v) => vector(&f("region_hi"), v)?,
                 None => hi,
             };
-            let radii = packing::uniform_radii(&mut rng, g.count as usize, r_min, r_max);
+            let radii = match &g.grading {
+                None => packing::uniform_radii(&mut rng, g.count as usize, r_min, r_max),
+                Some(gr) => {
+                    let n_classes = match g.classes {
+                        Some(0) => return Err(self.err(f("classes"), "must be ≥ 1")),
+                        k => k.unwrap_or(20) as usize,
+                    };
+                    let (d, classes) = gr.sample(g.count as usize, n_classes, D::DIM, &mut rng);
+                    let thin: Vec<String> = classes
+                        .iter()
+                        .filter(|c| c.target > 0.0 && c.count < 10)
+                        .map(|c| format!("[{:.3e}, {:.3e}] m: {}", c.d_lo, c.d_hi, c.count))
+                        .collect();
+                    if !thin.is_empty() {
+                        warnings.push(format!(
+                            "{}: {} of {} grading classes hold fewer than 10 grains ({}); the sample \
+                             represents the curve poorly there (raise count or lower classes)",
+                            f("grading"),
+                            thin.len(),
+                            classes.len(),
+                            thin.join(", ")
+                        ));
+                    }
+                    gradings.push(GradingReport {
+                        group: format!("random[{k}]"),
+                        grading: gr.clone(),
+                        target: gr.descriptors(D::DIM),
+                        sample: grading::Descriptors::of_sample(&d, D::DIM),
+                        classes,
+                        diameters: d.clone(),
+                    });
+                    d.iter().map(|x| 0.5 * x).collect()
+                }
+            };
             let existing: Vec<(D::Vector, f64)> =
                 particles.position.iter().cloned().zip(particles.radius.iter().cloned()).collect();
             let mut placer = packing::Placer::new(&domain, &walls, &existing, r_max);
@@ -421,6 +478,8 @@ impl Scene {
         };
         let friction = pairs.has_friction();
         Ok(Setup {
+            gradings,
+            warnings,
             model: Model { domain, walls, gravity, pairs, dt, skin, friction },
             particles,
             plan,

@@ -117,10 +117,15 @@ pub struct LatticeSpec {
 #[serde(deny_unknown_fields)]
 pub struct RandomSpec {
     pub count: u32,
-    /// Equal radii (give this, or `radius_min` and `radius_max` for diameters uniform in between).
+    /// Equal radii (give this, `radius_min` and `radius_max` for diameters uniform in between, or
+    /// a `grading`).
     pub radius: Option<f64>,
     pub radius_min: Option<f64>,
     pub radius_max: Option<f64>,
+    /// A grading curve, e.g. `{ kind = "uniform_volume", d_min = 1e-3, d_max = 3e-3 }`.
+    pub grading: Option<crate::scene::grading::Grading>,
+    /// Classes of the grading's discretisation (seed: N_c); default 20.
+    pub classes: Option<u32>,
     pub region_lo: Option<Vec<f64>>,
     pub region_hi: Option<Vec<f64>>,
     pub velocity: Option<Vec<f64>>,
