@@ -10,7 +10,7 @@
 @group(0) @binding(6) var<storage, read> row_start: array<u32>;
 @group(0) @binding(7) var<storage, read> partner: array<u32>;
 @group(0) @binding(8) var<storage, read_write> spring: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read_write> normal_force: array<f32>;
+@group(0) @binding(9) var<storage, read_write> slot_force: array<vec4<f32>>;  // force on i, f_n
 @group(0) @binding(10) var<storage, read_write> force: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> torque: array<vec4<f32>>;
 
@@ -33,7 +33,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         let dist = length(d);
         let overlap = xi.w + xj.w - dist;
         if (overlap <= 0.0 || dist == 0.0) {
-            normal_force[k] = 0.0;
+            slot_force[k] = vec4<f32>(0.0);
             if (FRICTION) {
                 spring[k] = vec4<f32>(0.0);
             }
@@ -51,7 +51,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         if (FRICTION) {
             spring[k] = vec4<f32>(c.spring, 0.0);
         }
-        normal_force[k] = c.normal_force;
+        slot_force[k] = vec4<f32>(c.force, c.normal_force);
         f = f + c.force;
         m = m + c.moment;
     }

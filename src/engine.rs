@@ -1,7 +1,7 @@
 //! What the run loop needs of a backend, the CPU reference ([`CpuEngine`]) or the GPU
 //! ([`GpuEngine`]), and how one is picked.
 
-use crate::cpu::{Contact, CpuEngine, History, Observation};
+use crate::cpu::{Contact, ContactState, CpuEngine, History, Observation};
 use crate::gpu::context::{GpuContext, GpuError};
 use crate::gpu::GpuEngine;
 use crate::math::Dim;
@@ -23,6 +23,8 @@ pub trait Engine<D: Dim> {
     fn history(&mut self) -> Result<History<D>, GpuError>;
     /// Touching contacts of the last force evaluation.
     fn contacts(&mut self) -> Result<Vec<Contact>, GpuError>;
+    /// The contact network of the last force evaluation.
+    fn contact_state(&mut self) -> Result<ContactState<D>, GpuError>;
 }
 
 impl<D: Dim> Engine<D> for CpuEngine<D> {
@@ -55,6 +57,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn contacts(&mut self) -> Result<Vec<Contact>, GpuError> {
         Ok(CpuEngine::contacts(self))
     }
+    fn contact_state(&mut self) -> Result<ContactState<D>, GpuError> {
+        Ok(CpuEngine::contact_state(self))
+    }
 }
 
 impl<D: Dim> Engine<D> for GpuEngine<D> {
@@ -84,6 +89,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn contacts(&mut self) -> Result<Vec<Contact>, GpuError> {
         GpuEngine::contacts(self)
+    }
+    fn contact_state(&mut self) -> Result<ContactState<D>, GpuError> {
+        GpuEngine::contact_state(self)
     }
 }
 

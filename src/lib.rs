@@ -14,6 +14,7 @@ pub mod engine;
 pub mod gpu;
 pub mod material;
 pub mod math;
+pub mod measure;
 pub mod model;
 pub mod neighbor;
 pub mod output;

@@ -129,8 +129,11 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         // A resumed run's first step was written by the run that made the checkpoint.
         if on_output && !(step == start && opts.resume.is_some()) {
             let o = e.observe()?;
-            series.write(&o).map_err(io(&series_path))?;
             let p = e.snapshot()?;
+            let contacts = e.contact_state()?;
+            let m = e.model();
+            let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts);
+            series.write(&o, &measured).map_err(io(&series_path))?;
             let (v, w) = velocities_at(&p, gravity, e.model().velocity_lag(step));
             let frame = Frame::<D> {
                 id: &p.id,
@@ -143,8 +146,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             let stem = frames_dir.join(format!("{interval:06}"));
             frame.write(opts.frames, &stem).map_err(io(&stem))?;
             let msg = format!(
-                "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}",
-                o.time, o.n_contacts, o.ke_trans + o.ke_rot, o.max_overlap_ratio
+                "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}, p = {:.3e} Pa",
+                o.time, o.n_contacts, o.ke_trans + o.ke_rot, o.max_overlap_ratio, measured.pressure
             );
             match &bar {
                 Some(b) => {

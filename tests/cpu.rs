@@ -10,7 +10,7 @@ use sable::cpu::bin_cells::bin_cells;
 use sable::cpu::neighbors::{neighbors, NeighborList};
 use sable::cpu::prefix_sum::prefix_sum;
 use sable::cpu::CpuEngine;
-use sable::material::RestitutionMapping;
+use sable::material::{PairTable, RestitutionMapping};
 use sable::math::{Dim, D2, D3};
 use sable::neighbor::Grid;
 use sable::output::checkpoint::Checkpoint;
@@ -246,5 +246,136 @@ mod grading {
         let small = 1000.0 - big;
         assert!(((big * 1.96) / (small * 1.0) - 1.0).abs() < 0.01, "equal volumes: {big} large, {small} small");
         assert!((by_volume.volume_fraction_below(1.0, 2) - 0.5).abs() < 1e-12);
+    }
+}
+
+mod measurements {
+    use super::*;
+    use sable::measure::measure;
+
+    /// Two grains pressed together across a periodic boundary, at rest and undamped:
+    /// σ_xx = f ℓ / V with f = k ξ, ℓ = 2r − ξ; every other component 0.
+    fn check_pair<D: Dim>() {
+        let (r, k, l, overlap) = (1e-3, 1e4, 0.01, 1e-5);
+        let mat = elastic(k);
+        let domain = cube::<D>(0.0, l, true);
+        let mut p = Particles::<D>::default();
+        let mut x = D::zero();
+        x[0] = 0.5 * (2.0 * r - overlap) - 1e-4;
+        for a in 1..D::DIM {
+            x[a] = 0.005;
+        }
+        let mut y = x;
+        y[0] = l - 1e-4 - 0.5 * (2.0 * r - overlap);
+        p.push(x, r, mat.density, D::zero(), Default::default(), 0);
+        p.push(y, r, mat.density, D::zero(), Default::default(), 0);
+        let mut e = CpuEngine::new(model(&mat, domain, vec![], D::zero(), 1e-6, 1e-4), p);
+        e.compute_forces();
+        let m = measure(&e.particles, &e.model.domain, &[], 0.0, &e.contact_state());
+        let volume = l.powi(D::DIM as i32);
+        let ov = 2.0 * r - D::norm(domain.minimum_image(e.particles.position[1] - e.particles.position[0]));
+        let expected = k * ov * (2.0 * r - ov) / volume;
+        assert!((m.stress[0][0] - expected).abs() < 1e-9 * expected, "{}D σxx {} vs {expected}", D::DIM, m.stress[0][0]);
+        for a in 0..3 {
+            for b in 0..3 {
+                if (a, b) != (0, 0) {
+                    assert!(m.stress[a][b].abs() < 1e-12 * expected);
+                }
+            }
+        }
+        let (p_expected, q_expected) =
+            if D::DIM == 2 { (expected / 2.0, expected / 2.0) } else { (expected / 3.0, expected / 3.0) };
+        // The trigonometric eigen-solver loses about √ε at a repeated eigenvalue (here 0, twice).
+        assert!((m.pressure - p_expected).abs() < 1e-9 * p_expected && (m.deviator - q_expected).abs() < 1e-7 * q_expected, "{}D p {} vs {p_expected}, q {} vs {q_expected}", D::DIM, m.pressure, m.deviator);
+        assert!((m.sin_phi - 1.0).abs() < 1e-7, "uniaxial: sin φ = 1");
+        assert_eq!(m.network.coordination, 1.0);
+        assert_eq!(m.network.rattler_fraction, 1.0);
+        assert!((m.network.fabric[0][0] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stress_of_a_periodic_pair() {
+        check_pair::<D2>();
+        check_pair::<D3>();
+    }
+
+    /// One grain squeezed between a floor and a ceiling: σ along the normal = 2 f (r − ξ/2) / V.
+    fn check_squeezed<D: Dim>() {
+        let (r, k, xi) = (1e-3, 1e4, 2e-5);
+        let mat = elastic(k);
+        let mut domain = cube::<D>(0.0, 0.01, false);
+        let h = 2.0 * r - 2.0 * xi;
+        domain.hi[D::DIM - 1] = h;
+        let mut ceiling = floor::<D>();
+        ceiling.point[D::DIM - 1] = h;
+        ceiling.normal = -ceiling.normal;
+        let mut p = Particles::<D>::default();
+        let mut x = D::zero();
+        for a in 0..D::DIM {
+            x[a] = 0.005;
+        }
+        x[D::DIM - 1] = 0.5 * h;
+        p.push(x, r, mat.density, D::zero(), Default::default(), 0);
+        let mut e = CpuEngine::new(model(&mat, domain, vec![floor::<D>(), ceiling], D::zero(), 1e-6, 1e-4), p);
+        e.compute_forces();
+        let m = measure(&e.particles, &e.model.domain, &e.model.walls, 0.0, &e.contact_state());
+        let expected = 2.0 * k * xi * (r - 0.5 * xi) / e.model.domain.volume();
+        let zz = D::DIM - 1;
+        assert!((m.stress[zz][zz] - expected).abs() < 1e-6 * expected, "{}D: {} vs {expected}", D::DIM, m.stress[zz][zz]);
+        assert_eq!(m.network.coordination, 2.0);
+    }
+
+    #[test]
+    fn stress_of_a_grain_between_walls() {
+        check_squeezed::<D2>();
+        check_squeezed::<D3>();
+    }
+
+    /// A slightly polydisperse square lattice compressed in a box relaxes to rest: the mean stress
+    /// p equals the mean wall pressure (force over wall area) within 2 %.
+    fn check_wall_pressure<D: Dim>() {
+        let (r, k) = (1e-3, 1e4);
+        let mat = material(k, 0.3, 0.0, RestitutionMapping::Seed);
+        let counts: Vec<u32> = vec![if D::DIM == 2 { 10 } else { 5 }; D::DIM];
+        let l = 2.0 * r * counts[0] as f64;
+        let domain = cube::<D>(0.0, l, false);
+        let mut walls = vec![];
+        for a in 0..D::DIM {
+            for (point, sign) in [(0.0, 1.0), (l, -1.0)] {
+                let (mut n, mut q) = (D::zero(), D::zero());
+                n[a] = sign;
+                q[a] = point;
+                walls.push(Wall { point: q, normal: n, velocity: D::zero(), material: 0 });
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut origin = D::zero();
+        for a in 0..D::DIM {
+            origin[a] = r;
+        }
+        let mut p = Particles::<D>::default();
+        for x in sable::scene::packing::lattice::<D>(origin, &counts, 2.0 * r) {
+            p.push(x, r * rng.gen_range(1.005..1.015), mat.density, D::zero(), Default::default(), 0);
+        }
+        let dt = PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0).binary_collision(0.5 * p.mass(0)).1 / 50.0;
+        let mut e = CpuEngine::new(model(&mat, domain, walls, D::zero(), dt, 1e-4), p);
+        for _ in 0..20_000 {
+            e.step();
+        }
+        e.compute_forces();
+        let o = e.observe();
+        let m = measure(&e.particles, &e.model.domain, &e.model.walls, e.time(), &e.contact_state());
+        let area = l.powi(D::DIM as i32 - 1);
+        let wall_pressure = o.wall_force.iter().zip(&e.model.walls).map(|(f, w)| -D::dot(*f, w.normal) / area).sum::<f64>()
+            / e.model.walls.len() as f64;
+        eprintln!("{}D: p = {:.6e} Pa, wall pressure {:.6e} Pa, ke {:.2e}", D::DIM, m.pressure, wall_pressure, o.ke_trans);
+        assert!(m.pressure > 0.0);
+        assert!((m.pressure - wall_pressure).abs() / wall_pressure < 0.02);
+    }
+
+    #[test]
+    fn mean_stress_equals_wall_pressure() {
+        check_wall_pressure::<D2>();
+        check_wall_pressure::<D3>();
     }
 }

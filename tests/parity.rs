@@ -70,7 +70,7 @@ fn check_kernels<D: Dim>(periodic: bool) {
         gpu.compute_forces().unwrap();
         // bin_cells + prefix_sum + neighbors: the lists are equal, slot for slot.
         let (cl, cfn) = cpu.list();
-        let (gl, gfn) = gpu.list().unwrap();
+        let (gl, _, gfn) = gpu.list().unwrap();
         assert_eq!(cl.row_start, gl.row_start, "{}D row starts", D::DIM);
         assert_eq!(cl.partner, gl.partner, "{}D partners", D::DIM);
         let touching = cfn.iter().filter(|&&f| f > 0.0).count();

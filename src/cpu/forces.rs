@@ -20,8 +20,8 @@ pub(crate) fn split_rows<'a, T>(mut data: &'a mut [T], row_start: &[u32]) -> Vec
     rows
 }
 
-/// Writes the contact force and torque on every particle to `p.force` and `p.torque`, and f_n of
-/// each slot to `normal_force`; springs of pairs that stop touching are reset to zero.
+/// Writes the contact force and torque on every particle to `p.force` and `p.torque`, and per
+/// slot the force on the row's particle and f_n; springs of pairs that stop touching are reset.
 pub fn forces<D: Dim>(
     p: &mut Particles<D>,
     domain: &Domain<D>,
@@ -29,10 +29,13 @@ pub fn forces<D: Dim>(
     friction: bool,
     dt: f64,
     list: &mut NeighborList<D>,
+    slot_force: &mut Vec<D::Vector>,
     normal_force: &mut Vec<f64>,
 ) {
     normal_force.resize(list.partner.len(), 0.0);
-    let fn_rows = split_rows(normal_force, &list.row_start);
+    slot_force.resize(list.partner.len(), D::zero());
+    let fn_rows: Vec<(&mut [D::Vector], &mut [f64])> =
+        split_rows(slot_force, &list.row_start).into_iter().zip(split_rows(normal_force, &list.row_start)).collect();
     let mut spring_rows: Vec<Option<&mut [D::Vector]>> = if friction {
         split_rows(&mut list.spring, &list.row_start).into_iter().map(Some).collect()
     } else {
@@ -45,7 +48,7 @@ pub fn forces<D: Dim>(
         .zip(p.torque.par_iter_mut())
         .zip(fn_rows.into_par_iter().zip(spring_rows.par_iter_mut()))
         .enumerate()
-        .for_each(|(i, ((force, torque), (fn_row, springs)))| {
+        .for_each(|(i, ((force, torque), ((f_row, fn_row), springs)))| {
             let mut f = D::zero();
             let mut m = D::AngVector::default();
             for (s, &j) in partner[row_start[i] as usize..row_start[i + 1] as usize].iter().enumerate() {
@@ -54,6 +57,7 @@ pub fn forces<D: Dim>(
                 let dist = D::norm(d);
                 let overlap = r[i] + r[j] - dist;
                 if overlap <= 0.0 || dist == 0.0 {
+                    f_row[s] = D::zero();
                     fn_row[s] = 0.0;
                     if let Some(sp) = springs.as_deref_mut() {
                         sp[s] = D::zero();
@@ -72,6 +76,7 @@ pub fn forces<D: Dim>(
                 if let Some(sp) = springs.as_deref_mut() {
                     sp[s] = cf.spring;
                 }
+                f_row[s] = cf.force;
                 fn_row[s] = cf.normal_force;
                 f += cf.force;
                 m += cf.moment_arm_torque;

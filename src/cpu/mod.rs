@@ -26,6 +26,16 @@ pub struct Contact {
     pub normal_force: f64,
 }
 
+/// The contact network of the last force evaluation, as the measurements read it.
+#[derive(Clone, Debug)]
+pub struct ContactState<D: Dim> {
+    pub list: NeighborList<D>,
+    /// Per list slot: the force on the row's particle (zero when not touching).
+    pub slot_force: Vec<D::Vector>,
+    /// Per wall slot (i · n_walls + w): the force on the particle.
+    pub wall_force: Vec<D::Vector>,
+}
+
 /// Tangential springs of touching contacts, as a checkpoint keeps them: particle slots (i, j),
 /// both orders, sorted; and wall slots (i, w), sorted.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -47,7 +57,8 @@ pub struct CpuEngine<D: Dim> {
     pub rebuilds: u64,
     grid: Grid<D>,
     list: NeighborList<D>,
-    /// f_n per list slot.
+    /// Per list slot: the force on the row's particle, and f_n.
+    slot_force: Vec<D::Vector>,
     normal_force: Vec<f64>,
     /// Per wall slot (i · n_walls + w): ξ_t (empty when frictionless), force on the particle, f_n.
     wall_spring: Vec<D::Vector>,
@@ -78,6 +89,7 @@ impl<D: Dim> CpuEngine<D> {
             step,
             rebuilds: 0,
             grid,
+            slot_force: vec![],
             normal_force: vec![],
             wall_spring,
             wall_force: vec![],
@@ -125,7 +137,16 @@ impl<D: Dim> CpuEngine<D> {
         self.update_list();
         let t = self.time();
         let m = &self.model;
-        forces::forces(&mut self.particles, &m.domain, &m.pairs, m.friction, m.dt, &mut self.list, &mut self.normal_force);
+        forces::forces(
+            &mut self.particles,
+            &m.domain,
+            &m.pairs,
+            m.friction,
+            m.dt,
+            &mut self.list,
+            &mut self.slot_force,
+            &mut self.normal_force,
+        );
         walls::walls(
             &mut self.particles,
             &m.walls,
@@ -187,6 +208,11 @@ impl<D: Dim> CpuEngine<D> {
     /// Touching contacts of the last force evaluation (each particle pair once).
     pub fn contacts(&self) -> Vec<Contact> {
         contacts(&self.particles.id, &self.list, &self.normal_force, &self.wall_normal_force, self.model.walls.len())
+    }
+
+    /// The list with the force of every slot and wall slot, for measurements.
+    pub fn contact_state(&self) -> ContactState<D> {
+        ContactState { list: self.list.clone(), slot_force: self.slot_force.clone(), wall_force: self.wall_force.clone() }
     }
 
     /// The neighbour list and f_n per slot of the last evaluation.

@@ -7,7 +7,7 @@ use super::context::{GpuContext, GpuError};
 use super::kernels::{self, Kernel, Variant};
 use super::layout;
 use crate::cpu::neighbors::NeighborList;
-use crate::cpu::{Contact, History, Observation};
+use crate::cpu::{Contact, ContactState, History, Observation};
 use crate::math::Dim;
 use crate::model::Model;
 use crate::neighbor::Grid;
@@ -48,8 +48,8 @@ pub fn memory_estimate(n: usize, slots: usize, n_walls: usize, friction: bool) -
     let spring = if friction { 16 } else { 0 };
     let columns = 5 + 3 * nw;
     let per_particle = 8 * 16 + 4 * 3 + 2 * 4 + 4 * columns + nw * (16 + spring);
-    // Two lists (the new and the old), each with partner, f_n and the spring.
-    let per_slot = 2 * (4 + 4 + spring);
+    // Two lists (the new and the old), each with partner, slot force and the spring.
+    let per_slot = 2 * (4 + 16 + spring);
     let largest = [n * 16, n * 4 * columns, n * nw * 16, slots * 16.max(spring)].into_iter().max().unwrap_or(0);
     (n * per_particle + slots * per_slot, largest)
 }
@@ -65,7 +65,8 @@ struct List {
     row_start: Buffer,
     partner: Buffer,
     spring: Buffer,
-    normal_force: Buffer,
+    /// Per slot: the force on the row's particle (xyz) and f_n (w).
+    slot_force: Buffer,
     capacity: u64,
 }
 
@@ -236,7 +237,7 @@ impl<D: Dim> GpuEngine<D> {
                 }
                 buf
             },
-            normal_force: zeros("normal_force", capacity * 4),
+            slot_force: zeros("slot_force", capacity * 16),
             capacity,
         };
         // The history enters as the "old" list of the first rebuild.
@@ -430,7 +431,7 @@ impl<D: Dim> GpuEngine<D> {
         };
         let l = &mut self.lists[k];
         l.partner = make("partner", capacity * 4);
-        l.normal_force = make("normal_force", capacity * 4);
+        l.slot_force = make("slot_force", capacity * 16);
         if self.variant.friction {
             l.spring = make("spring", capacity * 16);
         }
@@ -559,7 +560,7 @@ impl<D: Dim> GpuEngine<D> {
                     &l.row_start,
                     &l.partner,
                     &l.spring,
-                    &l.normal_force,
+                    &l.slot_force,
                     &self.force,
                     &self.torque,
                 ],
@@ -712,8 +713,8 @@ impl<D: Dim> GpuEngine<D> {
         Ok(p)
     }
 
-    /// The current neighbour list with its springs and f_n per slot.
-    pub fn list(&self) -> Result<(NeighborList<D>, Vec<f64>), GpuError> {
+    /// The current neighbour list with its springs, and per slot the force and f_n.
+    pub fn list(&self) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
         let n = self.n as usize;
         let l = &self.lists[self.current];
         let row_start = self.read_u32(&l.row_start, n + 1)?;
@@ -724,9 +725,9 @@ impl<D: Dim> GpuEngine<D> {
         } else {
             vec![]
         };
-        let bytes = self.read(&l.normal_force, 0, slots as u64 * 4)?;
-        let normal_force = bytemuck::cast_slice::<u8, f32>(&bytes[..slots * 4]).iter().map(|&x| x as f64).collect();
-        Ok((NeighborList { row_start, partner, spring }, normal_force))
+        let forces = self.read_f32x4(&l.slot_force, slots)?;
+        let normal_force = forces.iter().map(|v| v[3] as f64).collect();
+        Ok((NeighborList { row_start, partner, spring }, forces.iter().map(from4::<D>).collect(), normal_force))
     }
 
     /// Per wall slot: (ξ_t, force on the particle, f_n).
@@ -742,13 +743,20 @@ impl<D: Dim> GpuEngine<D> {
     }
 
     pub fn history(&self) -> Result<History<D>, GpuError> {
-        let (list, _) = self.list()?;
+        let (list, _, _) = self.list()?;
         let (wall_spring, _, _) = self.wall_slots()?;
         Ok(History::from_parts(&list, &wall_spring, self.n_walls as usize))
     }
 
+    /// The list with the force of every slot and wall slot, for measurements.
+    pub fn contact_state(&self) -> Result<ContactState<D>, GpuError> {
+        let (list, slot_force, _) = self.list()?;
+        let (_, wall_force, _) = self.wall_slots()?;
+        Ok(ContactState { list, slot_force, wall_force })
+    }
+
     pub fn contacts(&self) -> Result<Vec<Contact>, GpuError> {
-        let (list, normal_force) = self.list()?;
+        let (list, _, normal_force) = self.list()?;
         let (_, _, wall_normal) = self.wall_slots()?;
         Ok(crate::cpu::contacts(&self.statics.id, &list, &normal_force, &wall_normal, self.n_walls as usize))
     }

@@ -1,13 +1,26 @@
 //! `series.csv`: one row per output interval.
 
 use crate::cpu::Observation;
+use crate::measure::Measurements;
 use crate::math::Dim;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::Path;
 
+/// Stress components written, by dimension.
+fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
+    if D::DIM == 2 {
+        &[(0, 0, "sxx"), (1, 1, "syy"), (0, 1, "sxy")]
+    } else {
+        &[(0, 0, "sxx"), (1, 1, "syy"), (2, 2, "szz"), (0, 1, "sxy"), (0, 2, "sxz"), (1, 2, "syz")]
+    }
+}
+
 /// The column names: `step,t,n_particles,n_contacts,ke_trans,ke_rot,elastic_energy,
-/// max_overlap_ratio`, then `wall<i>_fx,wall<i>_fy[,wall<i>_fz]` per wall (N, force on the wall).
+/// max_overlap_ratio`, then `wall<i>_fx,wall<i>_fy[,wall<i>_fz]` per wall (N, force on the wall),
+/// then the measurements: `p,q,sin_phi` (Pa; 2D: per metre of thickness, N/m²·1 m),
+/// `packing_fraction,z,z_non_rattlers,rattler_fraction,fabric_anisotropy` and the stress
+/// components `sxx,syy[,szz],sxy[,sxz,syz]` (Pa, compression positive).
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
         ["step", "t", "n_particles", "n_contacts", "ke_trans", "ke_rot", "elastic_energy", "max_overlap_ratio"]
@@ -19,6 +32,10 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
             h.push(format!("wall{w}_{c}"));
         }
     }
+    for name in ["p", "q", "sin_phi", "packing_fraction", "z", "z_non_rattlers", "rattler_fraction", "fabric_anisotropy"] {
+        h.push(name.to_string());
+    }
+    h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
     h
 }
 
@@ -38,7 +55,7 @@ impl SeriesWriter {
         Ok(Self { file })
     }
 
-    pub fn write<D: Dim>(&mut self, o: &Observation<D>) -> std::io::Result<()> {
+    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements) -> std::io::Result<()> {
         let mut row = vec![
             o.step.to_string(),
             o.time.to_string(),
@@ -53,6 +70,20 @@ impl SeriesWriter {
             // + 0.0 turns −0 into 0.
             row.extend((0..D::DIM).map(|a| (f[a] + 0.0).to_string()));
         }
+        let n = &m.network;
+        for x in [
+            m.pressure,
+            m.deviator,
+            m.sin_phi,
+            m.packing_fraction,
+            n.coordination,
+            n.coordination_non_rattlers,
+            n.rattler_fraction,
+            n.fabric_anisotropy,
+        ] {
+            row.push((x + 0.0).to_string());
+        }
+        row.extend(stress_components::<D>().iter().map(|&(a, b, _)| (m.stress[a][b] + 0.0).to_string()));
         self.file.write_all(record(&row).as_bytes())?;
         self.file.flush()
     }
