@@ -54,7 +54,7 @@ pub fn main() -> ExitCode {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads.unwrap_or(0))
                     .build()
-                    .map_err(|e| RunError::Resume(format!("--threads: {e}")))?;
+                    .map_err(|e| RunError::Input(format!("--threads: {e}")))?;
                 let summary = pool.install(|| match scene.file.dimension {
                     2 => run(scene.build::<D2>()?, &opts),
                     _ => run(scene.build::<D3>()?, &opts),

@@ -21,8 +21,9 @@ pub enum RunError {
     Checkpoint(#[from] CheckpointError),
     #[error("{path}: {source}")]
     Io { path: String, source: std::io::Error },
+    /// Inputs that do not fit together (a checkpoint of another scene, a bad option).
     #[error("{0}")]
-    Resume(String),
+    Input(String),
     #[error(transparent)]
     Gpu(#[from] GpuError),
 }
@@ -61,26 +62,26 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) 
     let c = Checkpoint::<D>::load(path)?;
     let where_ = path.display();
     if c.particles.len() != setup.particles.len() || c.particles.id != setup.particles.id {
-        return Err(RunError::Resume(format!(
+        return Err(RunError::Input(format!(
             "{where_}: holds {} particles, the scene {}: not a checkpoint of this scene",
             c.particles.len(),
             setup.particles.len()
         )));
     }
     if c.dt.to_bits() != setup.model.dt.to_bits() {
-        return Err(RunError::Resume(format!(
+        return Err(RunError::Input(format!(
             "{where_}: written with dt = {} s, the scene gives {} s",
             c.dt, setup.model.dt
         )));
     }
     if c.step > setup.plan.n_steps {
-        return Err(RunError::Resume(format!(
+        return Err(RunError::Input(format!(
             "{where_}: is at step {}, past the scene's end ({} steps)",
             c.step, setup.plan.n_steps
         )));
     }
     if c.history.wall_pairs.iter().any(|&[_, w]| w as usize >= setup.model.walls.len()) {
-        return Err(RunError::Resume(format!("{where_}: has contacts with walls the scene does not have")));
+        return Err(RunError::Input(format!("{where_}: has contacts with walls the scene does not have")));
     }
     Ok(make_engine(backend, setup.model, c.particles, c.step, &c.history)?)
 }

@@ -121,6 +121,8 @@ pub struct GpuEngine<D: Dim> {
     wall_spring: Buffer,
     wall_force: Buffer,
     flags: Buffer,
+    /// Where the 4-byte displacement comes back each step (kept, not made per step).
+    flags_staging: Buffer,
     scratch: Buffer,
     partials: Buffer,
     lists: [List; 2],
@@ -282,6 +284,12 @@ impl<D: Dim> GpuEngine<D> {
             wall_spring: if friction { init("wall_spring", bytemuck::cast_slice(&wall_spring), STORAGE) } else { zeros("wall_spring", 16) },
             wall_force: zeros("wall_force", (n * nw) as u64 * 16),
             flags: zeros("flags", 16),
+            flags_staging: dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("flags staging"),
+                size: 16,
+                usage: BufferUsages::MAP_READ | BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
             scratch: zeros("scratch", n as u64 * columns as u64 * 4),
             partials: zeros("partials", blocks * columns as u64 * 4),
             lists,
@@ -392,18 +400,23 @@ impl<D: Dim> GpuEngine<D> {
             usage: BufferUsages::MAP_READ | BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        self.read_via(&staging, buffer, offset, size)
+    }
+
+    /// [`Self::read`] through a given staging buffer of at least `size` bytes.
+    fn read_via(&self, staging: &Buffer, buffer: &Buffer, offset: u64, size: u64) -> Result<Vec<u8>, GpuError> {
         let mut enc = self.encoder();
         enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
         self.submit(enc);
         let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        staging.map_async(wgpu::MapMode::Read, ..size, move |r| {
             let _ = tx.send(r);
         });
         self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Runtime(e.to_string()))?;
         rx.recv()
             .map_err(|e| GpuError::Runtime(e.to_string()))?
             .map_err(|e| GpuError::Runtime(e.to_string()))?;
-        let data = staging.get_mapped_range(..).map_err(|e| GpuError::Runtime(format!("{e:?}")))?.to_vec();
+        let data = staging.get_mapped_range(..size).map_err(|e| GpuError::Runtime(format!("{e:?}")))?.to_vec();
         staging.unmap();
         Ok(data)
     }
@@ -601,7 +614,8 @@ impl<D: Dim> GpuEngine<D> {
         }
         self.submit(enc);
         self.step += 1;
-        let moved = f32::from_bits(self.read_u32_at(&self.flags, 0)?) as f64;
+        let bytes = self.read_via(&self.flags_staging, &self.flags, 0, 4)?;
+        let moved = f32::from_bits(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes"))) as f64;
         self.need_rebuild = moved + self.model.wall_displacement(self.time() - self.time_at_build) > 0.5 * self.model.skin;
         Ok(())
     }
@@ -613,7 +627,7 @@ impl<D: Dim> GpuEngine<D> {
 
     /// Waits for the queue with a 4-byte readback: what the rebuild decision costs per step.
     pub fn sync(&self) -> Result<(), GpuError> {
-        self.read(&self.flags, 0, 4).map(|_| ())
+        self.read_via(&self.flags_staging, &self.flags, 0, 4).map(|_| ())
     }
 
     pub fn step(&mut self) -> Result<(), GpuError> {

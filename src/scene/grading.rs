@@ -50,6 +50,19 @@ pub struct Descriptors {
 }
 
 impl Descriptors {
+    fn new(d_min: f64, d_max: f64, d10: f64, d30: f64, d60: f64) -> Self {
+        Self {
+            d_min,
+            d_max,
+            d10,
+            d30,
+            d60,
+            uniformity: d60 / d10,
+            curvature: d30 * d30 / (d10 * d60),
+            span: (d_max - d_min) / (d_max + d_min),
+        }
+    }
+
     /// From any cumulative volume fraction `h` on [d_min, d_max] (increasing, 0 → 1).
     fn from_h(d_min: f64, d_max: f64, h: impl Fn(f64) -> f64) -> Self {
         let inverse = |x: f64| {
@@ -64,17 +77,7 @@ impl Descriptors {
             }
             0.5 * (lo + hi)
         };
-        let (d10, d30, d60) = (inverse(0.1), inverse(0.3), inverse(0.6));
-        Self {
-            d_min,
-            d_max,
-            d10,
-            d30,
-            d60,
-            uniformity: d60 / d10,
-            curvature: d30 * d30 / (d10 * d60),
-            span: (d_max - d_min) / (d_max + d_min),
-        }
+        Self::new(d_min, d_max, inverse(0.1), inverse(0.3), inverse(0.6))
     }
 
     /// Of a sample of diameters in dimension `dim` (volume ∝ d^dim): h is the sample's cumulative
@@ -249,17 +252,7 @@ impl Grading {
             let at = |x: f64| {
                 *sizes.iter().find(|&&d| self.volume_fraction_below(d, dim) >= x - 1e-12).unwrap_or(&d_max)
             };
-            let (d10, d30, d60) = (at(0.1), at(0.3), at(0.6));
-            return Descriptors {
-                d_min,
-                d_max,
-                d10,
-                d30,
-                d60,
-                uniformity: d60 / d10,
-                curvature: d30 * d30 / (d10 * d60),
-                span: (d_max - d_min) / (d_max + d_min),
-            };
+            return Descriptors::new(d_min, d_max, at(0.1), at(0.3), at(0.6));
         }
         Descriptors::from_h(d_min, d_max, |d| self.volume_fraction_below(d, dim))
     }
