@@ -146,6 +146,10 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             };
             let stem = frames_dir.join(format!("{interval:06}"));
             frame.write(opts.frames, &stem).map_err(io(&stem))?;
+            if opts.frames == FrameFormat::Vtu {
+                let path = frames_dir.join(format!("{interval:06}_contacts.vtu"));
+                crate::output::frames::write_network_vtu(&path, &p, &e.model().domain, &contacts).map_err(io(&path))?;
+            }
             let msg = format!(
                 "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}, p = {:.3e} Pa",
                 o.time, o.n_contacts, o.ke_trans + o.ke_rot, o.max_overlap_ratio, measured.pressure

@@ -180,3 +180,22 @@ fn graded_scene_reports_its_grading() {
     let summary = std::fs::read_to_string(out.join("grading_summary.csv")).unwrap();
     assert_eq!(summary.lines().count(), 3);
 }
+
+#[test]
+fn vtu_frames_carry_the_contact_network() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "net.toml", &BASE.replace("duration = 0.02", "duration = 0.1"));
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let particles = std::fs::read_to_string(out.join("frames/000040.vtu")).unwrap();
+    assert!(particles.contains(r#"NumberOfPoints="61""#));
+    let net = std::fs::read_to_string(out.join("frames/000040_contacts.vtu")).unwrap();
+    let cells: usize = net.split(r#"NumberOfCells=""#).nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let last: Vec<&str> = series.lines().last().unwrap().split(',').collect();
+    let contacts: usize = last[3].parse().unwrap();
+    assert!(cells > 10 && cells < contacts, "{cells} pair lines, {contacts} contacts with walls");
+    let types = net.split(r#"Name="types""#).nth(1).unwrap().split("</DataArray>").next().unwrap();
+    assert_eq!(types.lines().filter(|l| *l == "3").count(), cells, "one line cell (type 3) per pair");
+}

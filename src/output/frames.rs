@@ -100,3 +100,76 @@ impl<D: Dim> Frame<'_, D> {
         writeln!(w, "</VTKFile>")
     }
 }
+
+/// The contact network of a frame for ParaView: one line cell per touching particle pair (each
+/// pair once) from centre to centre, the partner's periodic image where the pair crosses a
+/// periodic boundary, with f_n (N) and |f| (N) as cell data.
+pub fn write_network_vtu<D: Dim>(
+    path: &Path,
+    p: &crate::state::Particles<D>,
+    domain: &crate::boundary::Domain<D>,
+    c: &crate::cpu::ContactState<D>,
+) -> std::io::Result<()> {
+    let mut points: Vec<[f64; 3]> = p.position.iter().map(|&x| D::to_xyz(x)).collect();
+    let mut lines: Vec<(usize, usize, f64, f64)> = vec![];
+    for i in 0..p.len() {
+        for k in c.list.row(i) {
+            let j = c.list.partner[k] as usize;
+            let f = c.slot_force[k];
+            if j < i || f == D::zero() {
+                continue;
+            }
+            let l = domain.minimum_image(p.position[j] - p.position[i]);
+            let n = l * (1.0 / D::norm(l));
+            let end = if D::norm(p.position[j] - p.position[i] - l) > 0.0 {
+                points.push(D::to_xyz(p.position[i] + l));
+                points.len() - 1
+            } else {
+                j
+            };
+            lines.push((i, end, -D::dot(f, n), D::norm(f)));
+        }
+    }
+    write_atomic(path, |w| {
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(w, r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#)?;
+        writeln!(w, "<UnstructuredGrid>")?;
+        writeln!(w, r#"<Piece NumberOfPoints="{}" NumberOfCells="{}">"#, points.len(), lines.len())?;
+        writeln!(w, r#"<CellData Scalars="normal_force">"#)?;
+        for (name, pick) in [("normal_force", 2usize), ("force_magnitude", 3)] {
+            writeln!(w, r#"<DataArray type="Float64" Name="{name}" format="ascii">"#)?;
+            for l in &lines {
+                writeln!(w, "{}", if pick == 2 { l.2 } else { l.3 })?;
+            }
+            writeln!(w, "</DataArray>")?;
+        }
+        writeln!(w, "</CellData>")?;
+        writeln!(w, "<Points>")?;
+        writeln!(w, r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#)?;
+        for x in &points {
+            writeln!(w, "{} {} {}", x[0], x[1], x[2])?;
+        }
+        writeln!(w, "</DataArray>")?;
+        writeln!(w, "</Points>")?;
+        writeln!(w, "<Cells>")?;
+        writeln!(w, r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#)?;
+        for l in &lines {
+            writeln!(w, "{} {}", l.0, l.1)?;
+        }
+        writeln!(w, "</DataArray>")?;
+        writeln!(w, r#"<DataArray type="Int64" Name="offsets" format="ascii">"#)?;
+        for k in 0..lines.len() {
+            writeln!(w, "{}", 2 * (k + 1))?;
+        }
+        writeln!(w, "</DataArray>")?;
+        writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
+        for _ in &lines {
+            writeln!(w, "3")?;
+        }
+        writeln!(w, "</DataArray>")?;
+        writeln!(w, "</Cells>")?;
+        writeln!(w, "</Piece>")?;
+        writeln!(w, "</UnstructuredGrid>")?;
+        writeln!(w, "</VTKFile>")
+    })
+}
