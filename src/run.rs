@@ -1,7 +1,6 @@
 //! The headless run loop: steps, series rows, frames, checkpoints and progress.
 
 use crate::cpu::reduce::velocities_at;
-use crate::cpu::History;
 use crate::engine::{make_engine, Backend, Engine};
 use crate::gpu::context::GpuError;
 use crate::math::Dim;
@@ -57,7 +56,7 @@ impl RunSummary {
 /// An engine for the setup, fresh or continued from `resume` (checked against the scene).
 pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) -> Result<Box<dyn Engine<D>>, RunError> {
     let Some(path) = resume else {
-        return Ok(make_engine(backend, setup.model, setup.particles, 0, &History::default())?);
+        return Ok(make_engine(backend, setup.model, setup.particles, 0, &setup.history)?);
     };
     let c = Checkpoint::<D>::load(path)?;
     let where_ = path.display();
@@ -123,10 +122,18 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         let on_output = step % plan.output_every == 0;
         let on_checkpoint = step == plan.n_steps
             || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
+        // With a stop criterion, each output step keeps the state it starts from, to end there.
+        let stop_check = plan.stop_kinetic_energy.is_some() && on_output && step != start;
+        let start_of_step = if on_checkpoint || stop_check {
+            Some(Checkpoint::new(step, dt, e.snapshot()?, e.history()?))
+        } else {
+            None
+        };
         if on_checkpoint {
-            Checkpoint::new(step, dt, e.snapshot()?, e.history()?).save(&checkpoint_path)?;
+            start_of_step.as_ref().expect("taken above").save(&checkpoint_path)?;
         }
         e.compute_forces()?;
+        let mut at_rest = false;
         // A resumed run's first step was written by the run that made the checkpoint.
         if on_output && !(step == start && opts.resume.is_some()) {
             let o = e.observe()?;
@@ -135,6 +142,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             let m = e.model();
             let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts);
             series.write(&o, &measured).map_err(io(&series_path))?;
+            at_rest = stop_check && plan.stop_kinetic_energy.is_some_and(|ke| o.ke_trans + o.ke_rot < ke);
             let (v, w) = velocities_at(&p, gravity, e.model().velocity_lag(step));
             let frame = Frame::<D> {
                 id: &p.id,
@@ -162,6 +170,11 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 None => eprintln!("step {step}/{}: {msg}", plan.n_steps),
             }
         }
+        if at_rest {
+            start_of_step.expect("taken above").save(&checkpoint_path)?;
+            eprintln!("sable: kinetic energy below time.stop_kinetic_energy at step {step}: stopped");
+            break;
+        }
         if step == plan.n_steps {
             break;
         }
@@ -173,7 +186,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     Ok(RunSummary {
         backend: e.backend(),
         n_particles: e.snapshot()?.len(),
-        steps: plan.n_steps - start,
+        steps: e.step_index() - start,
         wall_seconds: clock.elapsed().as_secs_f64(),
     })
 }

@@ -199,3 +199,43 @@ fn vtu_frames_carry_the_contact_network() {
     let types = net.split(r#"Name="types""#).nth(1).unwrap().split("</DataArray>").next().unwrap();
     assert_eq!(types.lines().filter(|l| *l == "3").count(), cells, "one line cell (type 3) per pair");
 }
+
+/// Deposition until at rest, then a second scene that starts from the prepared packing.
+#[test]
+fn deposition_stops_at_rest_and_seeds_another_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let pour = BASE.replace("duration = 0.02", "duration = 2.0\nstop_kinetic_energy = 1e-7").replace("output_interval = 0.0025", "output_interval = 0.01");
+    let path = write(dir.path(), "pour.toml", &pour);
+    let a = dir.path().join("a");
+    let o = sable(&["run", &path, "--out", a.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && stderr.contains("stopped"), "{stderr}");
+    let series = std::fs::read_to_string(a.join("series.csv")).unwrap();
+    let last: Vec<f64> = series.lines().last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    assert!(last[1] < 2.0, "stopped before the end, at t = {}", last[1]);
+    assert!(last[4] + last[5] < 1e-7, "at rest: ke {}", last[4] + last[5]);
+    let settled_contacts = last[3];
+
+    let head = BASE.split("[[particle]]").next().unwrap();
+    let next = format!(
+        "{head}[initial]\ncheckpoint = \"a/checkpoint.bin\"\nzero_velocities = true\n\n[time]\nduration = 0.01\noutput_interval = 0.01\n"
+    );
+    let path = write(dir.path(), "next.toml", &next);
+    let b = dir.path().join("b");
+    let o = sable(&["run", &path, "--out", b.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let series = std::fs::read_to_string(b.join("series.csv")).unwrap();
+    let first: Vec<f64> = series.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(first[2], 61.0);
+    assert_eq!(first[3], settled_contacts, "the packing carries over, contacts and all");
+    assert_eq!(first[4], 0.0, "zero_velocities");
+
+    let both = format!("{}\n[initial]\ncheckpoint = \"a/checkpoint.bin\"\n", BASE);
+    let path = write(dir.path(), "both.toml", &both);
+    let o = sable(&["check", &path]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("initial: give an initial packing"));
+    let missing = next.replace("a/checkpoint.bin", "nowhere/checkpoint.bin");
+    let path = write(dir.path(), "missing.toml", &missing);
+    let o = sable(&["check", &path]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("initial.checkpoint"));
+}

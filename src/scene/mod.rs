@@ -43,6 +43,8 @@ pub struct RunPlan {
     pub output_every: u64,
     /// Output intervals between checkpoints.
     pub checkpoint_every: Option<u64>,
+    /// Stop once the kinetic energy at an output interval is below this, J.
+    pub stop_kinetic_energy: Option<f64>,
 }
 
 /// A generated sample against its grading curve.
@@ -65,6 +67,8 @@ pub struct Setup<D: Dim> {
     pub gradings: Vec<GradingReport>,
     /// Things worth telling the user that do not stop the run.
     pub warnings: Vec<String>,
+    /// Contact springs the run starts with (from an initial packing).
+    pub history: crate::cpu::History<D>,
     pub model: Model<D>,
     pub particles: Particles<D>,
     pub plan: RunPlan,
@@ -337,8 +341,32 @@ impl Scene {
                 origin.push(format!("random[{k}]"));
             }
         }
+        let mut history = crate::cpu::History::default();
+        if let Some(init) = &s.initial {
+            if !particles.is_empty() {
+                return Err(self.err("initial", "give an initial packing or [[particle]], [[lattice]], [[random]], not both"));
+            }
+            let path = self.path.parent().unwrap_or(Path::new(".")).join(&init.checkpoint);
+            let c = crate::output::checkpoint::Checkpoint::<D>::load(&path)
+                .map_err(|e| self.err("initial.checkpoint", e.to_string()))?;
+            let q = c.particles;
+            for i in 0..q.len() {
+                let m = q.material[i];
+                if m as usize >= materials.len() {
+                    return Err(self.err("initial.checkpoint", format!("particle {i} has material {m}; the scene has {}", materials.len())));
+                }
+                let (v, w) = if init.zero_velocities {
+                    (D::zero(), Default::default())
+                } else {
+                    (q.velocity[i], q.angular_velocity[i])
+                };
+                particles.push(q.position[i], q.radius[i], density(m), v, w, m);
+                origin.push("initial".into());
+            }
+            history = c.history;
+        }
         if particles.is_empty() {
-            return Err(self.err("particle", "the scene has no particles ([[particle]], [[lattice]] or [[random]])"));
+            return Err(self.err("particle", "the scene has no particles ([[particle]], [[lattice]], [[random]] or [initial])"));
         }
         for i in 0..particles.len() {
             let x = particles.position[i];
@@ -391,7 +419,9 @@ impl Scene {
             &neighbors::NeighborList::empty(particles.len()),
             false,
         );
-        for (i, j) in (0..particles.len()).flat_map(|i| touching.row(i).map(move |k| (i, k))) {
+        // A prepared packing is a physical state: its overlaps are not checked.
+        let checked = if s.initial.is_some() { 0 } else { particles.len() };
+        for (i, j) in (0..checked).flat_map(|i| touching.row(i).map(move |k| (i, k))) {
             let j = touching.partner[j] as usize;
             if j < i {
                 continue;
@@ -410,7 +440,7 @@ impl Scene {
                 ));
             }
         }
-        for i in 0..particles.len() {
+        for i in 0..checked {
             for (k, w) in walls.iter().enumerate() {
                 let ratio = (particles.radius[i] - w.distance(particles.position[i], 0.0)) / (2.0 * particles.radius[i]);
                 if ratio > tol {
@@ -475,11 +505,16 @@ impl Scene {
                 Some(0) => return Err(self.err("time.checkpoint_every", "must be ≥ 1")),
                 k => k,
             },
+            stop_kinetic_energy: match s.time.stop_kinetic_energy {
+                Some(x) => Some(positive("time.stop_kinetic_energy", x)?),
+                None => None,
+            },
         };
         let friction = pairs.has_friction();
         Ok(Setup {
             gradings,
             warnings,
+            history,
             model: Model { domain, walls, gravity, pairs, dt, skin, friction },
             particles,
             plan,

@@ -29,6 +29,8 @@ pub struct SceneFile {
     pub neighbor: NeighborSpec,
     #[serde(default)]
     pub check: CheckSpec,
+    /// Particles from a prepared packing instead of [[particle]], [[lattice]], [[random]].
+    pub initial: Option<InitialSpec>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -147,6 +149,21 @@ pub struct TimeSpec {
     pub output_interval: f64,
     /// A checkpoint every this many output intervals (one is always written at the end).
     pub checkpoint_every: Option<u64>,
+    /// Stop at the first output interval whose kinetic energy (translational + rotational, J) is
+    /// below this: deposition "until the grains are at rest".
+    pub stop_kinetic_energy: Option<f64>,
+}
+
+/// Start from a packing another run prepared.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// A `checkpoint.bin` (relative to the scene file): its positions, radii, materials,
+    /// velocities and contact springs; masses follow this scene's densities.
+    pub checkpoint: String,
+    /// Start at rest; default false.
+    #[serde(default)]
+    pub zero_velocities: bool,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
