@@ -49,6 +49,9 @@ pub fn main() -> ExitCode {
             (|| -> Result<(), RunError> {
                 let scene = Scene::load(&scene)?;
                 let opts = RunOptions { out, frames, resume, backend };
+                // SIGINT/SIGTERM: checkpoint at the next step and stop cleanly.
+                ctrlc::set_handler(|| crate::run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed))
+                    .map_err(|e| RunError::Input(format!("cannot install the signal handler: {e}")))?;
                 // The step loop runs on a worker of the pool, so its parallel loops start without a
                 // hand-over between threads.
                 let pool = rayon::ThreadPoolBuilder::new()

@@ -23,12 +23,42 @@ pub enum RunError {
     /// Inputs that do not fit together (a checkpoint of another scene, a bad option).
     #[error("{0}")]
     Input(String),
+    /// SIGINT or SIGTERM: the state at the start of `step` is in the checkpoint.
+    #[error("interrupted at step {step}; the run so far is kept: continue with --resume {checkpoint}")]
+    Interrupted { step: u64, checkpoint: String },
+    /// The physics or the numerics broke down; the last good state is in the checkpoint.
+    #[error("step {step}: {what}; likely cause: {cause}. The last good state (step {good}) is in {checkpoint}")]
+    Unstable { step: u64, what: String, cause: String, good: u64, checkpoint: String },
     #[error(transparent)]
     Gpu(#[from] GpuError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
     move |source| RunError::Io { path: path.display().to_string(), source }
+}
+
+/// Set by the SIGINT/SIGTERM handler; the run loop checkpoints and stops at the next step.
+pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// What went wrong in a state, if anything: (what, likely cause).
+fn breakdown<D: Dim>(o: &crate::cpu::Observation<D>, p: &crate::state::Particles<D>, max_overlap: f64) -> Option<(String, String)> {
+    let finite = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
+    if let Some(i) = (0..p.len()).find(|&i| !finite(D::to_xyz(p.position[i])) || !finite(D::to_xyz(p.velocity_half[i])) || !finite(D::to_xyz(p.force[i]))) {
+        return Some((
+            format!("particle {} has a non-finite position, velocity or force", p.id[i]),
+            "a time step too large for the stiffness (see `sable check`), or coincident particles".into(),
+        ));
+    }
+    if !(o.ke_trans + o.ke_rot).is_finite() || !o.elastic_energy.is_finite() {
+        return Some(("the energy is not finite".into(), "a time step too large for the stiffness".into()));
+    }
+    if o.max_overlap_ratio > max_overlap {
+        return Some((
+            format!("an overlap reached {:.1} % of the smaller diameter (check.max_overlap_ratio = {} %)", 100.0 * o.max_overlap_ratio, 100.0 * max_overlap),
+            "contacts too soft for the load or the impact speeds (raise normal_stiffness), or a time step too large".into(),
+        ));
+    }
+    None
 }
 
 pub struct RunOptions {
@@ -116,15 +146,21 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         b
     });
     let clock = Instant::now();
+    let mut last_good: Option<Checkpoint<D>> = None;
     loop {
         let step = e.step_index();
         let interval = step / plan.output_every;
         let on_output = step % plan.output_every == 0;
         let on_checkpoint = step == plan.n_steps
             || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
-        // With a stop criterion, each output step keeps the state it starts from, to end there.
+        if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
+            Checkpoint::new(step, dt, e.snapshot()?, e.history()?).save(&checkpoint_path)?;
+            return Err(RunError::Interrupted { step, checkpoint: checkpoint_path.display().to_string() });
+        }
+        // Each output step keeps the state it starts from: to end there (stop criterion), or to
+        // fall back to if the next output finds the state broken.
         let stop_check = plan.stop_kinetic_energy.is_some() && on_output && step != start;
-        let start_of_step = if on_checkpoint || stop_check {
+        let start_of_step = if on_checkpoint || on_output {
             Some(Checkpoint::new(step, dt, e.snapshot()?, e.history()?))
         } else {
             None
@@ -138,6 +174,16 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         if on_output && !(step == start && opts.resume.is_some()) {
             let o = e.observe()?;
             let p = e.snapshot()?;
+            if let Some((what, cause)) = breakdown(&o, &p, plan.max_overlap_ratio) {
+                let (good, checkpoint) = match &last_good {
+                    Some(c) => {
+                        c.save(&checkpoint_path)?;
+                        (c.step, checkpoint_path.display().to_string())
+                    }
+                    None => (start, "the scene itself (no output interval had passed)".to_string()),
+                };
+                return Err(RunError::Unstable { step, what, cause, good, checkpoint });
+            }
             let contacts = e.contact_state()?;
             let m = e.model();
             let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts);
@@ -169,6 +215,9 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 }
                 None => eprintln!("step {step}/{}: {msg}", plan.n_steps),
             }
+        }
+        if on_output {
+            last_good = start_of_step.clone();
         }
         if at_rest {
             start_of_step.expect("taken above").save(&checkpoint_path)?;

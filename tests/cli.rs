@@ -239,3 +239,47 @@ fn deposition_stops_at_rest_and_seeds_another_scene() {
     let o = sable(&["check", &path]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("initial.checkpoint"));
 }
+
+/// An explosion stops the run with the step, the cause and the last good state on disk.
+#[test]
+fn a_breakdown_fails_loudly_and_keeps_the_last_good_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = BASE.replace("velocity = [0.1, 0.0]", "velocity = [0.0, -5.0]").replace("position = [0.005, 0.002]", "position = [0.005, 0.0015]");
+    // The check runs at output intervals: here every few steps, to catch the impact.
+    let text = text.replace("[[random]]\ncount = 60", "[[random]]\ncount = 0").replace("output_interval = 0.0025", "output_interval = 0.00005");
+    let path = write(dir.path(), "boom.toml", &text);
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{stderr}");
+    assert!(stderr.contains("an overlap reached") && stderr.contains("likely cause"), "{stderr}");
+    assert!(!stderr.contains("panicked"));
+    assert!(out.join("checkpoint.bin").exists(), "the last good state is kept");
+}
+
+/// SIGINT writes a checkpoint and exits; --resume finishes the run.
+#[test]
+fn sigint_checkpoints_and_resume_continues() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = BASE.replace("duration = 0.02", "duration = 20.0").replace("output_interval = 0.0025", "output_interval = 0.01");
+    let path = write(dir.path(), "long.toml", &text);
+    let out = dir.path().join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_sable"))
+        .args(["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("interrupted at step"), "{stderr}");
+    let ckpt = out.join("checkpoint.bin");
+    assert!(ckpt.exists());
+    let short = write(dir.path(), "short.toml", &text.replace("duration = 20.0", "duration = 0.5"));
+    let o = sable(&["run", &short, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    // The interrupted run may be past 0.5 s already: then resume says so; else it finishes.
+    assert!(o.status.success() || stderr.contains("past the scene's end"), "{stderr}");
+}

@@ -45,6 +45,8 @@ pub struct RunPlan {
     pub checkpoint_every: Option<u64>,
     /// Stop once the kinetic energy at an output interval is below this, J.
     pub stop_kinetic_energy: Option<f64>,
+    /// The run fails when an overlap exceeds this fraction of the smaller diameter.
+    pub max_overlap_ratio: f64,
 }
 
 /// A generated sample against its grading curve.
@@ -504,6 +506,10 @@ impl Scene {
             checkpoint_every: match s.time.checkpoint_every {
                 Some(0) => return Err(self.err("time.checkpoint_every", "must be ≥ 1")),
                 k => k,
+            },
+            max_overlap_ratio: match s.check.max_overlap_ratio {
+                Some(x) => positive("check.max_overlap_ratio", x)?,
+                None => 0.2,
             },
             stop_kinetic_energy: match s.time.stop_kinetic_energy {
                 Some(x) => Some(positive("time.stop_kinetic_energy", x)?),

@@ -178,4 +178,7 @@ pub struct NeighborSpec {
 pub struct CheckSpec {
     /// Largest overlap allowed at start, as a fraction of the smaller diameter; default 1e-3.
     pub overlap_tolerance: Option<f64>,
+    /// Largest overlap allowed during the run (same measure); beyond it the run stops, keeping
+    /// the last good state. Default 0.2.
+    pub max_overlap_ratio: Option<f64>,
 }
