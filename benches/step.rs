@@ -1,59 +1,13 @@
-//! Full step and stages, CPU vs GPU, 2D and 3D, N = 10³, 10⁴, 10⁵: a frictional polydisperse
-//! gas (diameters 1.6–2.4 mm, placed without overlap at a packing fraction of 0.5 in 2D and 0.3
-//! in 3D, speeds up to 0.1 m/s) in a periodic box, δt = t_c/50, skin 0.2 mm.
+//! Full step and stages, CPU vs GPU, 2D and 3D, N = 10³, 10⁴, 10⁵, on `sable bench`'s standard
+//! packing (frictional, polydisperse, periodic: `sable::bench::standard_scene`).
 //! Throughput is reported as particle-steps per second (criterion's "elements").
 //! `cargo bench --bench step`; `SABLE_BENCH_N=1000,10000` picks sizes.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rand::{Rng, SeedableRng};
-
-use sable::boundary::Domain;
 use sable::cpu::{bin_cells, neighbors, CpuEngine};
 use sable::gpu::GpuEngine;
-use sable::material::{Material, NormalDamping, PairTable, RestitutionMapping};
 use sable::math::{Dim, D2, D3};
-use sable::model::Model;
 use sable::neighbor::Grid;
-use sable::state::Particles;
-
-fn packing<D: Dim>(n: usize) -> (Model<D>, Particles<D>) {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let (r_min, r_max) = (0.8e-3, 1.2e-3);
-    let mean_volume = D::volume(1.0e-3);
-    let fraction = if D::DIM == 2 { 0.5 } else { 0.3 };
-    let l = (n as f64 * mean_volume / fraction).powf(1.0 / D::DIM as f64);
-    let mut lo = D::zero();
-    let mut hi = D::zero();
-    for a in 0..D::DIM {
-        lo[a] = 0.0;
-        hi[a] = l;
-    }
-    let domain = Domain::<D> { lo, hi, periodic: [true; 3] };
-    let mat = Material {
-        name: "glass".into(),
-        density: 2500.0,
-        normal_stiffness: 1e4,
-        tangential_stiffness: 2.0 / 7.0 * 1e4,
-        friction: 0.5,
-        damping: NormalDamping::Restitution { restitution: 0.5, mapping: RestitutionMapping::Seed },
-        tangential_damping_ratio: 0.5,
-    };
-    let radii = sable::scene::packing::uniform_radii(&mut rng, n, r_min, r_max);
-    let mut placer = sable::scene::packing::Placer::<D>::new(&domain, &[], &[], r_max);
-    assert_eq!(placer.place(&mut rng, &radii, lo, hi, 10_000), n, "bench packing too dense");
-    let mut p = Particles::<D>::default();
-    for (&x, &r) in placer.position.iter().zip(&placer.radius) {
-        let mut v = D::zero();
-        for a in 0..D::DIM {
-            v[a] = rng.gen_range(-0.1..0.1);
-        }
-        p.push(x, r, mat.density, v, Default::default(), 0);
-    }
-    let pairs = PairTable::new(&[mat]).unwrap();
-    let m_min = 2500.0 * D::volume(r_min);
-    let dt = pairs.get(0, 0).binary_collision(0.5 * m_min).1 / 50.0;
-    (Model { domain, walls: vec![], gravity: D::zero(), pairs, dt, skin: 0.2e-3, friction: true }, p)
-}
 
 fn sizes() -> Vec<usize> {
     std::env::var("SABLE_BENCH_N")
@@ -69,7 +23,7 @@ fn bench_dim<D: Dim>(c: &mut Criterion) {
     group.measurement_time(std::time::Duration::from_secs(3));
     group.warm_up_time(std::time::Duration::from_millis(500));
     for n in sizes() {
-        let (model, p) = packing::<D>(n);
+        let (model, p) = sable::bench::standard_scene::<D>(n, true, false);
         group.throughput(Throughput::Elements(n as u64));
         let mut cpu = CpuEngine::new(model.clone(), p.clone());
         for _ in 0..20 {

@@ -38,6 +38,21 @@ enum Command {
     },
     /// Validate a scene and print what its run will be.
     Check { scene: PathBuf },
+    /// Time the built-in standard scenes: particle-steps per second, by backend and size.
+    Bench {
+        /// cpu, gpu or both.
+        #[arg(long, default_value = "both")]
+        backend: String,
+        /// Particle counts, comma separated (default 1000,10000,100000; --quick: 1000,10000).
+        #[arg(long, value_delimiter = ',')]
+        sizes: Option<Vec<usize>>,
+        /// Also write the rows as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Fewer sizes, steps and repeats: under a minute here.
+        #[arg(long)]
+        quick: bool,
+    },
     /// Version and compute backends.
     Info,
 }
@@ -78,6 +93,34 @@ pub fn main() -> ExitCode {
             match scene.file.dimension {
                 2 => check::<D2>(&scene)?,
                 _ => check::<D3>(&scene)?,
+            }
+            Ok(())
+        })(),
+        Command::Bench { backend, sizes, json, quick } => (|| -> Result<(), RunError> {
+            let backends = match backend.as_str() {
+                "cpu" => vec![Backend::Cpu],
+                "gpu" => vec![Backend::Gpu],
+                "both" => vec![Backend::Cpu, Backend::Gpu],
+                other => return Err(RunError::Input(format!("--backend must be cpu, gpu or both, got '{other}'"))),
+            };
+            let opts = crate::bench::BenchOptions {
+                backends,
+                sizes: sizes.unwrap_or_else(|| if quick { vec![1_000, 10_000] } else { vec![1_000, 10_000, 100_000] }),
+                warmup: if quick { 5 } else { 20 },
+                steps: if quick { 5 } else { 20 },
+                repeats: if quick { 3 } else { 5 },
+            };
+            eprintln!("{}", crate::bench::header());
+            let rows = crate::bench::run(&opts);
+            println!("{}", crate::bench::header());
+            for r in &rows {
+                println!("{}", crate::bench::format_row(r));
+            }
+            println!("(ms: median of {} repeats of {} steps after {} warm-up steps; forces include list rebuilds, integr. the rebuild check; GPU B/p: estimated GPU memory per particle)", opts.repeats, opts.steps, opts.warmup);
+            if let Some(path) = json {
+                let text = serde_json::to_string_pretty(&rows).map_err(|e| RunError::Input(e.to_string()))?;
+                crate::output::write_atomic(&path, |w| w.write_all(text.as_bytes()))
+                    .map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
             }
             Ok(())
         })(),

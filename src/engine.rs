@@ -25,6 +25,10 @@ pub trait Engine<D: Dim> {
     fn contacts(&mut self) -> Result<Vec<Contact>, GpuError>;
     /// The contact network of the last force evaluation.
     fn contact_state(&mut self) -> Result<ContactState<D>, GpuError>;
+    /// Waits until the work submitted so far is done (a no-op on the CPU), for timing.
+    fn sync(&mut self) -> Result<(), GpuError> {
+        Ok(())
+    }
 }
 
 impl<D: Dim> Engine<D> for CpuEngine<D> {
@@ -92,6 +96,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn contact_state(&mut self) -> Result<ContactState<D>, GpuError> {
         GpuEngine::contact_state(self)
+    }
+    fn sync(&mut self) -> Result<(), GpuError> {
+        GpuEngine::sync(self)
     }
 }
 

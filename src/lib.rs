@@ -6,6 +6,7 @@
 //! one code generic over [`math::Dim`]. The CPU reference path ([`cpu`]) is written kernel by
 //! kernel, as the GPU path will be.
 
+pub mod bench;
 pub mod boundary;
 pub mod cli;
 pub mod contact;

@@ -283,3 +283,16 @@ fn sigint_checkpoints_and_resume_continues() {
     // The interrupted run may be past 0.5 s already: then resume says so; else it finishes.
     assert!(o.status.success() || stderr.contains("past the scene's end"), "{stderr}");
 }
+
+#[test]
+fn bench_prints_a_table_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("b.json");
+    let o = sable(&["bench", "--quick", "--backend", "cpu", "--sizes", "300", "--json", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("p-steps/s") && table.contains("deposition-3d-friction") && table.contains("packing-2d-friction"));
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    assert_eq!(rows.len(), 3);
+    assert!(rows.iter().all(|r| r["particle_steps_per_second"].as_f64().unwrap() > 0.0 && r["n"] == 300));
+}
