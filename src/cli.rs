@@ -52,6 +52,12 @@ enum Command {
         /// Fewer sizes, steps and repeats: under a minute here.
         #[arg(long)]
         quick: bool,
+        /// Speed against error instead: a binary collision at δt = t_c/10 … t_c/200, written to
+        /// accuracy_dt.csv in --out.
+        #[arg(long)]
+        accuracy: bool,
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
     },
     /// Version and compute backends.
     Info,
@@ -96,13 +102,33 @@ pub fn main() -> ExitCode {
             }
             Ok(())
         })(),
-        Command::Bench { backend, sizes, json, quick } => (|| -> Result<(), RunError> {
+        Command::Bench { backend, sizes, json, quick, accuracy, out } => (|| -> Result<(), RunError> {
             let backends = match backend.as_str() {
                 "cpu" => vec![Backend::Cpu],
                 "gpu" => vec![Backend::Gpu],
                 "both" => vec![Backend::Cpu, Backend::Gpu],
                 other => return Err(RunError::Input(format!("--backend must be cpu, gpu or both, got '{other}'"))),
             };
+            if accuracy {
+                let rows = crate::bench::accuracy::time_step_study(&backends);
+                println!("{:<5} {:>6} {:>10} {:>11} {:>11} {:>10}", "", "t_c/dt", "e_n", "e_n error", "t_c error", "seconds");
+                for (b, r) in &rows {
+                    println!(
+                        "{:<5} {:>6} {:>10.6} {:>11.2e} {:>11.2e} {:>10.4}",
+                        b,
+                        r.steps_per_contact,
+                        r.restitution,
+                        r.restitution_error(),
+                        r.contact_time_error(),
+                        r.seconds
+                    );
+                }
+                println!("(3D head-on collision, e_n = 0.5 by the seed's mapping; errors against the clamped law's analytic values)");
+                std::fs::create_dir_all(&out).map_err(|source| RunError::Io { path: out.display().to_string(), source })?;
+                let path = out.join("accuracy_dt.csv");
+                return crate::bench::accuracy::write_csv(&path, &rows)
+                    .map_err(|source| RunError::Io { path: path.display().to_string(), source });
+            }
             let opts = crate::bench::BenchOptions {
                 backends,
                 sizes: sizes.unwrap_or_else(|| if quick { vec![1_000, 10_000] } else { vec![1_000, 10_000, 100_000] }),

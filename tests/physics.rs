@@ -32,44 +32,10 @@ fn on_backends(test: &str, f: impl Fn(Backend)) {
     }
 }
 
-/// Measured (restitution, contact time) of a head-on collision of two equal grains, with the
-/// contact start and end interpolated between steps (start: ξ_n crosses 0; end: k ξ + γ ξ̇ does).
+/// The head-on collision of `sable::bench::accuracy` at t_c/n: ((e, t_c) measured, expected).
 fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, steps_per_contact: f64) -> ((f64, f64), (f64, f64)) {
-    let (r, k, e, v) = (1e-3, 1e3, 0.5, 0.1);
-    let mat = material(k, e, 0.0, mapping);
-    let mut p = Particles::<D>::default();
-    p.push(vec_of::<D>(&[0.0]), r, mat.density, vec_of::<D>(&[v]), Default::default(), 0);
-    let m_eff = 0.5 * p.mass(0);
-    let params = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
-    let expected = params.binary_collision(m_eff);
-    let dt = expected.1 / steps_per_contact;
-    let gap = 2.0 * v * 7.3 * dt;
-    p.push(vec_of::<D>(&[2.0 * r + gap]), r, mat.density, vec_of::<D>(&[-v]), Default::default(), 0);
-    let domain = cube::<D>(-0.01, 0.01, false);
-    let mut eng = engine(backend, model(&mat, domain, vec![], D::zero(), dt, 0.1 * r), p);
-    let gamma = params.normal_damping(m_eff);
-    let (mut prev, mut start, mut end) = (None::<(f64, f64, f64)>, None, None);
-    for _ in 0..(20.0 * steps_per_contact) as usize {
-        eng.compute_forces().unwrap();
-        let (x, vel) = state(&mut eng);
-        let t = eng.model().time(eng.step_index());
-        let overlap = 2.0 * r - (x[1][0] - x[0][0]);
-        let raw = k * overlap + gamma * (vel[0][0] - vel[1][0]);
-        if let Some((t0, ov0, raw0)) = prev {
-            if start.is_none() && ov0 <= 0.0 && overlap > 0.0 {
-                start = Some(t0 + (t - t0) * (-ov0) / (overlap - ov0));
-            }
-            if start.is_some() && end.is_none() && raw0 > 0.0 && raw <= 0.0 && ov0 > 0.0 {
-                end = Some(t0 + (t - t0) * raw0 / (raw0 - raw));
-            }
-        }
-        prev = Some((t, overlap, raw));
-        eng.integrate().unwrap();
-    }
-    eng.compute_forces().unwrap();
-    let (_, vel) = state(&mut eng);
-    let restitution = (vel[1][0] - vel[0][0]) / (2.0 * v);
-    ((restitution, end.unwrap() - start.unwrap()), expected)
+    let c = sable::bench::accuracy::binary_collision::<D>(backend, mapping, steps_per_contact).unwrap();
+    ((c.restitution, c.contact_time), (c.expected_restitution, c.expected_contact_time))
 }
 
 fn check_binary_collision<D: Dim>(backend: Backend) {

@@ -1,7 +1,9 @@
 //! `sable bench`: built-in standard scenes, timed on each backend. Warm-up steps are excluded;
 //! each figure is the median of several repeats, with min and max. The split by stage is wall
 //! time per stage (forces including list rebuilds; integration including the rebuild check),
-//! each stage waited for on the GPU.
+//! each stage waited for on the GPU. [`accuracy`]: speed against error.
+
+pub mod accuracy;
 
 use crate::boundary::{Domain, Wall};
 use crate::cpu::History;

@@ -1,0 +1,158 @@
+//! Speed against error: a binary head-on collision (two glass grains, r = 1 mm, k_n = 10³ N/m,
+//! e_n = 0.5 by the seed's mapping, 0.1 m/s each) at δt = t_c/n, measured restitution and contact
+//! time against the clamped law's analytic values, and the wall time it cost; on the CPU (f64)
+//! and the GPU (f32).
+
+use crate::cpu::reduce::velocities_at;
+use crate::cpu::History;
+use crate::engine::{make_engine, Backend};
+use crate::gpu::context::GpuError;
+use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
+use crate::math::Dim;
+use crate::model::Model;
+use crate::state::Particles;
+use serde::Serialize;
+
+/// A measured collision against the analytic one.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Collision {
+    pub steps_per_contact: f64,
+    pub restitution: f64,
+    pub contact_time: f64,
+    pub expected_restitution: f64,
+    pub expected_contact_time: f64,
+    /// Wall time of the whole run (20 contact times), s.
+    pub seconds: f64,
+}
+
+impl Collision {
+    pub fn restitution_error(&self) -> f64 {
+        (self.restitution - self.expected_restitution).abs() / self.expected_restitution
+    }
+    pub fn contact_time_error(&self) -> f64 {
+        (self.contact_time - self.expected_contact_time).abs() / self.expected_contact_time
+    }
+}
+
+/// Runs the collision for 20 contact times, the contact's start and end interpolated between
+/// steps (start: ξ_n crosses 0; end: k ξ + γ ξ̇ does).
+pub fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, steps_per_contact: f64) -> Result<Collision, GpuError> {
+    let (r, k, e, v) = (1e-3, 1e3, 0.5, 0.1);
+    let mat = Material {
+        name: "glass".into(),
+        density: 2500.0,
+        normal_stiffness: k,
+        tangential_stiffness: 2.0 / 7.0 * k,
+        friction: 0.0,
+        damping: NormalDamping::Restitution { restitution: e, mapping },
+        tangential_damping_ratio: 0.0,
+    };
+    let along_x = |x: f64| {
+        let mut a = D::zero();
+        a[0] = x;
+        a
+    };
+    let mut p = Particles::<D>::default();
+    p.push(along_x(0.0), r, mat.density, along_x(v), Default::default(), 0);
+    let m_eff = 0.5 * p.mass(0);
+    let pairs = PairTable::new(std::slice::from_ref(&mat)).expect("one material");
+    let params = *pairs.get(0, 0);
+    let (expected_restitution, expected_contact_time) = params.binary_collision(m_eff);
+    let dt = expected_contact_time / steps_per_contact;
+    p.push(along_x(2.0 * r + 2.0 * v * 7.3 * dt), r, mat.density, along_x(-v), Default::default(), 0);
+    let (mut lo, mut hi) = (D::zero(), D::zero());
+    for a in 0..D::DIM {
+        lo[a] = -0.01;
+        hi[a] = 0.01;
+    }
+    let model = Model {
+        domain: crate::boundary::Domain { lo, hi, periodic: [false; 3] },
+        walls: vec![],
+        gravity: D::zero(),
+        pairs,
+        dt,
+        skin: 0.1 * r,
+        friction: false,
+    };
+    let clock = std::time::Instant::now();
+    let mut eng = make_engine(backend, model, p, 0, &History::default())?;
+    let gamma = params.normal_damping(m_eff);
+    let (mut prev, mut start, mut end) = (None::<(f64, f64, f64)>, None, None);
+    let state = |eng: &mut Box<dyn crate::engine::Engine<D>>| -> Result<(Vec<D::Vector>, Vec<D::Vector>), GpuError> {
+        let p = eng.snapshot()?;
+        let lag = eng.model().velocity_lag(eng.step_index());
+        Ok((p.position.clone(), velocities_at(&p, eng.model().gravity, lag).0))
+    };
+    for _ in 0..(20.0 * steps_per_contact) as usize {
+        eng.compute_forces()?;
+        let (x, vel) = state(&mut eng)?;
+        let t = eng.model().time(eng.step_index());
+        let overlap = 2.0 * r - (x[1][0] - x[0][0]);
+        let raw = k * overlap + gamma * (vel[0][0] - vel[1][0]);
+        if let Some((t0, ov0, raw0)) = prev {
+            if start.is_none() && ov0 <= 0.0 && overlap > 0.0 {
+                start = Some(t0 + (t - t0) * (-ov0) / (overlap - ov0));
+            }
+            if start.is_some() && end.is_none() && raw0 > 0.0 && raw <= 0.0 && ov0 > 0.0 {
+                end = Some(t0 + (t - t0) * raw0 / (raw0 - raw));
+            }
+        }
+        prev = Some((t, overlap, raw));
+        eng.integrate()?;
+    }
+    eng.compute_forces()?;
+    let (_, vel) = state(&mut eng)?;
+    let (start, end) = start.zip(end).ok_or_else(|| GpuError::Runtime("the collision did not complete".into()))?;
+    Ok(Collision {
+        steps_per_contact,
+        restitution: (vel[1][0] - vel[0][0]) / (2.0 * v),
+        contact_time: end - start,
+        expected_restitution,
+        expected_contact_time,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The time-step study: the 3D collision at δt = t_c/n for n = 10 … 200 on each backend that
+/// runs; rows of (backend, result).
+pub fn time_step_study(backends: &[Backend]) -> Vec<(String, Collision)> {
+    let mut rows = vec![];
+    for &backend in backends {
+        for n in [10.0, 20.0, 50.0, 100.0, 200.0] {
+            match binary_collision::<crate::math::D3>(backend, RestitutionMapping::Seed, n) {
+                Ok(c) => rows.push((format!("{backend:?}").to_lowercase(), c)),
+                Err(e) => {
+                    eprintln!("sable bench --accuracy: {backend:?} skipped: {e}");
+                    break;
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// Writes the study as CSV: backend, n = t_c/δt, measured and analytic e_n and t_c, their
+/// relative errors, and the wall time.
+pub fn write_csv(path: &std::path::Path, rows: &[(String, Collision)]) -> std::io::Result<()> {
+    crate::output::write_atomic(path, |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record([
+            "backend", "steps_per_contact", "restitution", "restitution_expected", "restitution_error",
+            "contact_time", "contact_time_expected", "contact_time_error", "seconds",
+        ])?;
+        for (b, r) in rows {
+            c.write_record([
+                b.clone(),
+                r.steps_per_contact.to_string(),
+                r.restitution.to_string(),
+                r.expected_restitution.to_string(),
+                r.restitution_error().to_string(),
+                r.contact_time.to_string(),
+                r.expected_contact_time.to_string(),
+                r.contact_time_error().to_string(),
+                r.seconds.to_string(),
+            ])?;
+        }
+        c.flush()
+    })
+}
