@@ -25,6 +25,8 @@ pub trait Engine<D: Dim> {
     fn contacts(&mut self) -> Result<Vec<Contact>, GpuError>;
     /// The contact network of the last force evaluation.
     fn contact_state(&mut self) -> Result<ContactState<D>, GpuError>;
+    /// New wall positions and velocities (same walls, same order), from the next step on.
+    fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>);
     /// Waits until the work submitted so far is done (a no-op on the CPU), for timing.
     fn sync(&mut self) -> Result<(), GpuError> {
         Ok(())
@@ -64,6 +66,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn contact_state(&mut self) -> Result<ContactState<D>, GpuError> {
         Ok(CpuEngine::contact_state(self))
     }
+    fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
+        CpuEngine::set_walls(self, walls)
+    }
 }
 
 impl<D: Dim> Engine<D> for GpuEngine<D> {
@@ -99,6 +104,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn sync(&mut self) -> Result<(), GpuError> {
         GpuEngine::sync(self)
+    }
+    fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
+        GpuEngine::set_walls(self, walls)
     }
 }
 

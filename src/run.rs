@@ -109,10 +109,12 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) 
             c.step, setup.plan.n_steps
         )));
     }
-    if c.history.wall_pairs.iter().any(|&[_, w]| w as usize >= setup.model.walls.len()) {
-        return Err(RunError::Input(format!("{where_}: has contacts with walls the scene does not have")));
+    if c.walls.len() != setup.model.walls.len() || c.history.wall_pairs.iter().any(|&[_, w]| w as usize >= setup.model.walls.len()) {
+        return Err(RunError::Input(format!("{where_}: has other walls than the scene")));
     }
-    Ok(make_engine(backend, setup.model, c.particles, c.step, &c.history)?)
+    let mut model = setup.model;
+    model.walls = c.walls;
+    Ok(make_engine(backend, model, c.particles, c.step, &c.history)?)
 }
 
 /// Runs a validated scene to its end. Nothing is written before the inputs are checked.
@@ -120,6 +122,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let plan = setup.plan;
     let n_walls = setup.model.walls.len();
     let gradings = setup.gradings.clone();
+    let servo = setup.servo.clone();
+    let wall_margin = setup.wall_margin;
     for w in &setup.warnings {
         eprintln!("sable: warning: {w}");
     }
@@ -154,14 +158,14 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         let on_checkpoint = step == plan.n_steps
             || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
         if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
-            Checkpoint::new(step, dt, e.snapshot()?, e.history()?).save(&checkpoint_path)?;
+            Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()).save(&checkpoint_path)?;
             return Err(RunError::Interrupted { step, checkpoint: checkpoint_path.display().to_string() });
         }
         // Each output step keeps the state it starts from: to end there (stop criterion), or to
         // fall back to if the next output finds the state broken.
         let stop_check = plan.stop_kinetic_energy.is_some() && on_output && step != start;
         let start_of_step = if on_checkpoint || on_output {
-            Some(Checkpoint::new(step, dt, e.snapshot()?, e.history()?))
+            Some(Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()))
         } else {
             None
         };
@@ -170,6 +174,19 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         }
         e.compute_forces()?;
         let mut at_rest = false;
+        // Servo walls: new velocities from the forces on them, every `interval` steps.
+        let mut stress_reached = servo.is_none();
+        if let Some(sv) = &servo {
+            if step % sv.interval == 0 || on_output {
+                let o = e.observe()?;
+                let mut walls = e.model().walls.clone();
+                let worst = sv.update(&e.model().domain, &mut walls, &o.wall_force, o.time);
+                stress_reached = worst < sv.tolerance;
+                if step % sv.interval == 0 {
+                    e.set_walls(walls);
+                }
+            }
+        }
         // A resumed run's first step was written by the run that made the checkpoint.
         if on_output && !(step == start && opts.resume.is_some()) {
             let o = e.observe()?;
@@ -186,9 +203,10 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             }
             let contacts = e.contact_state()?;
             let m = e.model();
-            let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts);
+            let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin);
             series.write(&o, &measured).map_err(io(&series_path))?;
-            at_rest = stop_check && plan.stop_kinetic_energy.is_some_and(|ke| o.ke_trans + o.ke_rot < ke);
+            let still = plan.stop_kinetic_energy.is_none_or(|ke| o.ke_trans + o.ke_rot < ke);
+            at_rest = step != start && (stop_check || servo.is_some()) && still && stress_reached;
             let (v, w) = velocities_at(&p, gravity, e.model().velocity_lag(step));
             let frame = Frame::<D> {
                 id: &p.id,
@@ -221,7 +239,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         }
         if at_rest {
             start_of_step.expect("taken above").save(&checkpoint_path)?;
-            eprintln!("sable: kinetic energy below time.stop_kinetic_energy at step {step}: stopped");
+            eprintln!("sable: at rest{} at step {step}: stopped", if servo.is_some() { " at the imposed stress" } else { "" });
             break;
         }
         if step == plan.n_steps {

@@ -296,3 +296,24 @@ fn bench_prints_a_table_and_json() {
     assert_eq!(rows.len(), 3);
     assert!(rows.iter().all(|r| r["particle_steps_per_second"].as_f64().unwrap() > 0.0 && r["n"] == 300));
 }
+
+/// Frictionless bidisperse disks (50:50, size ratio 1.4) compressed isotropically by servo walls
+/// to p/k_n = 10⁻³ jam at a packing fraction within 0.01 of 0.84 (away from the walls) with about
+/// 4 contacts per non-rattler, at the imposed stress, and the run stops there.
+#[test]
+fn isotropic_compression_jams_frictionless_disks() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "compression_2d.toml", include_str!("../examples/compression_2d.toml"));
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && stderr.contains("at rest at the imposed stress"), "{stderr}");
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let last: Vec<f64> = series.lines().last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let col = |name: &str| last[header.iter().position(|h| *h == name).unwrap()];
+    eprintln!("p {}, φ {}, z_nr {}, rattlers {}", col("p"), col("packing_fraction"), col("z_non_rattlers"), col("rattler_fraction"));
+    assert!((col("p") - 10.0).abs() < 0.1, "p = {}", col("p"));
+    assert!((col("packing_fraction") - 0.84).abs() < 0.01, "φ = {}", col("packing_fraction"));
+    assert!((col("z_non_rattlers") - 4.0).abs() < 0.1, "z = {}", col("z_non_rattlers"));
+}

@@ -156,7 +156,7 @@ fn check_resume<D: Dim>() {
     run_steps(&mut first, 2500);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("c.bin");
-    Checkpoint::new(first.step, first.model.dt, first.particles.clone(), first.history()).save(&path).unwrap();
+    Checkpoint::new(first.step, first.model.dt, first.particles.clone(), first.history(), first.model.walls.clone()).save(&path).unwrap();
     let c = Checkpoint::<D>::load(&path).unwrap();
     eprintln!("{}D checkpoint: {} pair springs, {} wall springs", D::DIM, c.history.pairs.len(), c.history.wall_pairs.len());
     let mut resumed = CpuEngine::with_history(first.model.clone(), c.particles, c.step, &c.history);
@@ -271,7 +271,7 @@ mod measurements {
         p.push(y, r, mat.density, D::zero(), Default::default(), 0);
         let mut e = CpuEngine::new(model(&mat, domain, vec![], D::zero(), 1e-6, 1e-4), p);
         e.compute_forces();
-        let m = measure(&e.particles, &e.model.domain, &[], 0.0, &e.contact_state());
+        let m = measure(&e.particles, &e.model.domain, &[], 0.0, &e.contact_state(), 0.0);
         let volume = l.powi(D::DIM as i32);
         let ov = 2.0 * r - D::norm(domain.minimum_image(e.particles.position[1] - e.particles.position[0]));
         let expected = k * ov * (2.0 * r - ov) / volume;
@@ -318,7 +318,7 @@ mod measurements {
         p.push(x, r, mat.density, D::zero(), Default::default(), 0);
         let mut e = CpuEngine::new(model(&mat, domain, vec![floor::<D>(), ceiling], D::zero(), 1e-6, 1e-4), p);
         e.compute_forces();
-        let m = measure(&e.particles, &e.model.domain, &e.model.walls, 0.0, &e.contact_state());
+        let m = measure(&e.particles, &e.model.domain, &e.model.walls, 0.0, &e.contact_state(), 0.0);
         let expected = 2.0 * k * xi * (r - 0.5 * xi) / e.model.domain.volume();
         let zz = D::DIM - 1;
         assert!((m.stress[zz][zz] - expected).abs() < 1e-6 * expected, "{}D: {} vs {expected}", D::DIM, m.stress[zz][zz]);
@@ -364,7 +364,7 @@ mod measurements {
         }
         e.compute_forces();
         let o = e.observe();
-        let m = measure(&e.particles, &e.model.domain, &e.model.walls, e.time(), &e.contact_state());
+        let m = measure(&e.particles, &e.model.domain, &e.model.walls, e.time(), &e.contact_state(), 0.0);
         let area = l.powi(D::DIM as i32 - 1);
         let wall_pressure = o.wall_force.iter().zip(&e.model.walls).map(|(f, w)| -D::dot(*f, w.normal) / area).sum::<f64>()
             / e.model.walls.len() as f64;

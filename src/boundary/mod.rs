@@ -1,6 +1,8 @@
-//! Boundaries: the domain box with periodic axes ([`periodic`]) and plane walls ([`wall`]).
+//! Boundaries: the domain box with periodic axes ([`periodic`]), plane walls ([`wall`]) and
+//! their servo control ([`servo`]).
 
 pub mod periodic;
+pub mod servo;
 pub mod wall;
 
 pub use periodic::Domain;

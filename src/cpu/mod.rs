@@ -174,6 +174,12 @@ impl<D: Dim> CpuEngine<D> {
         self.step += 1;
     }
 
+    /// New wall positions and velocities (same walls, same order), from the next step on.
+    pub fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
+        self.model.walls = walls;
+        self.built = false;
+    }
+
     /// One full step.
     pub fn step(&mut self) {
         self.compute_forces();

@@ -41,6 +41,24 @@ fn ang_from4<D: Dim>(v: &[f32; 4]) -> D::AngVector {
     D::ang_from_slice(&s).expect("ANG_DIM components")
 }
 
+/// The walls as the shaders read them (at least one element: a binding is never empty).
+fn gpu_walls<D: Dim>(walls: &[crate::boundary::Wall<D>]) -> Vec<layout::Wall> {
+    let mut out: Vec<layout::Wall> = walls
+        .iter()
+        .map(|w| layout::Wall {
+            point: vec4::<D>(w.point, 0.0),
+            normal: vec4::<D>(w.normal, 0.0),
+            velocity: vec4::<D>(w.velocity, 0.0),
+            material: w.material,
+            pad: [0; 3],
+        })
+        .collect();
+    if out.is_empty() {
+        out.push(layout::Wall::default());
+    }
+    out
+}
+
 /// GPU bytes a scene needs: (total, largest single buffer), for `n` particles, `slots` list
 /// slots, `n_walls` walls.
 pub fn memory_estimate(n: usize, slots: usize, n_walls: usize, friction: bool) -> (u64, u64) {
@@ -202,21 +220,7 @@ impl<D: Dim> GpuEngine<D> {
                 pad: [0.0; 2],
             })
             .collect();
-        let mut walls: Vec<layout::Wall> = model
-            .walls
-            .iter()
-            .map(|w| layout::Wall {
-                point: vec4::<D>(w.point, 0.0),
-                normal: vec4::<D>(w.normal, 0.0),
-                velocity: vec4::<D>(w.velocity, 0.0),
-                material: w.material,
-                pad: [0; 3],
-            })
-            .collect();
-        // A binding holds at least one element, used or not.
-        if walls.is_empty() {
-            walls.push(layout::Wall::default());
-        }
+        let walls = gpu_walls(&model.walls);
         let mut wall_spring = vec![[0f32; 4]; if friction { n * nw } else { 0 }];
         for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_spring) {
             if friction {
@@ -618,6 +622,13 @@ impl<D: Dim> GpuEngine<D> {
         let moved = f32::from_bits(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes"))) as f64;
         self.need_rebuild = moved + self.model.wall_displacement(self.time() - self.time_at_build) > 0.5 * self.model.skin;
         Ok(())
+    }
+
+    /// New wall positions and velocities (same walls, same order), from the next step on.
+    pub fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
+        self.ctx.queue.write_buffer(&self.wall_buf, 0, bytemuck::cast_slice(&gpu_walls(&walls)));
+        self.model.walls = walls;
+        self.need_rebuild = true;
     }
 
     /// Makes the next [`Self::compute_forces`] rebuild the list (for benchmarks and tests).

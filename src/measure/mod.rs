@@ -15,13 +15,21 @@ pub struct Measurements {
     pub pressure: f64,
     pub deviator: f64,
     pub sin_phi: f64,
-    /// Σ V_i / V over the domain.
+    /// Σ V_i / V, V the box the walls enclose (the domain along axes without a wall pair); with a
+    /// wall margin, over grains whose centres lie that far inside, in the box shrunk by it.
     pub packing_fraction: f64,
     pub network: network::Network,
 }
 
-pub fn measure<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], time: f64, c: &ContactState<D>) -> Measurements {
-    let volume = domain.volume();
+pub fn measure<D: Dim>(
+    p: &Particles<D>,
+    domain: &Domain<D>,
+    walls: &[Wall<D>],
+    time: f64,
+    c: &ContactState<D>,
+    wall_margin: f64,
+) -> Measurements {
+    let volume = crate::boundary::servo::box_volume(domain, walls, time);
     let s = stress::stress(p, domain, walls, time, c, volume);
     let (pressure, deviator, sin_phi) = stress::invariants(&s, D::DIM);
     Measurements {
@@ -29,7 +37,22 @@ pub fn measure<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], 
         pressure,
         deviator,
         sin_phi,
-        packing_fraction: p.radius.iter().map(|&r| D::volume(r)).sum::<f64>() / volume,
+        packing_fraction: packing_fraction(p, domain, walls, time, wall_margin),
         network: network::network(p, domain, c, walls.len()),
     }
+}
+
+/// Σ V_i / V over the grains whose centres are at least `margin` inside every wall, V the box
+/// the walls enclose shrunk by `margin` at each wall.
+pub fn packing_fraction<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], time: f64, margin: f64) -> f64 {
+    let inside = |i: usize| walls.iter().all(|w| w.distance(p.position[i], time) >= margin);
+    let grains: f64 = (0..p.len()).filter(|&i| inside(i)).map(|i| D::volume(p.radius[i])).sum();
+    let extent = crate::boundary::servo::box_extent(domain, walls, time);
+    let volume: f64 = (0..D::DIM)
+        .map(|a| {
+            let walled = walls.iter().filter(|w| w.normal[a].abs() == 1.0).count() as f64;
+            extent[a] - walled * margin
+        })
+        .product();
+    grains / volume
 }

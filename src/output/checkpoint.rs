@@ -9,7 +9,7 @@ use crate::state::Particles;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SABLECK1";
+const MAGIC: &[u8; 8] = b"SABLECK2";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
@@ -22,6 +22,8 @@ pub struct Checkpoint<D: Dim> {
     pub particles: Particles<D>,
     /// Springs of the touching contacts.
     pub history: History<D>,
+    /// The walls as they are then (servo-controlled walls move as the run decides).
+    pub walls: Vec<crate::boundary::Wall<D>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -33,8 +35,8 @@ pub enum CheckpointError {
 }
 
 impl<D: Dim> Checkpoint<D> {
-    pub fn new(step: u64, dt: f64, particles: Particles<D>, history: History<D>) -> Self {
-        Self { dimension: D::DIM as u32, step, dt, particles, history }
+    pub fn new(step: u64, dt: f64, particles: Particles<D>, history: History<D>, walls: Vec<crate::boundary::Wall<D>>) -> Self {
+        Self { dimension: D::DIM as u32, step, dt, particles, history, walls }
     }
 
     pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {

@@ -71,6 +71,10 @@ pub struct Setup<D: Dim> {
     pub warnings: Vec<String>,
     /// Contact springs the run starts with (from an initial packing).
     pub history: crate::cpu::History<D>,
+    /// Walls servo-controlled to a stress.
+    pub servo: Option<crate::boundary::servo::Servo>,
+    /// Margin along walls left out of the packing fraction, m.
+    pub wall_margin: f64,
     pub model: Model<D>,
     pub particles: Particles<D>,
     pub plan: RunPlan,
@@ -516,8 +520,43 @@ impl Scene {
                 None => None,
             },
         };
+        let servo = match &s.compression {
+            None => None,
+            Some(c) => {
+                let walls_idx = c.walls.clone().unwrap_or_else(|| (0..walls.len()).collect());
+                if walls_idx.is_empty() || walls_idx.iter().any(|&w| w >= walls.len()) {
+                    return Err(self.err("compression.walls", format!("needs indices of existing walls (the scene has {})", walls.len())));
+                }
+                for &w in &walls_idx {
+                    if (0..D::DIM).filter(|&a| walls[w].normal[a] != 0.0).count() != 1 {
+                        return Err(self.err("compression.walls", format!("wall[{w}] is not axis-aligned")));
+                    }
+                }
+                let interval = match c.interval {
+                    Some(0) => return Err(self.err("compression.interval", "must be ≥ 1")),
+                    k => k.unwrap_or(20),
+                };
+                let k_wall = pairs.get(particles.material[0], walls[walls_idx[0]].material).normal_stiffness;
+                Some(crate::boundary::servo::Servo {
+                    wall_stiffness: k_wall / d_mean.powi(D::DIM as i32 - 1),
+                    period: interval as f64 * dt,
+                    interval,
+                    stress: positive("compression.stress", c.stress)?,
+                    walls: walls_idx,
+                    max_speed: positive("compression.max_speed", c.max_speed)?,
+                    gain: positive("compression.gain", c.gain.unwrap_or(0.5))?,
+                    tolerance: positive("compression.tolerance", c.tolerance.unwrap_or(0.01))?,
+                })
+            }
+        };
         let friction = pairs.has_friction();
+        let wall_margin = match s.measure.wall_margin {
+            Some(x) => non_negative("measure.wall_margin", x)?,
+            None => 0.0,
+        };
         Ok(Setup {
+            wall_margin,
+            servo,
             gradings,
             warnings,
             history,

@@ -31,6 +31,40 @@ pub struct SceneFile {
     pub check: CheckSpec,
     /// Particles from a prepared packing instead of [[particle]], [[lattice]], [[random]].
     pub initial: Option<InitialSpec>,
+    /// Walls servo-controlled to an imposed stress.
+    pub compression: Option<CompressionSpec>,
+    #[serde(default)]
+    pub measure: MeasureSpec,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasureSpec {
+    /// The packing fraction counts grains whose centres lie this far (m) inside the walls, over
+    /// that inner box: it leaves out the looser layers along walls. Default 0.
+    pub wall_margin: Option<f64>,
+}
+
+/// Compression by servo-controlled walls: every `interval` steps each listed wall moves along its
+/// normal at v = g (σ* − σ_w) d^(D−1) / (k_n τ), capped at v_max (τ the interval, d the mean
+/// diameter), σ_w its normal force over its area. The run
+/// stops at the first output interval where every such wall is within `tolerance` of σ* and the
+/// kinetic energy is below `time.stop_kinetic_energy` (when given).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompressionSpec {
+    /// σ*, Pa (2D: N/m² × 1 m).
+    pub stress: f64,
+    /// Wall indices; default all walls (isotropic in a box), e.g. [3] for one axis (oedometric).
+    pub walls: Option<Vec<usize>>,
+    /// v_max, m/s.
+    pub max_speed: f64,
+    /// g, dimensionless; default 0.5.
+    pub gain: Option<f64>,
+    /// Steps between updates; default 20.
+    pub interval: Option<u64>,
+    /// Relative stress error counted as reached; default 0.01.
+    pub tolerance: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

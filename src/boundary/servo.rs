@@ -1,0 +1,71 @@
+//! Servo-controlled walls: the box the walls enclose, the normal stress on a wall, and the
+//! velocity update that drives it to an imposed stress.
+
+use super::{Domain, Wall};
+use crate::math::Dim;
+
+/// Edge lengths (m) of the box: along an axis with two opposing axis-aligned walls, their
+/// separation at time t; else the domain's length.
+pub fn box_extent<D: Dim>(domain: &Domain<D>, walls: &[Wall<D>], t: f64) -> [f64; 3] {
+    let mut e = [1.0; 3];
+    for (a, len) in e.iter_mut().enumerate().take(D::DIM) {
+        *len = domain.length(a);
+        let along = |sign: f64| walls.iter().find(|w| (w.normal[a] - sign).abs() < 1e-12);
+        if let (Some(low), Some(high)) = (along(1.0), along(-1.0)) {
+            *len = high.point_at(t)[a] - low.point_at(t)[a];
+        }
+    }
+    e
+}
+
+/// Volume of that box (2D: area × 1 m), m³.
+pub fn box_volume<D: Dim>(domain: &Domain<D>, walls: &[Wall<D>], t: f64) -> f64 {
+    box_extent(domain, walls, t)[..D::DIM].iter().product()
+}
+
+/// Normal stress (Pa, compression positive) on an axis-aligned wall: the particles' force on it
+/// along its outward normal over the box's cross-section.
+pub fn wall_stress<D: Dim>(wall: &Wall<D>, force_on_wall: D::Vector, extent: &[f64; 3]) -> f64 {
+    let axis = (0..D::DIM).max_by(|&a, &b| wall.normal[a].abs().total_cmp(&wall.normal[b].abs())).unwrap_or(0);
+    let area: f64 = (0..D::DIM).filter(|&a| a != axis).map(|a| extent[a]).product();
+    -D::dot(force_on_wall, wall.normal) / area
+}
+
+/// The servo's parameters. A wall sees about one contact per d^(D−1) of its area, each of
+/// stiffness k_n, so moving it by δ changes its stress by about δ k_n / d^(D−1) (the wall
+/// stiffness); each update moves it by g times what would close the stress error, over one
+/// interval τ: v = g (σ* − σ_w) d^(D−1) / (k_n τ), capped at v_max.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Servo {
+    /// σ*, Pa.
+    pub stress: f64,
+    pub walls: Vec<usize>,
+    /// m/s.
+    pub max_speed: f64,
+    pub gain: f64,
+    /// Steps between updates.
+    pub interval: u64,
+    pub tolerance: f64,
+    /// k_n / d^(D−1), Pa/m.
+    pub wall_stiffness: f64,
+    /// τ = interval · δt, s.
+    pub period: f64,
+}
+
+impl Servo {
+    /// New wall velocities from the forces on the walls at time t; each moved wall keeps its
+    /// position at t. Returns the largest relative stress error.
+    pub fn update<D: Dim>(&self, domain: &Domain<D>, walls: &mut [Wall<D>], force_on_walls: &[D::Vector], t: f64) -> f64 {
+        let extent = box_extent(domain, walls, t);
+        let mut worst = 0.0f64;
+        for &w in &self.walls {
+            let error = (self.stress - wall_stress(&walls[w], force_on_walls[w], &extent)) / self.stress;
+            worst = worst.max(error.abs());
+            let speed = (self.gain * error * self.stress / (self.wall_stiffness * self.period)).clamp(-self.max_speed, self.max_speed);
+            let here = walls[w].point_at(t);
+            walls[w].velocity = walls[w].normal * speed;
+            walls[w].point = here - walls[w].velocity * t;
+        }
+        worst
+    }
+}
