@@ -59,6 +59,15 @@ enum Command {
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
+    /// Draw the packing of a checkpoint as a PNG (2D as is; 3D seen from −y, z up).
+    Render {
+        checkpoint: PathBuf,
+        #[arg(long, default_value = "packing.png")]
+        out: PathBuf,
+        /// Image width in pixels.
+        #[arg(long, default_value = "800")]
+        width: u32,
+    },
     /// Version and compute backends.
     Info,
 }
@@ -149,6 +158,17 @@ pub fn main() -> ExitCode {
                     .map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
             }
             Ok(())
+        })(),
+        Command::Render { checkpoint, out, width } => (|| -> Result<(), RunError> {
+            use crate::output::checkpoint::Checkpoint;
+            let io = |source| RunError::Io { path: out.display().to_string(), source };
+            match Checkpoint::<D2>::load(&checkpoint) {
+                Ok(c) => crate::output::render::render(&c.particles, &out, width).map_err(io),
+                Err(_) => {
+                    let c = Checkpoint::<D3>::load(&checkpoint)?;
+                    crate::output::render::render(&c.particles, &out, width).map_err(io)
+                }
+            }
         })(),
         Command::Info => {
             println!("sable {}", env!("CARGO_PKG_VERSION"));

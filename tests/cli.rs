@@ -317,3 +317,18 @@ fn isotropic_compression_jams_frictionless_disks() {
     assert!((col("packing_fraction") - 0.84).abs() < 0.01, "φ = {}", col("packing_fraction"));
     assert!((col("z_non_rattlers") - 4.0).abs() < 0.1, "z = {}", col("z_non_rattlers"));
 }
+
+#[test]
+fn render_draws_a_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "r.toml", BASE);
+    let out = dir.path().join("out");
+    assert!(sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]).status.success());
+    let png = dir.path().join("p.png");
+    let o = sable(&["render", out.join("checkpoint.bin").to_str().unwrap(), "--out", png.to_str().unwrap(), "--width", "120"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let o = sable(&["render", path.as_str(), "--out", png.to_str().unwrap()]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("not a valid sable checkpoint"));
+}

@@ -1,9 +1,10 @@
 //! Output: the time series ([`series`]), particle frames ([`frames`]), checkpoints
-//! ([`checkpoint`]), grading curves ([`grading`]). Whole files are written under a temporary name and renamed into place.
+//! ([`checkpoint`]), grading curves ([`grading`]), pictures ([`render`]). Whole files are written under a temporary name and renamed into place.
 
 pub mod checkpoint;
 pub mod frames;
 pub mod grading;
+pub mod render;
 pub mod series;
 
 use std::io::Write;
