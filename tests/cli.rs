@@ -332,3 +332,12 @@ fn render_draws_a_checkpoint() {
     let o = sable(&["render", path.as_str(), "--out", png.to_str().unwrap()]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("not a valid sable checkpoint"));
 }
+
+#[test]
+fn the_large_examples_validate() {
+    for example in ["examples/deposition_3d.toml", "examples/compression_2d.toml", "examples/pour_3d.toml"] {
+        let path = format!("{}/{example}", env!("CARGO_MANIFEST_DIR"));
+        let o = sable(&["check", &path]);
+        assert!(o.status.success(), "{example}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
