@@ -222,6 +222,19 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 let path = frames_dir.join(format!("{interval:06}_contacts.vtu"));
                 crate::output::frames::write_network_vtu(&path, &p, &e.model().domain, &contacts).map_err(io(&path))?;
             }
+            if step == plan.n_steps || at_rest {
+                let path = opts.out.join("forces.csv");
+                let (edges, density, mean) = crate::measure::forces::normal_force_distribution(&p, &e.model().domain, &contacts, 0.1, 5.0);
+                crate::output::write_atomic(&path, |w| {
+                    writeln!(w, "f_over_mean_lo,f_over_mean_hi,probability_density,mean_normal_force")?;
+                    for (k, (&lo, &pd)) in edges.iter().zip(&density).enumerate() {
+                        let hi = if k + 1 < edges.len() { (lo + 0.1).to_string() } else { "inf".into() };
+                        writeln!(w, "{lo},{hi},{pd},{mean}")?;
+                    }
+                    Ok(())
+                })
+                .map_err(io(&path))?;
+            }
             let msg = format!(
                 "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}, p = {:.3e} Pa",
                 o.time, o.n_contacts, o.ke_trans + o.ke_rot, o.max_overlap_ratio, measured.pressure

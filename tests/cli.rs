@@ -316,6 +316,13 @@ fn isotropic_compression_jams_frictionless_disks() {
     assert!((col("p") - 10.0).abs() < 0.1, "p = {}", col("p"));
     assert!((col("packing_fraction") - 0.84).abs() < 0.01, "φ = {}", col("packing_fraction"));
     assert!((col("z_non_rattlers") - 4.0).abs() < 0.1, "z = {}", col("z_non_rattlers"));
+    // The normal force distribution at the end: a probability density over f_n/⟨f_n⟩.
+    let forces = std::fs::read_to_string(out.join("forces.csv")).unwrap();
+    let rows: Vec<Vec<String>> = forces.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();
+    let total: f64 = rows.iter().map(|r| r[2].parse::<f64>().unwrap() * 0.1).sum();
+    assert!((total - 1.0).abs() < 1e-9, "densities integrate to 1: {total}");
+    let below_mean: f64 = rows.iter().take(10).map(|r| r[2].parse::<f64>().unwrap() * 0.1).sum();
+    assert!(below_mean > 0.5 && below_mean < 0.75, "most forces are below the mean: {below_mean}");
 }
 
 #[test]

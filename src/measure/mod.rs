@@ -1,6 +1,8 @@
 //! Measurements of the seed's constitutive framework, computed on the host from either backend's
-//! state: stress ([`stress`]), the contact network ([`network`]) and the packing fraction.
+//! state: stress ([`stress`]), the contact network ([`network`]), the packing fraction and the
+//! normal force distribution ([`forces`]).
 
+pub mod forces;
 pub mod network;
 pub mod stress;
 
