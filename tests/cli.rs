@@ -316,6 +316,7 @@ fn isotropic_compression_jams_frictionless_disks() {
     assert!((col("p") - 10.0).abs() < 0.1, "p = {}", col("p"));
     assert!((col("packing_fraction") - 0.84).abs() < 0.01, "φ = {}", col("packing_fraction"));
     assert!((col("z_non_rattlers") - 4.0).abs() < 0.1, "z = {}", col("z_non_rattlers"));
+    assert!(col("inertial_number") < 1e-3, "quasi-static at the end: I = {}", col("inertial_number"));
     // The normal force distribution at the end: a probability density over f_n/⟨f_n⟩.
     let forces = std::fs::read_to_string(out.join("forces.csv")).unwrap();
     let rows: Vec<Vec<String>> = forces.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();

@@ -18,6 +18,18 @@ pub fn box_extent<D: Dim>(domain: &Domain<D>, walls: &[Wall<D>], t: f64) -> [f64
     e
 }
 
+/// The largest rate (1/s) at which a pair of opposing walls closes (or opens) the box.
+pub fn strain_rate<D: Dim>(domain: &Domain<D>, walls: &[Wall<D>], t: f64) -> f64 {
+    let extent = box_extent(domain, walls, t);
+    (0..D::DIM)
+        .filter_map(|a| {
+            let along = |sign: f64| walls.iter().find(|w| (w.normal[a] - sign).abs() < 1e-12);
+            let (low, high) = (along(1.0)?, along(-1.0)?);
+            Some(((high.velocity[a] - low.velocity[a]) / extent[a]).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Volume of that box (2D: area × 1 m), m³.
 pub fn box_volume<D: Dim>(domain: &Domain<D>, walls: &[Wall<D>], t: f64) -> f64 {
     box_extent(domain, walls, t)[..D::DIM].iter().product()

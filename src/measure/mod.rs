@@ -21,6 +21,9 @@ pub struct Measurements {
     /// wall margin, over grains whose centres lie that far inside, in the box shrunk by it.
     pub packing_fraction: f64,
     pub network: network::Network,
+    /// I = ε̇ d √(ρ/p), ε̇ the walls' largest strain rate, d and ρ the mean diameter and density
+    /// (0 without moving walls or without pressure).
+    pub inertial_number: f64,
 }
 
 pub fn measure<D: Dim>(
@@ -34,7 +37,14 @@ pub fn measure<D: Dim>(
     let volume = crate::boundary::servo::box_volume(domain, walls, time);
     let s = stress::stress(p, domain, walls, time, c, volume);
     let (pressure, deviator, sin_phi) = stress::invariants(&s, D::DIM);
+    let rate = crate::boundary::servo::strain_rate(domain, walls, time);
+    let n = p.len() as f64;
+    let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n;
+    let mass: f64 = p.inv_mass.iter().map(|m| 1.0 / m).sum();
+    let density = mass / p.radius.iter().map(|&r| D::volume(r)).sum::<f64>();
+    let inertial_number = if pressure > 0.0 { rate * d_mean * (density / pressure).sqrt() } else { 0.0 };
     Measurements {
+        inertial_number,
         stress: s,
         pressure,
         deviator,

@@ -19,7 +19,7 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// The column names: `step,t,n_particles,n_contacts,ke_trans,ke_rot,elastic_energy,
 /// max_overlap_ratio`, then `wall<i>_fx,wall<i>_fy[,wall<i>_fz]` per wall (N, force on the wall),
 /// then the measurements: `p,q,sin_phi` (Pa; 2D: per metre of thickness, N/m²·1 m),
-/// `packing_fraction,z,z_non_rattlers,rattler_fraction,fabric_anisotropy` and the stress
+/// `packing_fraction,z,z_non_rattlers,rattler_fraction,fabric_anisotropy,inertial_number` and the stress
 /// components `sxx,syy[,szz],sxy[,sxz,syz]` (Pa, compression positive).
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
@@ -32,7 +32,7 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
             h.push(format!("wall{w}_{c}"));
         }
     }
-    for name in ["p", "q", "sin_phi", "packing_fraction", "z", "z_non_rattlers", "rattler_fraction", "fabric_anisotropy"] {
+    for name in ["p", "q", "sin_phi", "packing_fraction", "z", "z_non_rattlers", "rattler_fraction", "fabric_anisotropy", "inertial_number"] {
         h.push(name.to_string());
     }
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
@@ -80,6 +80,7 @@ impl SeriesWriter {
             n.coordination_non_rattlers,
             n.rattler_fraction,
             n.fabric_anisotropy,
+            m.inertial_number,
         ] {
             row.push((x + 0.0).to_string());
         }
