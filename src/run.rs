@@ -174,22 +174,19 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         }
         e.compute_forces()?;
         let mut at_rest = false;
+        let servo_due = servo.as_ref().is_some_and(|sv| step % sv.interval == 0);
+        let observed = if servo_due || on_output { Some(e.observe()?) } else { None };
         // Servo walls: new velocities from the forces on them, every `interval` steps.
         let mut stress_reached = servo.is_none();
-        if let Some(sv) = &servo {
-            if step % sv.interval == 0 || on_output {
-                let o = e.observe()?;
-                let mut walls = e.model().walls.clone();
-                let worst = sv.update(&e.model().domain, &mut walls, &o.wall_force, o.time);
-                stress_reached = worst < sv.tolerance;
-                if step % sv.interval == 0 {
-                    e.set_walls(walls);
-                }
+        if let (Some(sv), Some(o)) = (&servo, &observed) {
+            let mut walls = e.model().walls.clone();
+            stress_reached = sv.update(&e.model().domain, &mut walls, &o.wall_force, o.time) < sv.tolerance;
+            if servo_due {
+                e.set_walls(walls);
             }
         }
         // A resumed run's first step was written by the run that made the checkpoint.
-        if on_output && !(step == start && opts.resume.is_some()) {
-            let o = e.observe()?;
+        if let Some(o) = observed.filter(|_| on_output && !(step == start && opts.resume.is_some())) {
             let p = e.snapshot()?;
             if let Some((what, cause)) = breakdown(&o, &p, plan.max_overlap_ratio) {
                 let (good, checkpoint) = match &last_good {
@@ -224,16 +221,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             }
             if step == plan.n_steps || at_rest {
                 let path = opts.out.join("forces.csv");
-                let (edges, density, mean) = crate::measure::forces::normal_force_distribution(&p, &e.model().domain, &contacts, 0.1, 5.0);
-                crate::output::write_atomic(&path, |w| {
-                    writeln!(w, "f_over_mean_lo,f_over_mean_hi,probability_density,mean_normal_force")?;
-                    for (k, (&lo, &pd)) in edges.iter().zip(&density).enumerate() {
-                        let hi = if k + 1 < edges.len() { (lo + 0.1).to_string() } else { "inf".into() };
-                        writeln!(w, "{lo},{hi},{pd},{mean}")?;
-                    }
-                    Ok(())
-                })
-                .map_err(io(&path))?;
+                let distribution = crate::measure::forces::normal_force_distribution(&p, &e.model().domain, &contacts, 0.1, 5.0);
+                crate::output::forces::write(&path, &distribution).map_err(io(&path))?;
             }
             let msg = format!(
                 "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}, p = {:.3e} Pa",

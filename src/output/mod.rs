@@ -1,7 +1,9 @@
 //! Output: the time series ([`series`]), particle frames ([`frames`]), checkpoints
-//! ([`checkpoint`]), grading curves ([`grading`]), pictures ([`render`]). Whole files are written under a temporary name and renamed into place.
+//! ([`checkpoint`]), grading curves ([`grading`]), force distributions ([`forces`]), pictures
+//! ([`render`]). Whole files are written under a temporary name and renamed into place.
 
 pub mod checkpoint;
+pub mod forces;
 pub mod frames;
 pub mod grading;
 pub mod render;
