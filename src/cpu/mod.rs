@@ -36,6 +36,24 @@ pub struct ContactState<D: Dim> {
     pub wall_force: Vec<D::Vector>,
 }
 
+impl<D: Dim> ContactState<D> {
+    /// The touching particle pairs, each once (i < j): (i, j, ℓ = x_j − x_i by minimum image,
+    /// force on i).
+    pub fn touching_pairs<'a>(
+        &'a self,
+        p: &'a Particles<D>,
+        domain: &'a crate::boundary::Domain<D>,
+    ) -> impl Iterator<Item = (usize, usize, D::Vector, D::Vector)> + 'a {
+        (0..p.len()).flat_map(move |i| {
+            self.list.row(i).filter_map(move |k| {
+                let j = self.list.partner[k] as usize;
+                let f = self.slot_force[k];
+                (j > i && f != D::zero()).then(|| (i, j, domain.minimum_image(p.position[j] - p.position[i]), f))
+            })
+        })
+    }
+}
+
 /// Tangential springs of touching contacts, as a checkpoint keeps them: particle slots (i, j),
 /// both orders, sorted; and wall slots (i, w), sorted.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]

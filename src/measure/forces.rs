@@ -19,18 +19,7 @@ pub struct ForceDistribution {
 /// Bins of width `width` from 0 up to `max` (in units of the mean force); a last bin holds the
 /// rest.
 pub fn normal_force_distribution<D: Dim>(p: &Particles<D>, domain: &crate::boundary::Domain<D>, c: &ContactState<D>, width: f64, max: f64) -> ForceDistribution {
-    let mut forces = vec![];
-    for i in 0..p.len() {
-        for k in c.list.row(i) {
-            let j = c.list.partner[k] as usize;
-            let f = c.slot_force[k];
-            if j < i || f == D::zero() {
-                continue;
-            }
-            let d = domain.minimum_image(p.position[j] - p.position[i]);
-            forces.push(-D::dot(f, d) / D::norm(d));
-        }
-    }
+    let forces: Vec<f64> = c.touching_pairs(p, domain).map(|(_, _, l, f)| -D::dot(f, l) / D::norm(l)).collect();
     let bins = (max / width).ceil() as usize + 1;
     let edges: Vec<f64> = (0..bins).map(|b| b as f64 * width).collect();
     if forces.is_empty() {

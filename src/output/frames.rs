@@ -112,23 +112,15 @@ pub fn write_network_vtu<D: Dim>(
 ) -> std::io::Result<()> {
     let mut points: Vec<[f64; 3]> = p.position.iter().map(|&x| D::to_xyz(x)).collect();
     let mut lines: Vec<(usize, usize, f64, f64)> = vec![];
-    for i in 0..p.len() {
-        for k in c.list.row(i) {
-            let j = c.list.partner[k] as usize;
-            let f = c.slot_force[k];
-            if j < i || f == D::zero() {
-                continue;
-            }
-            let l = domain.minimum_image(p.position[j] - p.position[i]);
-            let n = l * (1.0 / D::norm(l));
-            let end = if D::norm(p.position[j] - p.position[i] - l) > 0.0 {
-                points.push(D::to_xyz(p.position[i] + l));
-                points.len() - 1
-            } else {
-                j
-            };
-            lines.push((i, end, -D::dot(f, n), D::norm(f)));
-        }
+    for (i, j, l, f) in c.touching_pairs(p, domain) {
+        let n = l * (1.0 / D::norm(l));
+        let end = if D::norm(p.position[j] - p.position[i] - l) > 0.0 {
+            points.push(D::to_xyz(p.position[i] + l));
+            points.len() - 1
+        } else {
+            j
+        };
+        lines.push((i, end, -D::dot(f, n), D::norm(f)));
     }
     write_atomic(path, |w| {
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
