@@ -7,7 +7,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use sable::cpu::{bin_cells, neighbors, CpuEngine};
 use sable::gpu::GpuEngine;
 use sable::math::{Dim, D2, D3};
-use sable::neighbor::Grid;
+use sable::neighbor::Hierarchy;
 
 fn sizes() -> Vec<usize> {
     std::env::var("SABLE_BENCH_N")
@@ -30,17 +30,16 @@ fn bench_dim<D: Dim>(c: &mut Criterion) {
             cpu.step();
         }
         group.bench_with_input(BenchmarkId::new("cpu/step", n), &n, |b, _| b.iter(|| cpu.step()));
-        let r_max = 1.2e-3;
-        let grid = Grid::new(&model.domain, 2.0 * r_max + model.skin, n);
+        let grid = Hierarchy::new(&model.domain, &cpu.particles.radius, model.skin);
         group.bench_with_input(BenchmarkId::new("cpu/bin_cells", n), &n, |b, _| {
-            b.iter(|| bin_cells::bin_cells(&grid, &cpu.particles.position))
+            b.iter(|| bin_cells::bin_cells(&grid, &cpu.particles.position, &cpu.particles.radius))
         });
-        let cells = bin_cells::bin_cells(&grid, &cpu.particles.position);
+        let cells = bin_cells::bin_cells(&grid, &cpu.particles.position, &cpu.particles.radius);
         let (list, _) = cpu.list();
         let list = list.clone();
         group.bench_with_input(BenchmarkId::new("cpu/neighbors", n), &n, |b, _| {
             b.iter(|| {
-                neighbors::neighbors(&grid, &cells, &model.domain, &cpu.particles.position, &cpu.particles.radius, model.skin, &list, true)
+                neighbors::neighbors(&grid, &cells, &model.domain, &cpu.particles.position, &cpu.particles.radius, &list, true)
             })
         });
         group.bench_with_input(BenchmarkId::new("cpu/compute_forces", n), &n, |b, _| b.iter(|| cpu.compute_forces()));

@@ -15,7 +15,7 @@ fn count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     if (i >= params.n) {
         return;
     }
-    let c = cell_linear(cell_coords(pos[i].xyz));
+    let c = cell_index(pos[i].xyz, pos[i].w);
     cell_of[i] = c;
     atomicAdd(&cell_count[c], 1u);
 }
@@ -35,7 +35,7 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
 @compute @workgroup_size(64)
 fn sort_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let c = flat_index(gid, groups);
-    if (c >= params.grid.w) {
+    if (c >= params.n_cells) {
         return;
     }
     let a = cell_start[c];

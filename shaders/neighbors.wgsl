@@ -1,7 +1,8 @@
 // Verlet list with a skin, full CSR (each pair in both rows): count_neighbors (one invocation per
-// particle), [prefix_sum], fill_neighbors (one per particle: partners in stencil order, sorted,
-// springs carried over from the old list by matching partners), and max_displacement (one per
-// particle) for the rebuild decision.
+// particle), [prefix_sum], fill_neighbors (one per particle: partners in search order),
+// sort_rows (one per particle: its row sorted, springs carried over from the old list by matching
+// partners; a pass of its own, since sorting in fill_neighbors left long rows partly unsorted on
+// lavapipe), and max_displacement (one per particle) for the rebuild decision.
 // keep in sync with src/cpu/neighbors.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -16,40 +17,38 @@
 @group(0) @binding(10) var<storage, read> pos_ref: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> flags: array<atomic<u32>>;
 
-// Partners of particle i in its stencil; written from `first` on when `write`. Returns the count.
-fn visit_stencil(i: u32, write: bool, first: u32) -> u32 {
+// Partners of particle i in its candidate cells of every level (within r_i + R_l + skin);
+// written from `first` on when `write`. Returns the count.
+fn visit_candidates(i: u32, write: bool, first: u32) -> u32 {
     let xi = pos[i];
-    let c = cell_coords(xi.xyz);
     var found = 0u;
-    for (var kz = 0u; kz < stencil_count(2u); kz++) {
-        let cz = stencil_cell(2u, c.z, kz);
-        if (cz < 0) {
-            continue;
-        }
-        for (var ky = 0u; ky < stencil_count(1u); ky++) {
-            let cy = stencil_cell(1u, c.y, ky);
-            if (cy < 0) {
-                continue;
-            }
-            for (var kx = 0u; kx < stencil_count(0u); kx++) {
-                let cx = stencil_cell(0u, c.x, kx);
-                if (cx < 0) {
-                    continue;
-                }
-                let cell = cell_linear(vec3<u32>(u32(cx), u32(cy), u32(cz)));
-                for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s++) {
-                    let j = cell_particles[s];
-                    if (j == i) {
-                        continue;
-                    }
-                    let xj = pos[j];
-                    let d = minimum_image(xj.xyz - xi.xyz);
-                    let cut = xi.w + xj.w + params.skin;
-                    if (dot(d, d) < cut * cut) {
-                        if (write) {
-                            partner[first + found] = j;
+    for (var l = 0u; l < params.n_levels; l++) {
+        let level = params.levels[l];
+        let h = (xi.w + level.cell_size.w + params.skin) * REACH_MARGIN;
+        let rx = axis_range(level, 0u, xi.x, h);
+        let ry = axis_range(level, 1u, xi.y, h);
+        let rz = axis_range(level, 2u, xi.z, h);
+        for (var kz = rz.x; kz < rz.x + rz.y; kz++) {
+            let cz = wrap_cell(kz, level.dims.z);
+            for (var ky = ry.x; ky < ry.x + ry.y; ky++) {
+                let cy = wrap_cell(ky, level.dims.y);
+                for (var kx = rx.x; kx < rx.x + rx.y; kx++) {
+                    let cx = wrap_cell(kx, level.dims.x);
+                    let cell = level.dims.w + cx + level.dims.x * (cy + level.dims.y * cz);
+                    for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s++) {
+                        let j = cell_particles[s];
+                        if (j == i) {
+                            continue;
                         }
-                        found = found + 1u;
+                        let xj = pos[j];
+                        let d = minimum_image(xj.xyz - xi.xyz);
+                        let cut = xi.w + xj.w + params.skin;
+                        if (dot(d, d) < cut * cut) {
+                            if (write) {
+                                partner[first + found] = j;
+                            }
+                            found = found + 1u;
+                        }
                     }
                 }
             }
@@ -64,7 +63,7 @@ fn count_neighbors(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     if (i >= params.n) {
         return;
     }
-    row_start[i] = visit_stencil(i, false, 0u);
+    row_start[i] = visit_candidates(i, false, 0u);
 }
 
 // ξ_t of slot (i, j) in the old list, zero when absent (binary search of the sorted old row).
@@ -92,8 +91,17 @@ fn fill_neighbors(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     if (i >= params.n) {
         return;
     }
+    visit_candidates(i, true, row_start[i]);
+}
+
+@compute @workgroup_size(64)
+fn sort_rows(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
     let a = row_start[i];
-    let b = a + visit_stencil(i, true, a);
+    let b = row_start[i + 1u];
     for (var k = a + 1u; k < b; k++) {
         let v = partner[k];
         var m = k;

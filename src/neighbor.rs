@@ -1,11 +1,20 @@
-//! Grid geometry shared by both backends: the cell of a position and the cells to search.
+//! Grid geometry shared by both backends: a hierarchy of cell grids, one per size level, the cell
+//! of a particle and the cells to search (Ogarko & Luding's hierarchical grid: the cost follows the
+//! number of neighbours, not (d_max/d_min)^D).
 
 use crate::boundary::Domain;
 use crate::math::Dim;
 
-/// A uniform cell grid over the domain whose cells are at least `cutoff` wide, so every pair closer
-/// than the cutoff lies in the same or adjacent cells. Positions outside a non-periodic domain are
-/// clamped to the border cells, which keeps that property.
+/// Most size levels; radii beyond r_min · 2^MAX_LEVELS share the last one.
+/// keep in sync with shaders/shared/common.wgsl (MAX_LEVELS)
+pub const MAX_LEVELS: usize = 12;
+
+/// Search half-widths are widened by this factor so that the f32 cell ranges of the GPU never
+/// miss a partner its distance test accepts.
+const REACH_MARGIN: f64 = 1.001;
+
+/// A uniform cell grid over the domain whose cells are at least `cutoff` wide. Positions outside a
+/// non-periodic domain are clamped to the border cells.
 #[derive(Clone, Copy, Debug)]
 pub struct Grid<D: Dim> {
     pub lo: D::Vector,
@@ -15,9 +24,9 @@ pub struct Grid<D: Dim> {
 }
 
 impl<D: Dim> Grid<D> {
-    /// `cutoff`: the largest interaction distance (largest diameter plus the skin), m. Cells grow
-    /// past the cutoff where needed to keep their number within 4 N (+ 4096), so memory follows
-    /// the particles, not the box.
+    /// `cutoff`: the largest interaction distance within the level (its largest diameter plus the
+    /// skin), m. Cells grow past the cutoff where needed to keep their number within 4 N (+ 4096),
+    /// so memory follows the particles, not the box.
     pub fn new(domain: &Domain<D>, cutoff: f64, n_particles: usize) -> Self {
         let max_cells = 4.0 * n_particles as f64 + 4096.0;
         let mut size = cutoff;
@@ -58,40 +67,123 @@ impl<D: Dim> Grid<D> {
     pub fn cell_of(&self, x: D::Vector) -> u32 {
         self.linear(self.cell_coords(x))
     }
-    /// Calls `visit` once for each distinct cell of the 3^D stencil around `c` (wrapping along
-    /// periodic axes, clipped along the others; an axis of at most 3 cells visits all its cells).
+    /// The cells along axis `a` that hold positions within `h` of `x`: (first, count), the first
+    /// possibly negative or past the end on a periodic axis (wrap it); a periodic axis the range
+    /// covers entirely gives each cell once.
     #[inline]
-    pub fn for_each_stencil_cell(&self, c: [u32; 3], mut visit: impl FnMut(u32)) {
-        let mut ranges = [[0u32; 3]; 3];
-        let mut lens = [1usize; 3];
-        for a in 0..3 {
-            let n = self.dims[a];
-            if n <= 3 {
-                for k in 0..n {
-                    ranges[a][k as usize] = k;
+    pub fn axis_range(&self, a: usize, x: f64, h: f64) -> (i64, i64) {
+        if a >= D::DIM {
+            return (0, 1);
+        }
+        let n = self.dims[a] as i64;
+        let cell = |y: f64| (((y - self.lo[a]) / self.cell_size[a]).floor().clamp(-2.0 * n as f64, 2.0 * n as f64)) as i64;
+        let (lo, hi) = (cell(x - h), cell(x + h));
+        if self.periodic[a] {
+            if hi - lo + 1 >= n { (0, n) } else { (lo, hi - lo + 1) }
+        } else {
+            let (lo, hi) = (lo.max(0), hi.min(n - 1));
+            (lo, (hi - lo + 1).max(0))
+        }
+    }
+    /// Calls `visit` once for each distinct cell holding positions within `h` of `x` (per axis).
+    #[inline]
+    pub fn for_each_cell_within(&self, x: D::Vector, h: f64, mut visit: impl FnMut(u32)) {
+        let r: [(i64, i64); 3] = std::array::from_fn(|a| self.axis_range(a, if a < D::DIM { x[a] } else { 0.0 }, h));
+        let wrap = |a: usize, k: i64| k.rem_euclid(self.dims[a] as i64) as u32;
+        for z in r[2].0..r[2].0 + r[2].1 {
+            for y in r[1].0..r[1].0 + r[1].1 {
+                for x in r[0].0..r[0].0 + r[0].1 {
+                    visit(self.linear([wrap(0, x), wrap(1, y), wrap(2, z)]));
                 }
-                lens[a] = n as usize;
-            } else {
-                let mut len = 0;
-                for off in [-1i64, 0, 1] {
-                    let mut k = c[a] as i64 + off;
-                    if self.periodic[a] {
-                        k = k.rem_euclid(n as i64);
-                    } else if k < 0 || k >= n as i64 {
-                        continue;
-                    }
-                    ranges[a][len] = k as u32;
-                    len += 1;
-                }
-                lens[a] = len;
             }
         }
-        for z in &ranges[2][..lens[2]] {
-            for y in &ranges[1][..lens[1]] {
-                for x in &ranges[0][..lens[0]] {
-                    visit(self.linear([*x, *y, *z]));
-                }
+    }
+}
+
+/// One size level: the grains whose radius (as f32) is at most `bound` and above the previous
+/// level's bound, binned in a grid sized to their largest diameter.
+#[derive(Clone, Copy, Debug)]
+pub struct Level<D: Dim> {
+    pub grid: Grid<D>,
+    /// Upper radius bound, compared in f32 so that both backends assign the same level, m.
+    pub bound: f32,
+    /// Largest radius in the level, m.
+    pub reach: f64,
+    /// Index of the level's first cell in the concatenated cell array.
+    pub first_cell: u32,
+}
+
+/// The levels of a packing: radii from r_min to 2 r_min in level 0, to 4 r_min in level 1, …
+/// (empty levels dropped). A grain searches every level, the cells within r_i + R_ℓ + skin, so each
+/// pair is found from both sides (the list is full) and the cells visited follow the neighbours.
+#[derive(Clone, Debug)]
+pub struct Hierarchy<D: Dim> {
+    pub levels: Vec<Level<D>>,
+    pub skin: f64,
+}
+
+impl<D: Dim> Hierarchy<D> {
+    pub fn new(domain: &Domain<D>, radius: &[f64], skin: f64) -> Self {
+        let r_min = radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let raw_level = |r: f64| -> usize {
+            if !(r_min > 0.0) || r <= 2.0 * r_min {
+                return 0;
             }
+            ((r / r_min).log2().ceil() as usize - 1).min(MAX_LEVELS - 1)
+        };
+        let mut count = [0usize; MAX_LEVELS];
+        let mut reach = [0.0f64; MAX_LEVELS];
+        let mut bound = [0.0f32; MAX_LEVELS];
+        for &r in radius {
+            let l = raw_level(r);
+            count[l] += 1;
+            reach[l] = reach[l].max(r);
+            bound[l] = bound[l].max(r as f32);
+        }
+        let mut levels = vec![];
+        for l in (0..MAX_LEVELS).filter(|&l| count[l] > 0) {
+            let grid = Grid::new(domain, 2.0 * reach[l] + skin, count[l]);
+            levels.push(Level { grid, bound: bound[l], reach: reach[l], first_cell: 0 });
+        }
+        if levels.is_empty() {
+            levels.push(Level { grid: Grid::new(domain, skin.max(f64::MIN_POSITIVE), 0), bound: 0.0, reach: 0.0, first_cell: 0 });
+        }
+        levels.last_mut().unwrap().bound = f32::INFINITY;
+        let mut first = 0u32;
+        for level in &mut levels {
+            level.first_cell = first;
+            level.reach = 0.0;
+            first += level.grid.n_cells() as u32;
+        }
+        let mut h = Self { levels, skin };
+        for &r in radius {
+            let l = h.level_index(r);
+            h.levels[l].reach = h.levels[l].reach.max(r);
+        }
+        h
+    }
+    pub fn n_cells(&self) -> usize {
+        self.levels.iter().map(|l| l.grid.n_cells()).sum()
+    }
+    /// The level of a grain of radius `r`: the first whose bound (f32) is not below r (as f32).
+    #[inline]
+    pub fn level_index(&self, r: f64) -> usize {
+        let r = r as f32;
+        self.levels.iter().position(|l| r <= l.bound).unwrap_or(self.levels.len() - 1)
+    }
+    /// Index of the cell of a grain in the concatenated cell array.
+    #[inline]
+    pub fn cell_of(&self, x: D::Vector, r: f64) -> u32 {
+        let level = &self.levels[self.level_index(r)];
+        level.first_cell + level.grid.cell_of(x)
+    }
+    /// Calls `visit` with every cell (concatenated index) that may hold a partner of a grain of
+    /// radius `r` at `x`: per level, the cells within (r + R_ℓ + skin) of x.
+    #[inline]
+    pub fn for_each_candidate_cell(&self, x: D::Vector, r: f64, mut visit: impl FnMut(u32)) {
+        for level in &self.levels {
+            let h = (r + level.reach + self.skin) * REACH_MARGIN;
+            level.grid.for_each_cell_within(x, h, |c| visit(level.first_cell + c));
         }
     }
 }

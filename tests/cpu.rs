@@ -12,7 +12,7 @@ use sable::cpu::prefix_sum::prefix_sum;
 use sable::cpu::CpuEngine;
 use sable::material::{PairTable, RestitutionMapping};
 use sable::math::{Dim, D2, D3};
-use sable::neighbor::Grid;
+use sable::neighbor::Hierarchy;
 use sable::output::checkpoint::Checkpoint;
 use sable::state::Particles;
 
@@ -33,11 +33,17 @@ fn random_set<D: Dim>(rng: &mut ChaCha8Rng, domain: &Domain<D>, n: usize, r_min:
 fn check_neighbor_list<D: Dim>(periodic: bool, length: f64, n: usize) {
     let mut rng = ChaCha8Rng::seed_from_u64(n as u64 + periodic as u64);
     let domain = cube::<D>(0.0, length, periodic);
-    let (r_min, r_max, skin) = (0.1, 0.5, 0.07);
-    let (x, r) = random_set::<D>(&mut rng, &domain, n, r_min, r_max);
-    let grid = Grid::new(&domain, 2.0 * r_max + skin, n);
-    let cells = bin_cells(&grid, &x);
-    let list = neighbors(&grid, &cells, &domain, &x, &r, skin, &NeighborList::empty(n), false);
+    let (x, r) = random_set::<D>(&mut rng, &domain, n, 0.1, 0.5);
+    check_against_brute_force(&domain, &x, &r, 0.07, 2);
+}
+
+/// The list equals the brute-force O(N²) search; `min_levels`: size levels the hierarchy must use.
+fn check_against_brute_force<D: Dim>(domain: &Domain<D>, x: &[D::Vector], r: &[f64], skin: f64, min_levels: usize) {
+    let n = x.len();
+    let grid = Hierarchy::new(domain, r, skin);
+    assert!(grid.levels.len() >= min_levels, "{} levels", grid.levels.len());
+    let cells = bin_cells(&grid, x, r);
+    let list = neighbors(&grid, &cells, domain, x, r, &NeighborList::empty(n), false);
     let mut brute = vec![];
     for i in 0..n {
         for j in (0..n).filter(|&j| j != i) {
@@ -51,17 +57,41 @@ fn check_neighbor_list<D: Dim>(periodic: bool, length: f64, n: usize) {
     assert!(!brute.is_empty());
     let listed: Vec<[u32; 2]> =
         (0..n).flat_map(|i| list.row(i).map(move |k| (i, k))).map(|(i, k)| [i as u32, list.partner[k]]).collect();
-    assert_eq!(listed, brute, "{}D periodic={periodic} L={length}", D::DIM);
+    assert_eq!(listed, brute, "{}D periodic={:?} L={}", D::DIM, domain.periodic, domain.length(0));
 }
 
 #[test]
 fn neighbor_list_equals_brute_force() {
     for periodic in [false, true] {
-        // Many cells, and small boxes of 2 and 3 cells per axis (stencil wrapping onto itself).
+        // Many cells, and small boxes of 2 and 3 cells per axis (ranges wrapping onto themselves).
         for (length, n) in [(12.0, 600), (2.3, 40), (3.5, 60)] {
             check_neighbor_list::<D2>(periodic, length, n);
             check_neighbor_list::<D3>(periodic, length, n);
         }
+    }
+}
+
+/// A grading of span s = 0.97 (d_max/d_min ≈ 66, h(d) linear: most grains small, so a few of
+/// d_max are added): six or seven size levels, and the list still equals brute force, walled and periodic.
+fn check_wide_grading<D: Dim>(periodic: bool) {
+    use sable::scene::grading::Grading;
+    let mut rng = ChaCha8Rng::seed_from_u64(97);
+    let s = 0.97;
+    let d_min = 0.01;
+    let g = Grading::UniformVolume { d_min, d_max: d_min * (1.0 + s) / (1.0 - s) };
+    let n = 3000;
+    let mut r: Vec<f64> = g.sample(n, 40, D::DIM, &mut rng).0.iter().map(|d| d / 2.0).collect();
+    r[..5].fill(g.bounds().1 / 2.0);
+    let domain = cube::<D>(0.0, 3.0, periodic);
+    let (x, _) = random_set::<D>(&mut rng, &domain, n, 0.1, 0.1);
+    check_against_brute_force(&domain, &x, &r, 0.1 * d_min, 6);
+}
+
+#[test]
+fn neighbor_list_at_span_097_equals_brute_force() {
+    for periodic in [false, true] {
+        check_wide_grading::<D2>(periodic);
+        check_wide_grading::<D3>(periodic);
     }
 }
 
@@ -70,15 +100,17 @@ fn binning_is_a_stable_counting_sort() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let domain = cube::<D3>(-1.0, 4.0, true);
     let (x, _) = random_set::<D3>(&mut rng, &domain, 3000, 0.1, 0.1);
-    let grid = Grid::new(&domain, 0.3, x.len());
-    let cells = bin_cells(&grid, &x);
+    let (x, r) = random_set::<D3>(&mut rng, &domain, x.len(), 0.01, 0.2);
+    let grid = Hierarchy::new(&domain, &r, 0.1);
+    assert_eq!(grid.levels.len(), 5);
+    let cells = bin_cells(&grid, &x, &r);
     assert_eq!(cells.cell_start.len(), grid.n_cells() + 1);
     let mut seen = vec![false; x.len()];
     for c in 0..grid.n_cells() {
         let slice = &cells.particles[cells.cell_start[c] as usize..cells.cell_start[c + 1] as usize];
         assert!(slice.windows(2).all(|w| w[0] < w[1]), "slot order within a cell");
         for &i in slice {
-            assert_eq!(grid.cell_of(x[i as usize]), c as u32);
+            assert_eq!(grid.cell_of(x[i as usize], r[i as usize]), c as u32);
             seen[i as usize] = true;
         }
     }

@@ -134,6 +134,48 @@ fn kernels_match_cpu_twins() {
     }
 }
 
+/// Span s = 0.97 (d_max/d_min ≈ 66, h(d) linear, a few grains of d_max added): the hierarchy's
+/// six or seven levels give equal lists, slot for slot.
+fn check_wide_grading<D: Dim>(periodic: bool) {
+    use sable::scene::grading::Grading;
+    let (model, mut p, _) = packing::<D>(periodic, 3000, 97);
+    let mut rng = ChaCha8Rng::seed_from_u64(97);
+    let d_min = 1e-4;
+    let g = Grading::UniformVolume { d_min, d_max: d_min * 1.97 / 0.03 };
+    let mut d = g.sample(p.len(), 40, D::DIM, &mut rng).0;
+    d[..5].fill(g.bounds().1);
+    let mut q = Particles::<D>::default();
+    for i in 0..p.len() {
+        q.push(p.position[i], d[i] / 2.0, 2500.0, p.velocity[i], Default::default(), 0);
+    }
+    p = f32_rounded(&q);
+    let mut model = model;
+    model.skin = 0.1 * d_min;
+    let mut cpu = CpuEngine::new(model.clone(), p.clone());
+    let mut gpu = GpuEngine::new(model, p).unwrap();
+    cpu.compute_forces();
+    gpu.compute_forces().unwrap();
+    let (cl, _) = cpu.list();
+    let (gl, _, _) = gpu.list().unwrap();
+    assert!(cl.partner.len() > 500, "the test must exercise pairs ({})", cl.partner.len());
+    assert_eq!(cl.row_start, gl.row_start, "{}D row starts", D::DIM);
+    for i in 0..cl.row_start.len() - 1 {
+        let (c, g) = (&cl.partner[cl.row(i)], &gl.partner[gl.row(i)]);
+        assert_eq!(c, g, "{}D periodic={periodic}: row {i}", D::DIM);
+    }
+}
+
+#[test]
+fn lists_match_at_span_097() {
+    if !gpu_available("lists_match_at_span_097") {
+        return;
+    }
+    for periodic in [false, true] {
+        check_wide_grading::<D2>(periodic);
+        check_wide_grading::<D3>(periodic);
+    }
+}
+
 /// Runs `steps` steps on both backends from the same state; the largest position difference
 /// relative to the smallest diameter.
 fn whole_run<D: Dim>(model: Model<D>, p: Particles<D>, steps: usize) -> f64 {

@@ -67,10 +67,11 @@ fn pairing_rule_holds() {
 
 #[test]
 fn host_structs_match_wgsl_layouts() {
-    use sable::gpu::layout::{PairParams, Params, ScanInfo, Wall};
+    use sable::gpu::layout::{Level, PairParams, Params, ScanInfo, Wall};
     let mut expected = vec![
         ("Params", std::mem::size_of::<Params>()),
         ("Wall", std::mem::size_of::<Wall>()),
+        ("Level", std::mem::size_of::<Level>()),
         ("PairParams", std::mem::size_of::<PairParams>()),
     ];
     let check = |module: &naga::Module, expected: &[(&str, usize)]| {

@@ -7,8 +7,6 @@ struct Params {
     lo: vec4<f32>,          // domain corner, m
     length: vec4<f32>,      // domain edge lengths, m
     gravity: vec4<f32>,     // m/s²
-    cell_size: vec4<f32>,   // grid cell edges, m
-    grid: vec4<u32>,        // cells per axis; w: total
     periodic: vec4<u32>,    // 1 where the axis wraps
     n: u32,                 // particles
     n_walls: u32,
@@ -18,6 +16,18 @@ struct Params {
     lag: f32,               // velocity_half lags the positions by this, s
     time: f32,              // s
     skin: f32,              // m
+    n_levels: u32,          // size levels of the cell hierarchy
+    n_cells: u32,           // cells of all levels
+    pad0: u32,
+    pad1: u32,
+    levels: array<Level, MAX_LEVELS>,
+}
+
+// One size level of the cell hierarchy. keep in sync with src/neighbor.rs (Level)
+struct Level {
+    cell_size: vec4<f32>,   // cell edges, m; w: the level's largest radius, m
+    dims: vec4<u32>,        // cells per axis; w: index of the level's first cell
+    bound: vec4<f32>,       // x: upper radius bound, m
 }
 
 struct Wall {
@@ -46,6 +56,9 @@ override FRICTION: bool = true;   // tangential springs and rotations
 override DIM: u32 = 3u;           // 2: disks in the xy plane (z stays 0)
 
 const WORKGROUP: u32 = 64u;
+const MAX_LEVELS: u32 = 12u;
+// Search half-widths are widened by this factor (src/neighbor.rs: REACH_MARGIN).
+const REACH_MARGIN: f32 = 1.001;
 
 @group(0) @binding(0) var<uniform> params: Params;
 
@@ -66,38 +79,50 @@ fn minimum_image(d: vec3<f32>) -> vec3<f32> {
     return r;
 }
 
-// Grid cell of a position, clamped to the grid.
-fn cell_coords(x: vec3<f32>) -> vec3<u32> {
+// The size level of a grain of radius r: the first whose bound is not below r.
+fn level_of(r: f32) -> u32 {
+    for (var l = 0u; l + 1u < params.n_levels; l++) {
+        if (r <= params.levels[l].bound.x) {
+            return l;
+        }
+    }
+    return params.n_levels - 1u;
+}
+
+// Cell of a grain in the concatenated cell array: its level's grid cell, clamped to the grid.
+fn cell_index(x: vec3<f32>, r: f32) -> u32 {
+    let level = params.levels[level_of(r)];
     var c = vec3<u32>(0u);
     for (var a = 0u; a < DIM; a++) {
-        let f = floor((x[a] - params.lo[a]) / params.cell_size[a]);
-        c[a] = u32(clamp(f, 0.0, f32(params.grid[a] - 1u)));
+        let f = floor((x[a] - params.lo[a]) / level.cell_size[a]);
+        c[a] = u32(clamp(f, 0.0, f32(level.dims[a] - 1u)));
     }
-    return c;
+    return level.dims.w + c.x + level.dims.x * (c.y + level.dims.y * c.z);
 }
 
-fn cell_linear(c: vec3<u32>) -> u32 {
-    return c.x + params.grid.x * (c.y + params.grid.y * c.z);
-}
-
-// Cells of the 3^D stencil along axis a: how many, and the k-th (-1: outside a closed axis).
-// An axis of at most 3 cells visits all its cells once.
-fn stencil_count(a: u32) -> u32 {
-    return min(params.grid[a], 3u);
-}
-
-fn stencil_cell(a: u32, c: u32, k: u32) -> i32 {
-    let n = i32(params.grid[a]);
-    if (n <= 3) {
-        return i32(k);
+// The cells of a level along axis a holding positions within h of x: (first, count); the first
+// may lie outside a periodic axis (wrap it with wrap_cell); a periodic axis covered entirely gives
+// each cell once.
+fn axis_range(level: Level, a: u32, x: f32, h: f32) -> vec2<i32> {
+    if (a >= DIM) {
+        return vec2<i32>(0, 1);
     }
-    var s = i32(c) + i32(k) - 1;
+    let n = i32(level.dims[a]);
+    let bound = 2.0 * f32(n);
+    let lo = i32(clamp(floor((x - h - params.lo[a]) / level.cell_size[a]), -bound, bound));
+    let hi = i32(clamp(floor((x + h - params.lo[a]) / level.cell_size[a]), -bound, bound));
     if (params.periodic[a] != 0u) {
-        s = (s + n) % n;
-    } else if (s < 0 || s >= n) {
-        return -1;
+        if (hi - lo + 1 >= n) {
+            return vec2<i32>(0, n);
+        }
+        return vec2<i32>(lo, hi - lo + 1);
     }
-    return s;
+    let first = max(lo, 0);
+    return vec2<i32>(first, max(min(hi, n - 1) - first + 1, 0));
+}
+
+fn wrap_cell(k: i32, n: u32) -> u32 {
+    return u32(((k % i32(n)) + i32(n)) % i32(n));
 }
 
 // The contact law (seed: linear spring-dashpot and regularized Coulomb), seen from the first grain.

@@ -1,8 +1,9 @@
-//! Cell-list binning by counting sort: count per cell, exclusive scan, scatter.
+//! Cell-list binning by counting sort over the cells of every size level: count per cell,
+//! exclusive scan, scatter.
 
 use super::prefix_sum::prefix_sum;
 use crate::math::Dim;
-use crate::neighbor::Grid;
+use crate::neighbor::Hierarchy;
 use rayon::prelude::*;
 
 /// Particles grouped by cell: cell `c` holds `particles[cell_start[c]..cell_start[c + 1]]`, in
@@ -13,8 +14,8 @@ pub struct CellList {
     pub particles: Vec<u32>,
 }
 
-pub fn bin_cells<D: Dim>(grid: &Grid<D>, position: &[D::Vector]) -> CellList {
-    let cell_of: Vec<u32> = position.par_iter().map(|&x| grid.cell_of(x)).collect();
+pub fn bin_cells<D: Dim>(grid: &Hierarchy<D>, position: &[D::Vector], radius: &[f64]) -> CellList {
+    let cell_of: Vec<u32> = position.par_iter().zip(radius.par_iter()).map(|(&x, &r)| grid.cell_of(x, r)).collect();
     let mut count = vec![0u32; grid.n_cells()];
     for &c in &cell_of {
         count[c as usize] += 1;

@@ -11,7 +11,7 @@ pub mod walls;
 
 use crate::math::Dim;
 use crate::model::Model;
-use crate::neighbor::Grid;
+use crate::neighbor::Hierarchy;
 use crate::state::Particles;
 use neighbors::NeighborList;
 pub use reduce::Observation;
@@ -73,7 +73,7 @@ pub struct CpuEngine<D: Dim> {
     pub step: u64,
     /// Neighbour-list rebuilds so far.
     pub rebuilds: u64,
-    grid: Grid<D>,
+    grid: Hierarchy<D>,
     list: NeighborList<D>,
     /// Per list slot: the force on the row's particle, and f_n.
     slot_force: Vec<D::Vector>,
@@ -92,8 +92,7 @@ impl<D: Dim> CpuEngine<D> {
     pub fn with_history(model: Model<D>, particles: Particles<D>, step: u64, history: &History<D>) -> Self {
         let n = particles.len();
         let nw = model.walls.len();
-        let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
-        let grid = Grid::new(&model.domain, 2.0 * r_max + model.skin, n);
+        let grid = Hierarchy::new(&model.domain, &particles.radius, model.skin);
         let mut wall_spring = if model.friction { vec![D::zero(); n * nw] } else { vec![] };
         if model.friction {
             for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_spring) {
@@ -140,10 +139,8 @@ impl<D: Dim> CpuEngine<D> {
             }
         }
         let (m, p) = (&self.model, &self.particles);
-        let cells = bin_cells::bin_cells(&self.grid, &p.position);
-        self.list = neighbors::neighbors(
-            &self.grid, &cells, &m.domain, &p.position, &p.radius, m.skin, &self.list, m.friction,
-        );
+        let cells = bin_cells::bin_cells(&self.grid, &p.position, &p.radius);
+        self.list = neighbors::neighbors(&self.grid, &cells, &m.domain, &p.position, &p.radius, &self.list, m.friction);
         self.position_at_build = p.position.clone();
         self.time_at_build = t;
         self.built = true;

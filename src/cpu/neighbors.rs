@@ -5,7 +5,7 @@ use super::bin_cells::CellList;
 use super::prefix_sum::prefix_sum;
 use crate::boundary::Domain;
 use crate::math::Dim;
-use crate::neighbor::Grid;
+use crate::neighbor::Hierarchy;
 use rayon::prelude::*;
 
 /// Row `i` lists the partners `partner[row_start[i]..row_start[i + 1]]` of particle `i` (every
@@ -63,17 +63,16 @@ impl<D: Dim> NeighborList<D> {
     }
 }
 
-/// Builds the list: per particle, the partners in the 3^D stencil of its cell within
+/// Builds the list: per particle, the partners in its candidate cells of every level within
 /// r_i + r_j + skin (minimum image on periodic axes), sorted; then counts, scan, fill; springs
 /// taken from `old` by matching pairs.
 #[allow(clippy::too_many_arguments)]
 pub fn neighbors<D: Dim>(
-    grid: &Grid<D>,
+    grid: &Hierarchy<D>,
     cells: &CellList,
     domain: &Domain<D>,
     position: &[D::Vector],
     radius: &[f64],
-    skin: f64,
     old: &NeighborList<D>,
     friction: bool,
 ) -> NeighborList<D> {
@@ -82,14 +81,14 @@ pub fn neighbors<D: Dim>(
         .map(|i| {
             let mut row = Vec::new();
             let (xi, ri) = (position[i], radius[i]);
-            grid.for_each_stencil_cell(grid.cell_coords(xi), |c| {
+            grid.for_each_candidate_cell(xi, ri, |c| {
                 let (a, b) = (cells.cell_start[c as usize], cells.cell_start[c as usize + 1]);
                 for &j in &cells.particles[a as usize..b as usize] {
                     if j as usize == i {
                         continue;
                     }
                     let d = domain.minimum_image(position[j as usize] - xi);
-                    let cut = ri + radius[j as usize] + skin;
+                    let cut = ri + radius[j as usize] + grid.skin;
                     if D::dot(d, d) < cut * cut {
                         row.push(j);
                     }

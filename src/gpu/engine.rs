@@ -10,7 +10,7 @@ use crate::cpu::neighbors::NeighborList;
 use crate::cpu::{Contact, ContactState, History, Observation};
 use crate::math::Dim;
 use crate::model::Model;
-use crate::neighbor::Grid;
+use crate::neighbor::Hierarchy;
 use crate::state::Particles;
 use wgpu::util::DeviceExt;
 use wgpu::{BindGroup, Buffer, BufferUsages};
@@ -111,7 +111,7 @@ pub struct GpuEngine<D: Dim> {
     n: u32,
     n_walls: u32,
     columns: u32,
-    grid: Grid<D>,
+    grid: Hierarchy<D>,
     variant: Variant,
     bin: Kernel,
     scan: Kernel,
@@ -171,8 +171,7 @@ impl<D: Dim> GpuEngine<D> {
         let nw = model.walls.len();
         let friction = model.friction;
         let variant = Variant { friction, dim: D::DIM as u32 };
-        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
-        let grid = Grid::<D>::new(&model.domain, 2.0 * r_max + model.skin, n);
+        let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
         let columns = 5 + 3 * nw as u32;
         let initial_slots = initial_slots::<D>(n);
         let (_, largest) = memory_estimate(n, initial_slots, nw, friction);
@@ -379,11 +378,19 @@ impl<D: Dim> GpuEngine<D> {
         };
         for a in 0..3 {
             p.length[a] = if a < D::DIM { d.length(a) as f32 } else { 1.0 };
-            p.cell_size[a] = self.grid.cell_size[a] as f32;
-            p.grid[a] = self.grid.dims[a];
             p.periodic[a] = d.periodic[a] as u32;
         }
-        p.grid[3] = self.grid.n_cells() as u32;
+        p.n_levels = self.grid.levels.len() as u32;
+        p.n_cells = self.grid.n_cells() as u32;
+        for (slot, level) in p.levels.iter_mut().zip(&self.grid.levels) {
+            for a in 0..3 {
+                slot.cell_size[a] = level.grid.cell_size[a] as f32;
+                slot.dims[a] = level.grid.dims[a];
+            }
+            slot.cell_size[3] = level.reach as f32;
+            slot.dims[3] = level.first_cell;
+            slot.bound[0] = level.bound;
+        }
         self.ctx.queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&[p]));
     }
 
@@ -507,6 +514,7 @@ impl<D: Dim> GpuEngine<D> {
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.neighbors.dispatch(&mut pass, "fill_neighbors", &bind_neighbors, n, WORKGROUP);
+            self.neighbors.dispatch(&mut pass, "sort_rows", &bind_neighbors, n, WORKGROUP);
         }
         self.submit(enc);
         self.current = new;

@@ -1,6 +1,7 @@
 //! Host mirrors of the WGSL structs (`#[repr(C)]`, checked against naga's layout in
 //! tests/shaders.rs). keep in sync with shaders/shared/common.wgsl
 
+use crate::neighbor::MAX_LEVELS;
 use bytemuck::{Pod, Zeroable};
 
 #[repr(C)]
@@ -9,8 +10,6 @@ pub struct Params {
     pub lo: [f32; 4],
     pub length: [f32; 4],
     pub gravity: [f32; 4],
-    pub cell_size: [f32; 4],
-    pub grid: [u32; 4],
     pub periodic: [u32; 4],
     pub n: u32,
     pub n_walls: u32,
@@ -20,6 +19,22 @@ pub struct Params {
     pub lag: f32,
     pub time: f32,
     pub skin: f32,
+    pub n_levels: u32,
+    pub n_cells: u32,
+    pub pad: [u32; 2],
+    pub levels: [Level; MAX_LEVELS],
+}
+
+/// One size level of the cell hierarchy (see `neighbor::Level`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Level {
+    /// Cell edges, m; w: the level's largest radius, m.
+    pub cell_size: [f32; 4],
+    /// Cells per axis; w: index of the level's first cell.
+    pub dims: [u32; 4],
+    /// x: upper radius bound, m.
+    pub bound: [f32; 4],
 }
 
 #[repr(C)]

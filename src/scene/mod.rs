@@ -10,7 +10,7 @@ use crate::cpu::{bin_cells::bin_cells, neighbors};
 use crate::material::{self, Material, NormalDamping, PairTable};
 use crate::math::Dim;
 use crate::model::Model;
-use crate::neighbor::Grid;
+use crate::neighbor::Hierarchy;
 use crate::state::Particles;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -413,15 +413,14 @@ impl Scene {
             Some(x) => non_negative("check.overlap_tolerance", x)?,
             None => 1e-3,
         };
-        let grid = Grid::new(&domain, 2.0 * r_max, particles.len());
-        let cells = bin_cells(&grid, &particles.position);
+        let grid = Hierarchy::new(&domain, &particles.radius, 0.0);
+        let cells = bin_cells(&grid, &particles.position, &particles.radius);
         let touching = neighbors::neighbors(
             &grid,
             &cells,
             &domain,
             &particles.position,
             &particles.radius,
-            0.0,
             &neighbors::NeighborList::empty(particles.len()),
             false,
         );
