@@ -1,6 +1,6 @@
 // Verlet list with a skin, full CSR (each pair in both rows): count_neighbors (one invocation per
 // particle), [prefix_sum], fill_neighbors (one per particle: partners in search order),
-// sort_rows (one per particle: its row sorted, springs carried over from the old list by matching
+// sort_rows (one per particle: its row sorted, by insertion or, past 32 entries, heap sort; springs carried over from the old list by matching
 // partners; a pass of its own, since sorting in fill_neighbors left long rows partly unsorted on
 // lavapipe), and max_displacement (one per particle) for the rebuild decision.
 // keep in sync with src/cpu/neighbors.rs
@@ -94,6 +94,44 @@ fn fill_neighbors(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     visit_candidates(i, true, row_start[i]);
 }
 
+// Heap sort of partner[a .. a + len): O(len log len) for the long rows of large grains in a wide
+// grading (insertion sort is quadratic there).
+fn sift_down(a: u32, start: u32, end: u32) {
+    var root = start;
+    loop {
+        let child = 2u * root + 1u;
+        if (child >= end) {
+            break;
+        }
+        var top = root;
+        if (partner[a + top] < partner[a + child]) {
+            top = child;
+        }
+        if (child + 1u < end && partner[a + top] < partner[a + child + 1u]) {
+            top = child + 1u;
+        }
+        if (top == root) {
+            break;
+        }
+        let t = partner[a + root];
+        partner[a + root] = partner[a + top];
+        partner[a + top] = t;
+        root = top;
+    }
+}
+
+fn heap_sort(a: u32, len: u32) {
+    for (var start = len / 2u; start > 0u; start--) {
+        sift_down(a, start - 1u, len);
+    }
+    for (var end = len - 1u; end > 0u; end--) {
+        let t = partner[a];
+        partner[a] = partner[a + end];
+        partner[a + end] = t;
+        sift_down(a, 0u, end);
+    }
+}
+
 @compute @workgroup_size(64)
 fn sort_rows(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = flat_index(gid, groups);
@@ -102,14 +140,18 @@ fn sort_rows(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     }
     let a = row_start[i];
     let b = row_start[i + 1u];
-    for (var k = a + 1u; k < b; k++) {
-        let v = partner[k];
-        var m = k;
-        while (m > a && partner[m - 1u] > v) {
-            partner[m] = partner[m - 1u];
-            m = m - 1u;
+    if (b - a > 32u) {
+        heap_sort(a, b - a);
+    } else {
+        for (var k = a + 1u; k < b; k++) {
+            let v = partner[k];
+            var m = k;
+            while (m > a && partner[m - 1u] > v) {
+                partner[m] = partner[m - 1u];
+                m = m - 1u;
+            }
+            partner[m] = v;
         }
-        partner[m] = v;
     }
     if (FRICTION) {
         for (var k = a; k < b; k++) {

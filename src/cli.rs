@@ -56,6 +56,10 @@ enum Command {
         /// accuracy_dt.csv in --out.
         #[arg(long)]
         accuracy: bool,
+        /// Neighbour search against grading span (0, 0.9, 0.97) at equal N instead: list build time
+        /// per pair (default sizes 2D 10000,100000 and 3D 100000; --quick: 2D 10000).
+        #[arg(long)]
+        search: bool,
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
@@ -111,7 +115,7 @@ pub fn main() -> ExitCode {
             }
             Ok(())
         })(),
-        Command::Bench { backend, sizes, json, quick, accuracy, out } => (|| -> Result<(), RunError> {
+        Command::Bench { backend, sizes, json, quick, accuracy, search, out } => (|| -> Result<(), RunError> {
             let backends = match backend.as_str() {
                 "cpu" => vec![Backend::Cpu],
                 "gpu" => vec![Backend::Gpu],
@@ -137,6 +141,26 @@ pub fn main() -> ExitCode {
                 let path = out.join("accuracy_dt.csv");
                 return crate::bench::accuracy::write_csv(&path, &rows)
                     .map_err(|source| RunError::Io { path: path.display().to_string(), source });
+            }
+            if search {
+                let (s2, s3) = match (&sizes, quick) {
+                    (Some(s), _) => (s.clone(), s.clone()),
+                    (None, true) => (vec![10_000], vec![]),
+                    (None, false) => (vec![10_000, 100_000], vec![100_000]),
+                };
+                eprintln!("{}", crate::bench::search::header());
+                let rows = crate::bench::search::run(&backends, &s2, &s3, if quick { 3 } else { 7 });
+                println!("{}", crate::bench::search::header());
+                for r in &rows {
+                    println!("{}", crate::bench::search::format_row(r));
+                }
+                println!("(list build: binning, scans, search, row sort; median of repeats; pairs counted once; relative: ns/pair over the monodisperse packing's)");
+                if let Some(path) = json {
+                    let text = serde_json::to_string_pretty(&rows).map_err(|e| RunError::Input(e.to_string()))?;
+                    crate::output::write_atomic(&path, |w| w.write_all(text.as_bytes()))
+                        .map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
+                }
+                return Ok(());
             }
             let opts = crate::bench::BenchOptions {
                 backends,

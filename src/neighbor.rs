@@ -124,12 +124,17 @@ pub struct Hierarchy<D: Dim> {
 
 impl<D: Dim> Hierarchy<D> {
     pub fn new(domain: &Domain<D>, radius: &[f64], skin: f64) -> Self {
+        Self::with_max_levels(domain, radius, skin, MAX_LEVELS)
+    }
+    /// At most `max_levels` levels (1: a uniform grid sized to the largest grain, for comparison).
+    pub fn with_max_levels(domain: &Domain<D>, radius: &[f64], skin: f64, max_levels: usize) -> Self {
+        let top = max_levels.clamp(1, MAX_LEVELS) - 1;
         let r_min = radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let raw_level = |r: f64| -> usize {
             if !(r_min > 0.0) || r <= 2.0 * r_min {
                 return 0;
             }
-            ((r / r_min).log2().ceil() as usize - 1).min(MAX_LEVELS - 1)
+            ((r / r_min).log2().ceil() as usize - 1).min(top)
         };
         let mut count = [0usize; MAX_LEVELS];
         let mut reach = [0.0f64; MAX_LEVELS];

@@ -1,9 +1,11 @@
 //! `sable bench`: built-in standard scenes, timed on each backend. Warm-up steps are excluded;
 //! each figure is the median of several repeats, with min and max. The split by stage is wall
 //! time per stage (forces including list rebuilds; integration including the rebuild check),
-//! each stage waited for on the GPU. [`accuracy`]: speed against error.
+//! each stage waited for on the GPU. [`accuracy`]: speed against error. [`search`]: neighbour
+//! search against the width of the grading.
 
 pub mod accuracy;
+pub mod search;
 
 use crate::boundary::{Domain, Wall};
 use crate::cpu::History;
@@ -109,7 +111,7 @@ pub struct BenchOptions {
     pub repeats: usize,
 }
 
-fn median(v: &mut [f64]) -> f64 {
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }

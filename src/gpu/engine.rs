@@ -644,6 +644,13 @@ impl<D: Dim> GpuEngine<D> {
         self.need_rebuild = true;
     }
 
+    /// Rebuilds the list now and waits for it (for benchmarks).
+    pub fn rebuild_list(&mut self) -> Result<(), GpuError> {
+        self.write_params();
+        self.rebuild()?;
+        self.sync()
+    }
+
     /// Waits for the queue with a 4-byte readback: what the rebuild decision costs per step.
     pub fn sync(&self) -> Result<(), GpuError> {
         self.read_via(&self.flags_staging, &self.flags, 0, 4).map(|_| ())

@@ -2,6 +2,7 @@
 
 use crate::boundary::{Domain, Wall};
 use crate::math::Dim;
+use crate::neighbor::MAX_LEVELS;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
@@ -32,61 +33,74 @@ pub fn uniform_radii(rng: &mut ChaCha8Rng, count: usize, r_min: f64, r_max: f64)
 
 /// Random sequential placement: each new sphere tries up to `max_attempts` uniform positions in
 /// the region (shrunk by its radius) and takes the first that overlaps no placed sphere and no
-/// wall. A hash grid of cell 2 r_max keeps each try O(1).
+/// wall. Hash grids by size level (cells of 2 r_max / 2^k, a sphere in the finest level whose cells
+/// hold its diameter) keep each try proportional to the spheres it could touch, however wide the
+/// grading.
 pub struct Placer<'a, D: Dim> {
     domain: &'a Domain<D>,
     walls: &'a [Wall<D>],
-    /// Cell width per axis: at least 2 r_max, and dividing the length of a periodic axis.
+    r_max: f64,
+    levels: Vec<HashLevel>,
+    pub position: Vec<D::Vector>,
+    pub radius: Vec<f64>,
+}
+
+/// One level of the placer's hash grids.
+struct HashLevel {
+    /// Cell width per axis: dividing the length of a periodic axis.
     cell: [f64; 3],
     /// Cells along each periodic axis.
     wrap_cells: [i64; 3],
+    /// Largest radius in the level.
+    reach: f64,
     grid: HashMap<[i64; 3], Vec<usize>>,
-    pub position: Vec<D::Vector>,
-    pub radius: Vec<f64>,
 }
 
 impl<'a, D: Dim> Placer<'a, D> {
     /// `existing`: spheres already in the scene, which new ones must not overlap.
     pub fn new(domain: &'a Domain<D>, walls: &'a [Wall<D>], existing: &[(D::Vector, f64)], r_max: f64) -> Self {
-        let all_max = existing.iter().map(|e| e.1).fold(r_max, f64::max);
-        let mut cell = [2.0 * all_max; 3];
-        let mut wrap_cells = [1i64; 3];
-        for a in 0..D::DIM {
-            if domain.periodic[a] {
-                let n = (domain.length(a) / cell[a]).floor().max(1.0);
-                cell[a] = domain.length(a) / n;
-                wrap_cells[a] = n as i64;
-            }
-        }
-        let mut p = Self {
-            domain,
-            walls,
-            cell,
-            wrap_cells,
-            grid: HashMap::new(),
-            position: vec![],
-            radius: vec![],
-        };
+        let r_max = existing.iter().map(|e| e.1).fold(r_max, f64::max);
+        let mut p = Self { domain, walls, r_max, levels: vec![], position: vec![], radius: vec![] };
         for &(x, r) in existing {
             p.insert(x, r);
         }
         p
     }
 
-    fn key(&self, x: D::Vector) -> [i64; 3] {
-        let mut k = [0i64; 3];
-        for (a, slot) in k.iter_mut().enumerate().take(D::DIM) {
-            *slot = ((x[a] - self.domain.lo[a]) / self.cell[a]).floor() as i64;
-            if self.domain.periodic[a] {
-                *slot = (*slot).clamp(0, self.wrap_cells[a] - 1);
+    fn level_of(&mut self, r: f64) -> usize {
+        let k = if r > 0.0 { ((self.r_max / r).log2().floor().max(0.0) as usize).min(MAX_LEVELS - 1) } else { MAX_LEVELS - 1 };
+        while self.levels.len() <= k {
+            let width = 2.0 * self.r_max / (1u64 << self.levels.len()) as f64;
+            let mut cell = [width; 3];
+            let mut wrap_cells = [1i64; 3];
+            for a in 0..D::DIM {
+                if self.domain.periodic[a] {
+                    let n = (self.domain.length(a) / width).floor().max(1.0);
+                    cell[a] = self.domain.length(a) / n;
+                    wrap_cells[a] = n as i64;
+                }
             }
+            self.levels.push(HashLevel { cell, wrap_cells, reach: 0.0, grid: HashMap::new() });
         }
         k
     }
 
+    fn cell_index(&self, level: &HashLevel, a: usize, y: f64) -> i64 {
+        ((y - self.domain.lo[a]) / level.cell[a]).floor() as i64
+    }
+
     fn insert(&mut self, x: D::Vector, r: f64) {
-        let k = self.key(x);
-        self.grid.entry(k).or_default().push(self.position.len());
+        let k = self.level_of(r);
+        let mut key = [0i64; 3];
+        for (a, slot) in key.iter_mut().enumerate().take(D::DIM) {
+            *slot = self.cell_index(&self.levels[k], a, x[a]);
+            if self.domain.periodic[a] {
+                *slot = (*slot).clamp(0, self.levels[k].wrap_cells[a] - 1);
+            }
+        }
+        let level = &mut self.levels[k];
+        level.reach = level.reach.max(r);
+        level.grid.entry(key).or_default().push(self.position.len());
         self.position.push(x);
         self.radius.push(r);
     }
@@ -95,24 +109,27 @@ impl<'a, D: Dim> Placer<'a, D> {
         if self.walls.iter().any(|w| w.distance(x, 0.0) < r) {
             return false;
         }
-        let k = self.key(x);
-        let range = |a: usize| -> Vec<i64> {
-            if a >= D::DIM {
-                return vec![0];
-            }
-            let n = self.wrap_cells[a];
-            let mut v: Vec<i64> = (-1..=1)
-                .map(|o| if self.domain.periodic[a] { (k[a] + o).rem_euclid(n) } else { k[a] + o })
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            v
-        };
-        for z in range(2) {
-            for y in range(1) {
-                for xk in range(0) {
-                    let key = [xk, y, z];
-                    if let Some(list) = self.grid.get(&key) {
+        for level in self.levels.iter().filter(|l| !l.grid.is_empty()) {
+            let h = r + level.reach;
+            let range = |a: usize| -> Vec<i64> {
+                if a >= D::DIM {
+                    return vec![0];
+                }
+                let (lo, hi) = (self.cell_index(level, a, x[a] - h), self.cell_index(level, a, x[a] + h));
+                if !self.domain.periodic[a] {
+                    return (lo..=hi).collect();
+                }
+                let n = level.wrap_cells[a];
+                if hi - lo + 1 >= n {
+                    return (0..n).collect();
+                }
+                (lo..=hi).map(|k| k.rem_euclid(n)).collect()
+            };
+            let (rx, ry, rz) = (range(0), range(1), range(2));
+            for &z in &rz {
+                for &y in &ry {
+                    for &xk in &rx {
+                        let Some(list) = level.grid.get(&[xk, y, z]) else { continue };
                         for &j in list {
                             let d = self.domain.minimum_image(self.position[j] - x);
                             let s = self.radius[j] + r;
