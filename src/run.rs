@@ -124,6 +124,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let gradings = setup.gradings.clone();
     let servo = setup.servo.clone();
     let wall_margin = setup.wall_margin;
+    let region = setup.region;
     for w in &setup.warnings {
         eprintln!("sable: warning: {w}");
     }
@@ -200,7 +201,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             }
             let contacts = e.contact_state()?;
             let m = e.model();
-            let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin);
+            let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin, region);
             series.write(&o, &measured).map_err(io(&series_path))?;
             let still = plan.stop_kinetic_energy.is_none_or(|ke| o.ke_trans + o.ke_rot < ke);
             at_rest = step != start && (stop_check || servo.is_some()) && still && stress_reached;

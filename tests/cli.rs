@@ -107,7 +107,19 @@ fn bad_input_gets_a_clear_error_and_writes_nothing() {
         &BASE.replace("radius_min = 0.0006\nradius_max = 0.001", "grading = { kind = \"gaussian\", d_min = 1e-3 }"),
         &["unknown variant `gaussian`"],
     );
+    expect_error(&format!("{BASE}\n[measure]\nregion = {{ lo = [0.0, 0.0], hi = [0.03, 0.01] }}\n"), &["measure.region", "inside the domain"]);
     expect_error("dimension = [", &["line 1"]);
+}
+
+/// A PNG of the given size with more than one colour (something was drawn).
+fn assert_plot(path: &Path, width: u32, height: u32) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (width, height), "{}", path.display());
+    let first = &buf[..3];
+    assert!(buf.chunks(3).any(|px| px != first), "{} is blank", path.display());
 }
 
 #[test]
@@ -179,6 +191,7 @@ fn graded_scene_reports_its_grading() {
     assert!(last.ends_with(",1,1"), "h reaches 1 at d_max: {last}");
     let summary = std::fs::read_to_string(out.join("grading_summary.csv")).unwrap();
     assert_eq!(summary.lines().count(), 3);
+    assert_plot(&out.join("grading.png"), 800, 560);
 }
 
 #[test]
@@ -292,9 +305,18 @@ fn bench_prints_a_table_and_json() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.contains("p-steps/s") && table.contains("deposition-3d-friction") && table.contains("packing-2d-friction"));
-    let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(rows.len(), 3);
     assert!(rows.iter().all(|r| r["particle_steps_per_second"].as_f64().unwrap() > 0.0 && r["n"] == 300));
+    // Neighbour search against span: monodisperse, 0.9, 0.97, and the uniform grid for the wide two.
+    let o = sable(&["bench", "--search", "--quick", "--backend", "cpu", "--sizes", "3000", "--json", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows: Vec<&serde_json::Value> = rows.iter().filter(|r| r["dimension"] == 2).collect();
+    assert_eq!(rows.len(), 5);
+    assert!(rows.iter().all(|r| r["pairs"].as_u64().unwrap() > 1000 && r["ns_per_pair"].as_f64().unwrap() > 0.0));
+    assert_eq!(rows[2]["levels"].as_u64().unwrap(), 7, "span 0.97: seven size levels");
+    assert_eq!(rows[4]["levels"].as_u64().unwrap(), 1, "the uniform grid for comparison");
 }
 
 /// Frictionless bidisperse disks (50:50, size ratio 1.4) compressed isotropically by servo walls
@@ -315,6 +337,8 @@ fn isotropic_compression_jams_frictionless_disks() {
     eprintln!("p {}, φ {}, z_nr {}, rattlers {}", col("p"), col("packing_fraction"), col("z_non_rattlers"), col("rattler_fraction"));
     assert!((col("p") - 10.0).abs() < 0.1, "p = {}", col("p"));
     assert!((col("packing_fraction") - 0.84).abs() < 0.01, "φ = {}", col("packing_fraction"));
+    let region = col("packing_fraction_region");
+    assert!((region - col("packing_fraction")).abs() < 0.02, "φ in the central box {region}");
     assert!((col("z_non_rattlers") - 4.0).abs() < 0.1, "z = {}", col("z_non_rattlers"));
     assert!(col("inertial_number") < 1e-3, "quasi-static at the end: I = {}", col("inertial_number"));
     // The normal force distribution at the end: a probability density over f_n/⟨f_n⟩.
@@ -324,6 +348,7 @@ fn isotropic_compression_jams_frictionless_disks() {
     assert!((total - 1.0).abs() < 1e-9, "densities integrate to 1: {total}");
     let below_mean: f64 = rows.iter().take(10).map(|r| r[2].parse::<f64>().unwrap() * 0.1).sum();
     assert!(below_mean > 0.5 && below_mean < 0.75, "most forces are below the mean: {below_mean}");
+    assert_plot(&out.join("forces.png"), 800, 560);
 }
 
 #[test]

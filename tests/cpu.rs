@@ -285,6 +285,29 @@ mod measurements {
     use super::*;
     use sable::measure::measure;
 
+    /// A square (2D) or simple cubic (3D) lattice of spacing 2r: a box of whole cells holds
+    /// φ = π/4 or π/6; a box that cuts through grains still counts them by their centres.
+    #[test]
+    fn region_packing_fraction_of_a_lattice() {
+        fn check<D: Dim>(expected: f64) {
+            let r = 0.5;
+            let mut p = Particles::<D>::default();
+            let counts = vec![10u32; D::DIM];
+            for x in sable::scene::packing::lattice::<D>(D::zero(), &counts, 2.0 * r) {
+                p.push(x, r, 1.0, D::zero(), Default::default(), 0);
+            }
+            let (mut lo, mut hi) = (D::zero(), D::zero());
+            for a in 0..D::DIM {
+                lo[a] = 1.5;
+                hi[a] = 7.5;
+            }
+            let phi = sable::measure::region_packing_fraction(&p, lo, hi);
+            assert!((phi - expected).abs() < 1e-12, "{}D φ = {phi}", D::DIM);
+        }
+        check::<D2>(std::f64::consts::PI / 4.0);
+        check::<D3>(std::f64::consts::PI / 6.0);
+    }
+
     /// Two grains pressed together across a periodic boundary, at rest and undamped:
     /// σ_xx = f ℓ / V with f = k ξ, ℓ = 2r − ξ; every other component 0.
     fn check_pair<D: Dim>() {
@@ -303,7 +326,7 @@ mod measurements {
         p.push(y, r, mat.density, D::zero(), Default::default(), 0);
         let mut e = CpuEngine::new(model(&mat, domain, vec![], D::zero(), 1e-6, 1e-4), p);
         e.compute_forces();
-        let m = measure(&e.particles, &e.model.domain, &[], 0.0, &e.contact_state(), 0.0);
+        let m = measure(&e.particles, &e.model.domain, &[], 0.0, &e.contact_state(), 0.0, None);
         let volume = l.powi(D::DIM as i32);
         let ov = 2.0 * r - D::norm(domain.minimum_image(e.particles.position[1] - e.particles.position[0]));
         let expected = k * ov * (2.0 * r - ov) / volume;
@@ -350,7 +373,7 @@ mod measurements {
         p.push(x, r, mat.density, D::zero(), Default::default(), 0);
         let mut e = CpuEngine::new(model(&mat, domain, vec![floor::<D>(), ceiling], D::zero(), 1e-6, 1e-4), p);
         e.compute_forces();
-        let m = measure(&e.particles, &e.model.domain, &e.model.walls, 0.0, &e.contact_state(), 0.0);
+        let m = measure(&e.particles, &e.model.domain, &e.model.walls, 0.0, &e.contact_state(), 0.0, None);
         let expected = 2.0 * k * xi * (r - 0.5 * xi) / e.model.domain.volume();
         let zz = D::DIM - 1;
         assert!((m.stress[zz][zz] - expected).abs() < 1e-6 * expected, "{}D: {} vs {expected}", D::DIM, m.stress[zz][zz]);
@@ -396,7 +419,7 @@ mod measurements {
         }
         e.compute_forces();
         let o = e.observe();
-        let m = measure(&e.particles, &e.model.domain, &e.model.walls, e.time(), &e.contact_state(), 0.0);
+        let m = measure(&e.particles, &e.model.domain, &e.model.walls, e.time(), &e.contact_state(), 0.0, None);
         let area = l.powi(D::DIM as i32 - 1);
         let wall_pressure = o.wall_force.iter().zip(&e.model.walls).map(|(f, w)| -D::dot(*f, w.normal) / area).sum::<f64>()
             / e.model.walls.len() as f64;

@@ -45,7 +45,7 @@ pub struct SearchRow {
 /// then grown in place to a nominal fraction of 0.85 (2D) or 0.6 (3D): a dense (overlapping)
 /// configuration with the pairs per grain of a packing. The skin is 0.1 of the mean diameter, as
 /// in a scene.
-pub fn packing<D: Dim>(n: usize, span: f64) -> (Model<D>, Particles<D>) {
+pub fn packing<D: Dim>(n: usize, span: f64) -> Result<(Model<D>, Particles<D>), String> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let d_min = 1e-3;
     let d_max = d_min * (1.0 + span) / (1.0 - span);
@@ -62,7 +62,9 @@ pub fn packing<D: Dim>(n: usize, span: f64) -> (Model<D>, Particles<D>) {
     let domain = Domain::<D> { lo: D::zero(), hi, periodic: [true; 3] };
     let mut placer = Placer::<D>::new(&domain, &[], &[], radii[0]);
     let placed = placer.place(&mut rng, &radii, domain.lo, domain.hi, 100_000);
-    assert_eq!(placed, n, "the search packing fits");
+    if placed < n {
+        return Err(format!("only {placed} of {n} grains fit"));
+    }
     let mat = Material {
         name: "glass".into(),
         density: 2500.0,
@@ -79,12 +81,16 @@ pub fn packing<D: Dim>(n: usize, span: f64) -> (Model<D>, Particles<D>) {
     }
     let d_mean = grow * d.iter().sum::<f64>() / n as f64;
     let pairs = PairTable::new(&[mat]).unwrap();
-    (Model { domain, walls: vec![], gravity: D::zero(), pairs, dt: 1e-5, skin: 0.1 * d_mean, friction: false }, p)
+    let skin = 0.1 * d_mean;
+    if l <= 2.0 * (grow * d_max + skin) {
+        return Err(format!("the periodic box ({l:.3e} m) is too small for the minimum image of d_max; use more grains"));
+    }
+    Ok((Model { domain, walls: vec![], gravity: D::zero(), pairs, dt: 1e-5, skin, friction: false }, p))
 }
 
 /// `uniform`: one level sized to the largest grain (CPU only), the grid the hierarchy replaces.
 fn time_case<D: Dim>(n: usize, span: f64, backend: Backend, uniform: bool, repeats: usize) -> Result<SearchRow, String> {
-    let (model, p) = packing::<D>(n, span);
+    let (model, p) = packing::<D>(n, span)?;
     let levels = if uniform { 1 } else { crate::neighbor::MAX_LEVELS };
     let grid = Hierarchy::with_max_levels(&model.domain, &p.radius, model.skin, levels);
     let mut times = vec![];

@@ -20,6 +20,10 @@ pub struct Measurements {
     /// Σ V_i / V, V the box the walls enclose (the domain along axes without a wall pair); with a
     /// wall margin, over grains whose centres lie that far inside, in the box shrunk by it.
     pub packing_fraction: f64,
+    /// The same in a box (lo, hi) where one is given: Σ V_i / V_box over the grains whose centres
+    /// lie in it (unbiased in a statistically homogeneous packing; the box should keep clear of
+    /// the walls' looser layers).
+    pub region_packing_fraction: Option<f64>,
     pub network: network::Network,
     /// I = ε̇ d √(ρ/p), ε̇ the walls' largest strain rate, d and ρ the mean diameter and density
     /// (0 without moving walls or without pressure).
@@ -33,6 +37,7 @@ pub fn measure<D: Dim>(
     time: f64,
     c: &ContactState<D>,
     wall_margin: f64,
+    region: Option<(D::Vector, D::Vector)>,
 ) -> Measurements {
     let volume = crate::boundary::servo::box_volume(domain, walls, time);
     let s = stress::stress(p, domain, walls, time, c, volume);
@@ -50,6 +55,7 @@ pub fn measure<D: Dim>(
         deviator,
         sin_phi,
         packing_fraction: packing_fraction(p, domain, walls, time, wall_margin),
+        region_packing_fraction: region.map(|(lo, hi)| region_packing_fraction(p, lo, hi)),
         network: network::network(p, domain, c, walls.len()),
     }
 }
@@ -67,4 +73,11 @@ pub fn packing_fraction<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[W
         })
         .product();
     grains / volume
+}
+
+/// Σ V_i / V_box over the grains whose centres lie in the box [lo, hi).
+pub fn region_packing_fraction<D: Dim>(p: &Particles<D>, lo: D::Vector, hi: D::Vector) -> f64 {
+    let inside = |x: D::Vector| (0..D::DIM).all(|a| x[a] >= lo[a] && x[a] < hi[a]);
+    let grains: f64 = (0..p.len()).filter(|&i| inside(p.position[i])).map(|i| D::volume(p.radius[i])).sum();
+    grains / (0..D::DIM).map(|a| hi[a] - lo[a]).product::<f64>()
 }

@@ -1,6 +1,8 @@
-//! `grading.csv` (per class: target and sample grain counts and cumulative volume fractions) and
-//! `grading_summary.csv` (the seed's descriptors of target and sample).
+//! `grading.csv` (per class: target and sample grain counts and cumulative volume fractions),
+//! `grading_summary.csv` (the seed's descriptors of target and sample) and `grading.png` (target
+//! and sample h(d)).
 
+use super::plot::{self, Figure, Series};
 use super::write_atomic;
 use crate::scene::GradingReport;
 use std::path::Path;
@@ -52,5 +54,33 @@ pub fn write(dir: &Path, reports: &[GradingReport], dim: usize) -> std::io::Resu
             }
         }
         c.flush()
-    })
+    })?;
+    if reports.is_empty() {
+        return Ok(());
+    }
+    let mut series = vec![];
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for r in reports {
+        let (d0, d1) = r.grading.bounds();
+        lo = lo.min(d0);
+        hi = hi.max(d1);
+        let target = std::iter::once((1e3 * d0, 0.0)).chain((0..=200).map(|k| d0 + (d1 - d0) * k as f64 / 200.0).map(|d| (1e3 * d, r.grading.volume_fraction_below(d, dim)))).collect();
+        let mut sorted = r.diameters.clone();
+        sorted.sort_by(f64::total_cmp);
+        let step = (sorted.len() / 200).max(1);
+        let sample = sorted.iter().step_by(step).chain(sorted.last()).map(|&d| (1e3 * d, sample_h(&r.diameters, d, dim))).collect();
+        series.push(Series { label: format!("{} target", r.group), points: target, markers: false });
+        series.push(Series { label: format!("{} sample ({} grains)", r.group, r.diameters.len()), points: sample, markers: true });
+    }
+    plot::write(
+        &dir.join("grading.png"),
+        &Figure {
+            title: "Grading: cumulative volume fraction h(d)",
+            x_label: "d (mm)",
+            y_label: "h(d)",
+            log_x: hi > 3.0 * lo,
+            log_y: false,
+            series,
+        },
+    )
 }

@@ -19,7 +19,8 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// The column names: `step,t,n_particles,n_contacts,ke_trans,ke_rot,elastic_energy,
 /// max_overlap_ratio`, then `wall<i>_fx,wall<i>_fy[,wall<i>_fz]` per wall (N, force on the wall),
 /// then the measurements: `p,q,sin_phi` (Pa; 2D: per metre of thickness, N/m²·1 m),
-/// `packing_fraction,z,z_non_rattlers,rattler_fraction,fabric_anisotropy,inertial_number` and the stress
+/// `packing_fraction,packing_fraction_region` (nan without `[measure] region`),
+/// `z,z_non_rattlers,rattler_fraction,fabric_anisotropy,inertial_number` and the stress
 /// components `sxx,syy[,szz],sxy[,sxz,syz]` (Pa, compression positive).
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
@@ -32,7 +33,7 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
             h.push(format!("wall{w}_{c}"));
         }
     }
-    for name in ["p", "q", "sin_phi", "packing_fraction", "z", "z_non_rattlers", "rattler_fraction", "fabric_anisotropy", "inertial_number"] {
+    for name in ["p", "q", "sin_phi", "packing_fraction", "packing_fraction_region", "z", "z_non_rattlers", "rattler_fraction", "fabric_anisotropy", "inertial_number"] {
         h.push(name.to_string());
     }
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
@@ -76,6 +77,11 @@ impl SeriesWriter {
             m.deviator,
             m.sin_phi,
             m.packing_fraction,
+        ] {
+            row.push((x + 0.0).to_string());
+        }
+        row.push(m.region_packing_fraction.map_or("nan".into(), |x| (x + 0.0).to_string()));
+        for x in [
             n.coordination,
             n.coordination_non_rattlers,
             n.rattler_fraction,

@@ -75,6 +75,8 @@ pub struct Setup<D: Dim> {
     pub servo: Option<crate::boundary::servo::Servo>,
     /// Margin along walls left out of the packing fraction, m.
     pub wall_margin: f64,
+    /// A box (lo, hi) whose packing fraction is measured too, m.
+    pub region: Option<(D::Vector, D::Vector)>,
     pub model: Model<D>,
     pub particles: Particles<D>,
     pub plan: RunPlan,
@@ -553,8 +555,24 @@ impl Scene {
             Some(x) => non_negative("measure.wall_margin", x)?,
             None => 0.0,
         };
+        let region = match &s.measure.region {
+            None => None,
+            Some(r) => {
+                let (lo, hi) = (vector("measure.region.lo", &r.lo)?, vector("measure.region.hi", &r.hi)?);
+                for a in 0..D::DIM {
+                    if hi[a] <= lo[a] {
+                        return Err(self.err("measure.region.hi", format!("must exceed measure.region.lo along axis {a}")));
+                    }
+                    if lo[a] < domain.lo[a] || hi[a] > domain.hi[a] {
+                        return Err(self.err("measure.region", format!("must lie inside the domain along axis {a}")));
+                    }
+                }
+                Some((lo, hi))
+            }
+        };
         Ok(Setup {
             wall_margin,
+            region,
             servo,
             gradings,
             warnings,

@@ -43,6 +43,16 @@ pub struct MeasureSpec {
     /// The packing fraction counts grains whose centres lie this far (m) inside the walls, over
     /// that inner box: it leaves out the looser layers along walls. Default 0.
     pub wall_margin: Option<f64>,
+    /// A box whose packing fraction also goes into series.csv (`packing_fraction_region`).
+    pub region: Option<RegionSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionSpec {
+    /// Corners of the box, m.
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
 }
 
 /// Compression by servo-controlled walls: every `interval` steps each listed wall moves along its
