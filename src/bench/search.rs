@@ -93,6 +93,9 @@ fn time_case<D: Dim>(n: usize, span: f64, backend: Backend, uniform: bool, repea
     let (model, p) = packing::<D>(n, span)?;
     let levels = if uniform { 1 } else { crate::neighbor::MAX_LEVELS };
     let grid = Hierarchy::with_max_levels(&model.domain, &p.radius, model.skin, levels);
+    if uniform && grid.levels[0].grid.dims[..D::DIM].iter().any(|&n| n < 4) {
+        return Err("a uniform grid of so few cells is a brute-force search".into());
+    }
     let mut times = vec![];
     let (pairs, backend_name);
     match backend {
