@@ -25,11 +25,12 @@ pub struct Grid<D: Dim> {
 
 impl<D: Dim> Grid<D> {
     /// `cutoff`: the largest interaction distance within the level (its largest diameter plus the
-    /// skin), m. Cells grow past the cutoff where needed to keep their number within 4 N (+ 4096),
+    /// skin), m; 0 gives one cell per axis. Cells grow past the cutoff where needed to keep their number within 4 N (+ 4096),
     /// so memory follows the particles, not the box.
     pub fn new(domain: &Domain<D>, cutoff: f64, n_particles: usize) -> Self {
         let max_cells = 4.0 * n_particles as f64 + 4096.0;
-        let mut size = cutoff;
+        let whole = (0..D::DIM).map(|a| domain.length(a)).fold(0.0, f64::max);
+        let mut size = if cutoff > 0.0 { cutoff } else { whole };
         loop {
             let mut dims = [1u32; 3];
             let mut cell_size = [1.0; 3];
@@ -39,9 +40,10 @@ impl<D: Dim> Grid<D> {
                 dims[a] = n;
                 cell_size[a] = l / n as f64;
             }
-            let grid = Self { lo: domain.lo, cell_size, dims, periodic: domain.periodic };
-            if grid.n_cells() as f64 <= max_cells {
-                return grid;
+            // Counted in f64: a tiny cutoff in a large box must not overflow the product.
+            let cells: f64 = (0..D::DIM).map(|a| (domain.length(a) / size).floor().max(1.0)).product();
+            if cells <= max_cells {
+                return Self { lo: domain.lo, cell_size, dims, periodic: domain.periodic };
             }
             size *= 1.25;
         }
@@ -151,7 +153,7 @@ impl<D: Dim> Hierarchy<D> {
             levels.push(Level { grid, bound: bound[l], reach: reach[l], first_cell: 0 });
         }
         if levels.is_empty() {
-            levels.push(Level { grid: Grid::new(domain, skin.max(f64::MIN_POSITIVE), 0), bound: 0.0, reach: 0.0, first_cell: 0 });
+            levels.push(Level { grid: Grid::new(domain, 0.0, 0), bound: 0.0, reach: 0.0, first_cell: 0 });
         }
         levels.last_mut().unwrap().bound = f32::INFINITY;
         let mut first = 0u32;
