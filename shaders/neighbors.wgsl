@@ -1,8 +1,9 @@
 // Verlet list with a skin, full CSR (each pair in both rows): count_neighbors (one invocation per
 // particle), [prefix_sum], fill_neighbors (one per particle: partners in search order),
-// sort_rows (one per particle: its row sorted, by insertion or, past 32 entries, heap sort; springs carried over from the old list by matching
-// partners; a pass of its own, since sorting in fill_neighbors left long rows partly unsorted on
-// lavapipe), and max_displacement (one per particle) for the rebuild decision.
+// sort_rows (one per particle: its row sorted, by insertion or, past 32 entries, heap sort;
+// springs carried over from the old list by matching partners; a pass of its own, since sorting
+// in fill_neighbors left long rows partly unsorted on lavapipe), and max_displacement (one per
+// particle) for the rebuild decision.
 // keep in sync with src/cpu/neighbors.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;

@@ -156,9 +156,7 @@ pub fn main() -> ExitCode {
                 }
                 println!("(list build: binning, scans, search, row sort; median of repeats; pairs counted once; relative: ns/pair over the monodisperse packing's)");
                 if let Some(path) = json {
-                    let text = serde_json::to_string_pretty(&rows).map_err(|e| RunError::Input(e.to_string()))?;
-                    crate::output::write_atomic(&path, |w| w.write_all(text.as_bytes()))
-                        .map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
+                    write_json(&path, &rows)?;
                 }
                 return Ok(());
             }
@@ -177,9 +175,7 @@ pub fn main() -> ExitCode {
             }
             println!("(ms: median of {} repeats of {} steps after {} warm-up steps; forces include list rebuilds, integr. the rebuild check; GPU B/p: estimated GPU memory per particle)", opts.repeats, opts.steps, opts.warmup);
             if let Some(path) = json {
-                let text = serde_json::to_string_pretty(&rows).map_err(|e| RunError::Input(e.to_string()))?;
-                crate::output::write_atomic(&path, |w| w.write_all(text.as_bytes()))
-                    .map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
+                write_json(&path, &rows)?;
             }
             Ok(())
         })(),
@@ -273,4 +269,11 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         largest as f64 / (1 << 20) as f64
     );
     Ok(())
+}
+
+/// Writes benchmark rows as pretty JSON, atomically.
+fn write_json(path: &std::path::Path, rows: &impl serde::Serialize) -> Result<(), RunError> {
+    let text = serde_json::to_string_pretty(rows).map_err(|e| RunError::Input(e.to_string()))?;
+    crate::output::write_atomic(path, |w| w.write_all(text.as_bytes()))
+        .map_err(|source| RunError::Io { path: path.display().to_string(), source })
 }

@@ -34,14 +34,15 @@ impl<D: Dim> Grid<D> {
         loop {
             let mut dims = [1u32; 3];
             let mut cell_size = [1.0; 3];
+            // Counted in f64: a tiny cutoff in a large box must not overflow the product.
+            let mut cells = 1.0;
             for a in 0..D::DIM {
                 let l = domain.length(a);
-                let n = (l / size).floor().max(1.0) as u32;
-                dims[a] = n;
-                cell_size[a] = l / n as f64;
+                let n = (l / size).floor().max(1.0);
+                cells *= n;
+                dims[a] = n as u32;
+                cell_size[a] = l / n;
             }
-            // Counted in f64: a tiny cutoff in a large box must not overflow the product.
-            let cells: f64 = (0..D::DIM).map(|a| (domain.length(a) / size).floor().max(1.0)).product();
             if cells <= max_cells {
                 return Self { lo: domain.lo, cell_size, dims, periodic: domain.periodic };
             }
@@ -156,6 +157,8 @@ impl<D: Dim> Hierarchy<D> {
             levels.push(Level { grid: Grid::new(domain, 0.0, 0), bound: 0.0, reach: 0.0, first_cell: 0 });
         }
         levels.last_mut().unwrap().bound = f32::INFINITY;
+        // The reach is taken again from the final assignment (by f32 bound), which may move a
+        // grain at a bound's rounding edge to the level below its raw one.
         let mut first = 0u32;
         for level in &mut levels {
             level.first_cell = first;

@@ -111,9 +111,16 @@ pub struct BenchOptions {
     pub repeats: usize,
 }
 
-pub(crate) fn median(v: &mut [f64]) -> f64 {
+fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// Median, min and max of repeated timings.
+pub(crate) fn spread(v: &[f64]) -> (f64, f64, f64) {
+    let mut sorted = v.to_vec();
+    let m = median(&mut sorted);
+    (m, sorted[0], sorted[sorted.len() - 1])
 }
 
 fn time_case<D: Dim>(scene: &str, friction: bool, gravity: bool, n: usize, backend: Backend, o: &BenchOptions) -> Result<BenchRow, String> {
@@ -144,8 +151,7 @@ fn time_case<D: Dim>(scene: &str, friction: bool, gravity: bool, n: usize, backe
     }
     e.compute_forces().map_err(|e| e.to_string())?;
     let contacts = e.observe().map_err(|e| e.to_string())?.n_contacts;
-    let ms = median(&mut per_step.clone());
-    let (min, max) = per_step.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let (ms, min, max) = spread(&per_step);
     let gpu_bytes = crate::gpu::memory_estimate(n, crate::gpu::initial_slots::<D>(n), nw, friction).0 as f64 / n as f64;
     Ok(BenchRow {
         scene: scene.into(),

@@ -3,7 +3,7 @@
 //! s = (d_max − d_min)/(d_max + d_min) goes from 0 (monodisperse) to 0.97 (d_max/d_min ≈ 66).
 //! The figure of merit is build time per listed pair, relative to the monodisperse packing.
 
-use super::median;
+use super::spread;
 use crate::boundary::Domain;
 use crate::cpu::{bin_cells::bin_cells, neighbors::{neighbors, NeighborList}};
 use crate::engine::Backend;
@@ -124,8 +124,7 @@ fn time_case<D: Dim>(n: usize, span: f64, backend: Backend, uniform: bool, repea
             backend_name = format!("cpu ({} threads)", rayon::current_num_threads());
         }
     }
-    let ms = median(&mut times.clone());
-    let (min, max) = times.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let (ms, min, max) = spread(&times);
     Ok(SearchRow {
         dimension: D::DIM as u32,
         span,

@@ -64,7 +64,8 @@ pub fn write(dir: &Path, reports: &[GradingReport], dim: usize) -> std::io::Resu
         let (d0, d1) = r.grading.bounds();
         lo = lo.min(d0);
         hi = hi.max(d1);
-        let target = std::iter::once((1e3 * d0, 0.0)).chain((0..=200).map(|k| d0 + (d1 - d0) * k as f64 / 200.0).map(|d| (1e3 * d, r.grading.volume_fraction_below(d, dim)))).collect();
+        let curve = (0..=200).map(|k| d0 + (d1 - d0) * k as f64 / 200.0).map(|d| (1e3 * d, r.grading.volume_fraction_below(d, dim)));
+        let target = std::iter::once((1e3 * d0, 0.0)).chain(curve).collect();
         let mut sorted = r.diameters.clone();
         sorted.sort_by(f64::total_cmp);
         let step = (sorted.len() / 200).max(1);

@@ -1,6 +1,7 @@
 //! Output: the time series ([`series`]), particle frames ([`frames`]), checkpoints
 //! ([`checkpoint`]), grading curves ([`grading`]), force distributions ([`forces`]), pictures
-//! of packings ([`render`]) and line plots ([`plot`]). Whole files are written under a temporary name and renamed into place.
+//! of packings ([`render`]) and line plots ([`plot`]). Whole files are written under a temporary
+//! name and renamed into place.
 
 pub mod checkpoint;
 pub mod forces;
