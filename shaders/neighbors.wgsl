@@ -1,9 +1,11 @@
-// Verlet list with a skin, full CSR (each pair in both rows): count_neighbors (one invocation per
-// particle), [prefix_sum], fill_neighbors (one per particle: partners in search order),
-// sort_rows (one per particle: its row sorted, by insertion or, past 32 entries, heap sort;
-// springs carried over from the old list by matching partners; a pass of its own, since sorting
-// in fill_neighbors left long rows partly unsorted on lavapipe), and max_displacement (one per
-// particle) for the rebuild decision.
+// Verlet list with a skin, full CSR (each pair in both rows), each pair found once by a half
+// search (the own level's higher indices and every finer level):
+// count_neighbors (one invocation per particle: counts into both rows' cursors), [cursors copied
+// to row_start, prefix_sum, cursors cleared], fill_neighbors (one per particle: each pair written
+// into both rows through atomic cursors, in no fixed order), sort_rows (one per particle: its row
+// sorted, by insertion or, past 32 entries, heap sort; springs carried over from the old list by
+// matching partners; a pass of its own, since sorting in fill_neighbors left long rows partly
+// unsorted on lavapipe), and max_displacement (one per particle) for the rebuild decision.
 // keep in sync with src/cpu/neighbors.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -17,13 +19,23 @@
 @group(0) @binding(9) var<storage, read> old_spring: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read> pos_ref: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> flags: array<atomic<u32>>;
+// cursor[i]: row i's count (count_neighbors), then its slots written so far (fill_neighbors);
+// cursor[n + i]: the pairs particle i's own search found, written first into its row.
+@group(0) @binding(12) var<storage, read_write> cursor: array<atomic<u32>>;
 
-// Partners of particle i in its candidate cells of every level (within r_i + R_l + skin);
-// written from `first` on when `write`. Returns the count.
-fn visit_candidates(i: u32, write: bool, first: u32) -> u32 {
+// The partners of particle i in its candidate cells of its own level (higher indices only) and of
+// every finer level (within r_i + R_l + skin), each counted (!write) or written (write) into both
+// rows: i's own block of its row without atomics, j's row through j's cursor.
+fn visit_candidates(i: u32, write: bool) {
     let xi = pos[i];
+    let own = level_of(xi.w);
     var found = 0u;
-    for (var l = 0u; l < params.n_levels; l++) {
+    var base = 0u;
+    if (write) {
+        let mine = atomicLoad(&cursor[params.n + i]);
+        base = row_start[i] + atomicAdd(&cursor[i], mine);
+    }
+    for (var l = 0u; l <= own; l++) {
         let level = params.levels[l];
         let h = (xi.w + level.cell_size.w + params.skin) * REACH_MARGIN;
         let rx = axis_range(level, 0u, xi.x, h);
@@ -38,7 +50,7 @@ fn visit_candidates(i: u32, write: bool, first: u32) -> u32 {
                     let cell = level.dims.w + cx + level.dims.x * (cy + level.dims.y * cz);
                     for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s++) {
                         let j = cell_particles[s];
-                        if (j == i) {
+                        if (l == own && j <= i) {
                             continue;
                         }
                         let xj = pos[j];
@@ -46,16 +58,22 @@ fn visit_candidates(i: u32, write: bool, first: u32) -> u32 {
                         let cut = xi.w + xj.w + params.skin;
                         if (dot(d, d) < cut * cut) {
                             if (write) {
-                                partner[first + found] = j;
+                                partner[base + found] = j;
+                                partner[row_start[j] + atomicAdd(&cursor[j], 1u)] = i;
+                            } else {
+                                atomicAdd(&cursor[j], 1u);
                             }
-                            found = found + 1u;
+                            found++;
                         }
                     }
                 }
             }
         }
     }
-    return found;
+    if (!write) {
+        atomicAdd(&cursor[i], found);
+        atomicStore(&cursor[params.n + i], found);
+    }
 }
 
 @compute @workgroup_size(64)
@@ -64,7 +82,7 @@ fn count_neighbors(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     if (i >= params.n) {
         return;
     }
-    row_start[i] = visit_candidates(i, false, 0u);
+    visit_candidates(i, false);
 }
 
 // ξ_t of slot (i, j) in the old list, zero when absent (binary search of the sorted old row).
@@ -92,7 +110,7 @@ fn fill_neighbors(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     if (i >= params.n) {
         return;
     }
-    visit_candidates(i, true, row_start[i]);
+    visit_candidates(i, true);
 }
 
 // Heap sort of partner[a .. a + len): O(len log len) for the long rows of large grains in a wide

@@ -117,8 +117,8 @@ pub struct Level<D: Dim> {
 }
 
 /// The levels of a packing: radii from r_min to 2 r_min in level 0, to 4 r_min in level 1, …
-/// (empty levels dropped). A grain searches every level, the cells within r_i + R_ℓ + skin, so each
-/// pair is found from both sides (the list is full) and the cells visited follow the neighbours.
+/// (empty levels dropped). A grain searches its own and the finer levels, the cells within
+/// r_i + R_ℓ + skin, so each pair is found once and the cells visited follow the neighbours.
 #[derive(Clone, Debug)]
 pub struct Hierarchy<D: Dim> {
     pub levels: Vec<Level<D>>,
@@ -187,13 +187,17 @@ impl<D: Dim> Hierarchy<D> {
         let level = &self.levels[self.level_index(r)];
         level.first_cell + level.grid.cell_of(x)
     }
-    /// Calls `visit` with every cell (concatenated index) that may hold a partner of a grain of
-    /// radius `r` at `x`: per level, the cells within (r + R_ℓ + skin) of x.
+    /// Calls `visit(cell, own)` with every cell (concatenated index) of the grain's own and finer
+    /// levels that may hold a partner of a grain of radius `r` at `x`: per level, the cells within
+    /// (r + R_ℓ + skin) of x; `own` marks the grain's own level. A pair of different levels is
+    /// found from the coarser grain and a pair in one level from both (keep the higher index):
+    /// each pair once, and a small grain never walks the cells of the coarse levels.
     #[inline]
-    pub fn for_each_candidate_cell(&self, x: D::Vector, r: f64, mut visit: impl FnMut(u32)) {
-        for level in &self.levels {
+    pub fn for_each_candidate_cell(&self, x: D::Vector, r: f64, mut visit: impl FnMut(u32, bool)) {
+        let own = self.level_index(r);
+        for (l, level) in self.levels[..=own].iter().enumerate() {
             let h = (r + level.reach + self.skin) * REACH_MARGIN;
-            level.grid.for_each_cell_within(x, h, |c| visit(level.first_cell + c));
+            level.grid.for_each_cell_within(x, h, |c| visit(level.first_cell + c, l == own));
         }
     }
 }

@@ -7,6 +7,7 @@ use crate::boundary::Domain;
 use crate::math::Dim;
 use crate::neighbor::Hierarchy;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// Row `i` lists the partners `partner[row_start[i]..row_start[i + 1]]` of particle `i` (every
 /// j ≠ i closer than r_i + r_j + skin), in increasing order. `spring[k]` is ξ_t of slot k as seen
@@ -63,9 +64,11 @@ impl<D: Dim> NeighborList<D> {
     }
 }
 
-/// Builds the list: per particle, the partners in its candidate cells of every level within
-/// r_i + r_j + skin (minimum image on periodic axes), sorted; then counts, scan, fill; springs
-/// taken from `old` by matching pairs.
+/// Builds the list: each particle finds the partners in its candidate cells (own and finer
+/// levels, higher indices only in its own) within r_i + r_j + skin, minimum image on periodic
+/// axes, so each pair is found once; the pairs are counted into both rows, scanned, scattered
+/// through atomic cursors and each row sorted (the GPU's algorithm); springs taken from `old` by
+/// matching pairs.
 #[allow(clippy::too_many_arguments)]
 pub fn neighbors<D: Dim>(
     grid: &Hierarchy<D>,
@@ -76,15 +79,16 @@ pub fn neighbors<D: Dim>(
     old: &NeighborList<D>,
     friction: bool,
 ) -> NeighborList<D> {
-    let rows: Vec<Vec<u32>> = (0..position.len())
+    let n = position.len();
+    let half: Vec<Vec<u32>> = (0..n)
         .into_par_iter()
         .map(|i| {
             let mut row = Vec::new();
             let (xi, ri) = (position[i], radius[i]);
-            grid.for_each_candidate_cell(xi, ri, |c| {
+            grid.for_each_candidate_cell(xi, ri, |c, own| {
                 let (a, b) = (cells.cell_start[c as usize], cells.cell_start[c as usize + 1]);
                 for &j in &cells.particles[a as usize..b as usize] {
-                    if j as usize == i {
+                    if own && j as usize <= i {
                         continue;
                     }
                     let d = domain.minimum_image(position[j as usize] - xi);
@@ -94,15 +98,33 @@ pub fn neighbors<D: Dim>(
                     }
                 }
             });
-            row.sort_unstable();
             row
         })
         .collect();
-    let counts: Vec<u32> = rows.iter().map(|r| r.len() as u32).collect();
-    let row_start = prefix_sum(&counts);
-    let partner: Vec<u32> = rows.into_iter().flatten().collect();
+    let count: Vec<AtomicU32> = half.iter().map(|r| AtomicU32::new(r.len() as u32)).collect();
+    half.par_iter().flatten().for_each(|&j| {
+        count[j as usize].fetch_add(1, Relaxed);
+    });
+    let row_start = prefix_sum(&count.into_iter().map(AtomicU32::into_inner).collect::<Vec<_>>());
+    let cursor: Vec<AtomicU32> = row_start[..n].iter().map(|&s| AtomicU32::new(s)).collect();
+    let slots: Vec<AtomicU32> = (0..row_start[n]).map(|_| AtomicU32::new(0)).collect();
+    half.par_iter().enumerate().for_each(|(i, row)| {
+        for &j in row {
+            slots[cursor[i].fetch_add(1, Relaxed) as usize].store(j, Relaxed);
+            slots[cursor[j as usize].fetch_add(1, Relaxed) as usize].store(i as u32, Relaxed);
+        }
+    });
+    let mut partner: Vec<u32> = slots.into_iter().map(AtomicU32::into_inner).collect();
+    let mut rows = Vec::with_capacity(n);
+    let mut rest = &mut partner[..];
+    for i in 0..n {
+        let (row, tail) = rest.split_at_mut((row_start[i + 1] - row_start[i]) as usize);
+        rows.push(row);
+        rest = tail;
+    }
+    rows.into_par_iter().for_each(|row| row.sort_unstable());
     let spring = if friction {
-        (0..position.len())
+        (0..n)
             .into_par_iter()
             .flat_map_iter(|i| {
                 let r = row_start[i] as usize..row_start[i + 1] as usize;

@@ -65,7 +65,7 @@ pub fn memory_estimate(n: usize, slots: usize, n_walls: usize, friction: bool) -
     let (n, slots, nw) = (n as u64, slots as u64, n_walls as u64);
     let spring = if friction { 16 } else { 0 };
     let columns = 5 + 3 * nw;
-    let per_particle = 8 * 16 + 4 * 3 + 2 * 4 + 4 * columns + nw * (16 + spring);
+    let per_particle = 8 * 16 + 4 * 5 + 2 * 4 + 4 * columns + nw * (16 + spring);
     // Two lists (the new and the old), each with partner, slot force and the spring.
     let per_slot = 2 * (4 + 16 + spring);
     let largest = [n * 16, n * 4 * columns, n * nw * 16, slots * 16.max(spring)].into_iter().max().unwrap_or(0);
@@ -136,6 +136,9 @@ pub struct GpuEngine<D: Dim> {
     cell_count: Buffer,
     cell_start: Buffer,
     cell_particles: Buffer,
+    /// Two per particle during a rebuild: its row's count, then fill cursor; the pairs its own
+    /// search found.
+    row_cursor: Buffer,
     wall_spring: Buffer,
     wall_force: Buffer,
     flags: Buffer,
@@ -284,6 +287,7 @@ impl<D: Dim> GpuEngine<D> {
             cell_count: zeros("cell_count", n_cells * 4),
             cell_start: zeros("cell_start", (n_cells + 1) * 4),
             cell_particles: zeros("cell_particles", n as u64 * 4),
+            row_cursor: zeros("row_cursor", n as u64 * 8),
             wall_spring: if friction { init("wall_spring", bytemuck::cast_slice(&wall_spring), STORAGE) } else { zeros("wall_spring", 16) },
             wall_force: zeros("wall_force", (n * nw) as u64 * 16),
             flags: zeros("flags", 16),
@@ -476,6 +480,7 @@ impl<D: Dim> GpuEngine<D> {
         enc.clear_buffer(&self.cell_count, 0, None);
         enc.clear_buffer(&self.cell_start, 0, None);
         enc.clear_buffer(&self.lists[new].row_start, 0, None);
+        enc.clear_buffer(&self.row_cursor, 0, None);
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.bin.dispatch(&mut pass, "count", &bind_bin, n, WORKGROUP);
@@ -492,6 +497,11 @@ impl<D: Dim> GpuEngine<D> {
             self.bin.dispatch(&mut pass, "scatter", &bind_bin, n, WORKGROUP);
             self.bin.dispatch(&mut pass, "sort_cells", &bind_bin, n_cells as u32, WORKGROUP);
             self.neighbors.dispatch(&mut pass, "count_neighbors", &bind_neighbors, n, WORKGROUP);
+        }
+        enc.copy_buffer_to_buffer(&self.row_cursor, 0, &self.lists[new].row_start, 0, n as u64 * 4);
+        enc.clear_buffer(&self.row_cursor, 0, Some(n as u64 * 4));
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
             self.run_scan(&mut pass, &self.row_scans[new]);
         }
         self.submit(enc);
@@ -546,6 +556,7 @@ impl<D: Dim> GpuEngine<D> {
                 &o.spring,
                 &self.pos_ref,
                 &self.flags,
+                &self.row_cursor,
             ],
         )
     }
