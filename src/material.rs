@@ -32,6 +32,9 @@ pub struct PairParams {
     pub damping_coefficient: f64,
     /// γ_t / γ_n.
     pub tangential_damping_ratio: f64,
+    /// e_n as given (the geometric mean of the materials'), for contact dynamics; none when the
+    /// materials give a damping coefficient.
+    pub restitution: Option<f64>,
 }
 
 impl PairParams {
@@ -121,7 +124,7 @@ pub enum NormalDamping {
 /// materials keep k), geometric means of μ and e_n, the arithmetic mean of γ₀ and γ_t/γ_n.
 pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
     let series = |x: f64, y: f64| if x + y > 0.0 { 2.0 * x * y / (x + y) } else { 0.0 };
-    let (damping_ratio, damping_coefficient) = match (a.damping, b.damping) {
+    let (damping_ratio, damping_coefficient, restitution) = match (a.damping, b.damping) {
         (
             NormalDamping::Restitution { restitution: ea, mapping: ma },
             NormalDamping::Restitution { restitution: eb, mapping: mb },
@@ -145,9 +148,9 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
                     )
                 })?,
             };
-            (z, 0.0)
+            (z, 0.0, Some(e))
         }
-        (NormalDamping::Coefficient(ga), NormalDamping::Coefficient(gb)) => (0.0, 0.5 * (ga + gb)),
+        (NormalDamping::Coefficient(ga), NormalDamping::Coefficient(gb)) => (0.0, 0.5 * (ga + gb), None),
         _ => {
             return Err(format!(
                 "materials '{}' and '{}' must both give restitution or both give normal_damping",
@@ -162,6 +165,7 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
         damping_ratio,
         damping_coefficient,
         tangential_damping_ratio: 0.5 * (a.tangential_damping_ratio + b.tangential_damping_ratio),
+        restitution,
     })
 }
 

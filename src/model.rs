@@ -20,6 +20,17 @@ pub struct Model<D: Dim> {
     pub skin: f64,
     /// Some pair has μ > 0: tangential springs are kept and rotations integrated.
     pub friction: bool,
+    pub method: Method,
+}
+
+/// How contacts are resolved.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum Method {
+    /// Smooth DEM: force laws on small overlaps, leap-frog.
+    #[default]
+    Md,
+    /// Contact dynamics: rigid grains, impulses solved every step.
+    Cd(crate::cd::CdParams),
 }
 
 impl<D: Dim> Model<D> {
@@ -37,10 +48,23 @@ impl<D: Dim> Model<D> {
     pub fn wall_displacement(&self, elapsed: f64) -> f64 {
         self.walls.iter().map(|w| D::dot(w.velocity, w.normal).abs() * elapsed).fold(0.0, f64::max)
     }
-    /// How far `velocity_half` lags behind the positions at step `step`: 0 at the start, δt/2 after.
+    /// The contact dynamics parameters when the method is CD.
+    pub fn cd(&self) -> Option<&crate::cd::CdParams> {
+        match &self.method {
+            Method::Cd(p) => Some(p),
+            Method::Md => None,
+        }
+    }
+    /// Whether a per-contact vector is carried across steps and list rebuilds: the tangential
+    /// spring (MD with friction) or the contact force, the warm start of CD.
+    pub fn keeps_history(&self) -> bool {
+        self.friction || self.cd().is_some()
+    }
+    /// How far `velocity_half` lags behind the positions at step `step`: 0 at the start, δt/2 after
+    /// (CD: always 0, its velocities are those of the positions).
     #[inline]
     pub fn velocity_lag(&self, step: u64) -> f64 {
-        if step == 0 {
+        if step == 0 || self.cd().is_some() {
             0.0
         } else {
             0.5 * self.dt

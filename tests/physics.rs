@@ -234,3 +234,160 @@ fn energy_conservation_2d() {
 fn energy_conservation_3d() {
     check_energy_conservation::<D3>();
 }
+
+// ---- Contact dynamics ----------------------------------------------------------------------
+
+/// A model that runs contact dynamics with `solver`, ε_f = `tolerance`.
+fn cd_model<D: Dim>(mut m: Model<D>, solver: sable::cd::Solver, tolerance: f64) -> Model<D> {
+    m.method = sable::model::Method::Cd(sable::cd::CdParams { solver, tolerance, max_iterations: 20_000, ..Default::default() });
+    m
+}
+
+/// The seed's head-on collision: grains of masses m₁ and m₂ meeting at the half step. With u_n⁻ ≠
+/// 0 the impulse is m₁m₂/(m₁+m₂) (1 + e_n) u_n⁻ and u_n⁺ = −e_n u_n⁻; at rest under two parallel
+/// forces F¹ (on 1, towards 2) and F² (on 2, towards 1) the resolved force is
+/// (m₂F¹ + m₁F²)/(m₁+m₂) and both move at δt (F¹ − F²)/(m₁+m₂).
+fn check_cd_head_on<D: Dim>() {
+    use sable::cd::{gauss_seidel, network, CdParams};
+    let e = 0.4;
+    let mat = material(1e6, e, 0.0, RestitutionMapping::Seed);
+    let (r1, r2, dt) = (1e-3, 1.5e-3, 1e-4);
+    let (v1, v2) = (0.7, -0.2);
+    let mut p = Particles::<D>::default();
+    // Touching at r_m = r + (δt/2) U⁻.
+    p.push(vec_of::<D>(&[-r1 - 0.5 * dt * v1]), r1, 2500.0, vec_of::<D>(&[v1]), Default::default(), 0);
+    p.push(vec_of::<D>(&[r2 - 0.5 * dt * v2]), r2, 4000.0, vec_of::<D>(&[v2]), Default::default(), 0);
+    let (m1, m2) = (p.mass(0), p.mass(1));
+    let model = cd_model(model(&mat, cube::<D>(-0.01, 0.01, false), vec![], D::zero(), dt, 1e-4), sable::cd::Solver::GaussSeidel, 1e-12);
+    let mut eng = CpuEngine::new(model, p);
+    eng.compute_forces();
+    let (u1, u2) = (eng.particles.velocity[0][0], eng.particles.velocity[1][0]);
+    let impulse = m1 * m2 / (m1 + m2) * (1.0 + e) * (v1 - v2);
+    assert!((u2 - u1 + e * (v2 - v1)).abs() < 1e-12, "u_n⁺ = {} against −e u_n⁻ = {}", u2 - u1, -e * (v2 - v1));
+    assert!((m1 * (v1 - u1) - impulse).abs() < 1e-12 * impulse, "impulse {} against {impulse}", m1 * (v1 - u1));
+    let contacts = eng.contacts();
+    assert_eq!(contacts.len(), 1);
+    assert!((contacts[0].normal_force * dt - impulse).abs() < 1e-12 * impulse);
+
+    // At rest, touching, under two parallel forces: one local solve with the free velocities.
+    let mut p = Particles::<D>::default();
+    p.push(vec_of::<D>(&[-r1]), r1, 2500.0, D::zero(), Default::default(), 0);
+    p.push(vec_of::<D>(&[r2]), r2, 4000.0, D::zero(), Default::default(), 0);
+    let (f1, f2) = (3.0, 1.0);
+    let table = PairTable::new(std::slice::from_ref(&mat)).unwrap();
+    let domain = cube::<D>(-0.01, 0.01, false);
+    let input = network::Input {
+        particles: &p,
+        domain: &domain,
+        walls: &[],
+        time: 0.0,
+        table: &table,
+        dt,
+        skin: 1e-4,
+        tangential_restitution: 0.0,
+        rotation: false,
+    };
+    let contacts = vec![input.pair(0, 1)];
+    let mut q = p.clone();
+    q.velocity = vec![vec_of::<D>(&[dt * f1 / m1]), vec_of::<D>(&[-dt * f2 / m2])];
+    let mut f = vec![D::zero()];
+    let params = CdParams { tolerance: 1e-12, ..Default::default() };
+    gauss_seidel::solve(&contacts, &mut f, &mut q, &[], dt, false, &params, 0);
+    let resolved = (m2 * f1 + m1 * f2) / (m1 + m2);
+    assert!((f[0][0] - resolved).abs() < 1e-12 * resolved, "f_n = {} against {resolved}", f[0][0]);
+    let common = dt * (f1 - f2) / (m1 + m2);
+    for i in 0..2 {
+        assert!((q.velocity[i][0] - common).abs() < 1e-12 * common, "U{}⁺ = {} against {common}", i + 1, q.velocity[i][0]);
+    }
+}
+
+#[test]
+fn cd_head_on_collision_2d() {
+    check_cd_head_on::<D2>();
+}
+#[test]
+fn cd_head_on_collision_3d() {
+    check_cd_head_on::<D3>();
+}
+
+/// A binary collision in CD gives exactly the requested e_n, whatever δt (here over a factor 100)
+/// and wherever in a step the grains meet.
+fn check_cd_restitution<D: Dim>(solver: sable::cd::Solver) {
+    let e = 0.6;
+    let mat = material(1e6, e, 0.0, RestitutionMapping::Seed);
+    let r = 1e-3;
+    for dt in [1e-3, 1e-4, 1e-5] {
+        let mut p = Particles::<D>::default();
+        p.push(vec_of::<D>(&[-r - 0.37e-3]), r, 2500.0, vec_of::<D>(&[0.5]), Default::default(), 0);
+        p.push(vec_of::<D>(&[r + 0.21e-3]), r, 2500.0, vec_of::<D>(&[-0.3]), Default::default(), 0);
+        let m = cd_model(model(&mat, cube::<D>(-0.05, 0.05, false), vec![], D::zero(), dt, 0.2 * r), solver, 1e-10);
+        let mut eng = CpuEngine::new(m, p);
+        let steps = (3e-3 / dt) as usize;
+        for _ in 0..steps {
+            eng.step();
+        }
+        let v = &eng.particles.velocity;
+        let after = v[1][0] - v[0][0];
+        assert!((after - e * 0.8).abs() < 1e-12, "{solver:?} δt = {dt}: separation speed {after} against {}", e * 0.8);
+        let momentum = eng.particles.mass(0) * (v[0][0] + v[1][0]);
+        assert!((momentum - eng.particles.mass(0) * 0.2).abs() < 1e-15, "momentum");
+    }
+}
+
+#[test]
+fn cd_restitution_is_exact_2d() {
+    check_cd_restitution::<D2>(sable::cd::Solver::GaussSeidel);
+    check_cd_restitution::<D2>(sable::cd::Solver::Jacobi);
+}
+#[test]
+fn cd_restitution_is_exact_3d() {
+    check_cd_restitution::<D3>(sable::cd::Solver::GaussSeidel);
+    check_cd_restitution::<D3>(sable::cd::Solver::Jacobi);
+}
+
+/// A resting column of rigid grains: every contact carries the weight above it, to the solver's
+/// tolerance, with Gauss–Seidel and with Jacobi (ω_α = 1/2 on the chain).
+fn check_cd_column<D: Dim>(solver: sable::cd::Solver) {
+    let (r, n) = (1e-3, 10usize);
+    let mat = material(1e6, 0.3, 0.0, RestitutionMapping::Seed);
+    let mut p = Particles::<D>::default();
+    for i in 0..n {
+        p.push(D::zero(), r, 2500.0, D::zero(), Default::default(), 0);
+        p.position[i][D::DIM - 1] = r + 2.0 * r * i as f64;
+    }
+    let weight = p.mass(0) * 9.81;
+    let mut domain = cube::<D>(-0.01, 0.05, false);
+    domain.lo[D::DIM - 1] = 0.0;
+    let tolerance = 1e-6;
+    let m = cd_model(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-3, 0.1 * r), solver, tolerance);
+    let mut eng = CpuEngine::new(m, p);
+    for _ in 0..50 {
+        eng.step();
+    }
+    eng.compute_forces();
+    let report = eng.cd_totals.last;
+    let contacts = eng.contacts();
+    assert_eq!(contacts.len(), n);
+    let mut worst = 0.0f64;
+    for c in &contacts {
+        let above = if c.wall { n } else { n - 1 - c.first.min(c.second) as usize };
+        worst = worst.max((c.normal_force - above as f64 * weight).abs() / (above as f64 * weight));
+    }
+    let drift = (0..n).map(|i| (eng.particles.position[i][D::DIM - 1] - (r + 2.0 * r * i as f64)).abs()).fold(0.0, f64::max);
+    eprintln!("{solver:?} {}D column: {} iterations, worst force error {worst:.2e}, drift {drift:.2e} m", D::DIM, report.iterations);
+    assert!(!report.capped);
+    assert!(worst < 100.0 * tolerance, "worst relative force error {worst}");
+    // Unresolved, gravity would sink each grain by about g δt² = 10⁻⁵ m per step.
+    assert!(drift < 1e-5 * r, "the column stays put: {drift} m");
+}
+
+#[test]
+fn cd_resting_column_2d() {
+    check_cd_column::<D2>(sable::cd::Solver::GaussSeidel);
+    check_cd_column::<D2>(sable::cd::Solver::Jacobi);
+}
+#[test]
+fn cd_resting_column_3d() {
+    check_cd_column::<D3>(sable::cd::Solver::GaussSeidel);
+    check_cd_column::<D3>(sable::cd::Solver::Jacobi);
+}

@@ -73,6 +73,7 @@ pub fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, s
         dt,
         skin: 0.1 * r,
         friction: false,
+        method: Default::default(),
     };
     let clock = std::time::Instant::now();
     let mut eng = make_engine(backend, model, p, 0, &History::default())?;

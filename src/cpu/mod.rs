@@ -2,6 +2,7 @@
 //! computed in f64 and parallel per element with rayon (results do not depend on the threads).
 
 pub mod bin_cells;
+pub mod cd_jacobi;
 pub mod forces;
 pub mod integrate;
 pub mod neighbors;
@@ -85,6 +86,8 @@ pub struct CpuEngine<D: Dim> {
     position_at_build: Vec<D::Vector>,
     time_at_build: f64,
     built: bool,
+    /// Contact dynamics: the solves so far.
+    pub cd_totals: crate::cd::Totals,
 }
 
 impl<D: Dim> CpuEngine<D> {
@@ -93,8 +96,8 @@ impl<D: Dim> CpuEngine<D> {
         let n = particles.len();
         let nw = model.walls.len();
         let grid = Hierarchy::new(&model.domain, &particles.radius, model.skin);
-        let mut wall_spring = if model.friction { vec![D::zero(); n * nw] } else { vec![] };
-        if model.friction {
+        let mut wall_spring = if model.keeps_history() { vec![D::zero(); n * nw] } else { vec![] };
+        if model.keeps_history() {
             for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_spring) {
                 wall_spring[i as usize * nw + w as usize] = s;
             }
@@ -114,6 +117,7 @@ impl<D: Dim> CpuEngine<D> {
             position_at_build: vec![],
             time_at_build: 0.0,
             built: false,
+            cd_totals: Default::default(),
         }
     }
 
@@ -140,15 +144,20 @@ impl<D: Dim> CpuEngine<D> {
         }
         let (m, p) = (&self.model, &self.particles);
         let cells = bin_cells::bin_cells(&self.grid, &p.position, &p.radius);
-        self.list = neighbors::neighbors(&self.grid, &cells, &m.domain, &p.position, &p.radius, &self.list, m.friction);
+        self.list = neighbors::neighbors(&self.grid, &cells, &m.domain, &p.position, &p.radius, &self.list, m.keeps_history());
         self.position_at_build = p.position.clone();
         self.time_at_build = t;
         self.built = true;
         self.rebuilds += 1;
     }
 
-    /// Contact forces at the current step: list, particle pairs, walls.
+    /// Contact forces at the current step: list, particle pairs, walls. With contact dynamics,
+    /// the seed's steps 1–3: the move to r_m, the network there, the impulses and U⁺.
     pub fn compute_forces(&mut self) {
+        if let Some(cd) = self.model.cd().cloned() {
+            self.contact_dynamics(&cd);
+            return;
+        }
         self.update_list();
         let t = self.time();
         let m = &self.model;
@@ -175,8 +184,104 @@ impl<D: Dim> CpuEngine<D> {
         );
     }
 
-    /// Advances positions and velocities by one step with the forces of [`Self::compute_forces`].
+    /// The contact dynamics step up to U⁺ (seed: "A typical scheme"); the positions are left at
+    /// r_m, where the forces act, until [`Self::integrate`].
+    fn contact_dynamics(&mut self, cd: &crate::cd::CdParams) {
+        use crate::cd::{gauss_seidel, network, Solver};
+        let dt = self.model.dt;
+        let t_mid = self.time() + 0.5 * dt;
+        let domain = self.model.domain;
+        for (x, &v) in self.particles.position.iter_mut().zip(&self.particles.velocity) {
+            *x = domain.wrap(*x + v * (0.5 * dt));
+        }
+        self.update_list();
+        let (n, nw, slots) = (self.particles.len(), self.model.walls.len(), self.list.partner.len());
+        let mut slot_force = std::mem::take(&mut self.list.spring);
+        slot_force.resize(slots, D::zero());
+        self.wall_spring.resize(n * nw, D::zero());
+        let mut wall_force = std::mem::take(&mut self.wall_spring);
+        let mut p = std::mem::take(&mut self.particles);
+        let m = &self.model;
+        let input = network::Input {
+            particles: &p,
+            domain: &m.domain,
+            walls: &m.walls,
+            time: t_mid,
+            table: &m.pairs,
+            dt,
+            skin: m.skin,
+            tangential_restitution: cd.tangential_restitution,
+            rotation: m.friction,
+        };
+        let mut v: Vec<D::Vector> = p.velocity.iter().map(|&v| v + m.gravity * dt).collect();
+        let mut w = p.angular_velocity.clone();
+        let report = match cd.solver {
+            Solver::Jacobi => cd_jacobi::solve(&input, &self.list, (&mut slot_force, &mut wall_force), &mut v, &mut w, cd),
+            Solver::GaussSeidel => {
+                let (contacts, index) = network::build(&input, &self.list);
+                let mut f: Vec<D::Vector> =
+                    contacts.iter().zip(&index).map(|(c, &k)| -(if c.wall { wall_force[k] } else { slot_force[k] })).collect();
+                let mut q = Particles { velocity: v, angular_velocity: w, ..p.clone() };
+                let report = gauss_seidel::solve(&contacts, &mut f, &mut q, &m.walls, dt, m.friction, cd, self.step);
+                (v, w) = (q.velocity, q.angular_velocity);
+                slot_force.iter_mut().for_each(|s| *s = D::zero());
+                wall_force.iter_mut().for_each(|s| *s = D::zero());
+                for ((c, &k), &fc) in contacts.iter().zip(&index).zip(&f) {
+                    if c.wall {
+                        wall_force[k] = -fc;
+                        continue;
+                    }
+                    slot_force[k] = -fc;
+                    let (i, j) = (c.i, c.j as usize);
+                    let row = self.list.row(j);
+                    let twin = row.start + self.list.partner[row].binary_search(&i).expect("the list is symmetric");
+                    slot_force[twin] = fc;
+                }
+                report
+            }
+        };
+        // Resultants, f_n per slot, and the forces kept for the next step's warm start.
+        self.normal_force = vec![0.0; slots];
+        self.wall_normal_force = vec![0.0; n * nw];
+        let (mut force, mut torque) = (vec![D::zero(); n], vec![D::AngVector::default(); n]);
+        for i in 0..n {
+            let (mut f, mut t) = (D::zero(), D::AngVector::default());
+            for k in self.list.row(i) {
+                let c = input.pair(i, self.list.partner[k] as usize);
+                f += slot_force[k];
+                t += D::cross(c.normal, slot_force[k]) * p.radius[i];
+                self.normal_force[k] = -D::dot(slot_force[k], c.normal);
+            }
+            for k in 0..nw {
+                let fw = wall_force[i * nw + k];
+                f += fw;
+                t += D::cross(-m.walls[k].normal, fw) * p.radius[i];
+                self.wall_normal_force[i * nw + k] = D::dot(fw, m.walls[k].normal);
+            }
+            (force[i], torque[i]) = (f, t);
+        }
+        p.velocity_half.clone_from(&v);
+        p.angular_velocity_half.clone_from(&w);
+        (p.velocity, p.angular_velocity, p.force, p.torque) = (v, w, force, torque);
+        self.particles = p;
+        self.slot_force = slot_force.clone();
+        self.list.spring = slot_force;
+        self.wall_force = wall_force.clone();
+        self.wall_spring = wall_force;
+        self.cd_totals.add(report);
+    }
+
+    /// Advances positions and velocities by one step with the forces of [`Self::compute_forces`]
+    /// (contact dynamics: r = r_m + (δt/2) U⁺).
     pub fn integrate(&mut self) {
+        if self.model.cd().is_some() {
+            let (dt, domain) = (self.model.dt, self.model.domain);
+            for (x, &v) in self.particles.position.iter_mut().zip(&self.particles.velocity) {
+                *x = domain.wrap(*x + v * (0.5 * dt));
+            }
+            self.step += 1;
+            return;
+        }
         let m = &self.model;
         integrate::integrate(
             &mut self.particles,

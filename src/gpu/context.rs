@@ -15,6 +15,8 @@ pub enum GpuError {
     BadPreference(String),
     #[error("the scene needs {needed} bytes in one GPU buffer ({what}, N = {n}); the adapter allows {limit}")]
     TooLarge { what: String, n: usize, needed: u64, limit: u64 },
+    #[error("not on the GPU path yet: {0}")]
+    Unsupported(String),
     #[error("GPU error: {0}")]
     Runtime(String),
 }

@@ -9,7 +9,7 @@ use crate::boundary::{Domain, Wall};
 use crate::cpu::{bin_cells::bin_cells, neighbors};
 use crate::material::{self, Material, NormalDamping, PairTable};
 use crate::math::Dim;
-use crate::model::Model;
+use crate::model::{Method, Model};
 use crate::neighbor::Hierarchy;
 use crate::state::Particles;
 use rand::SeedableRng;
@@ -109,6 +109,45 @@ impl Scene {
 
     fn err(&self, field: impl Into<String>, message: impl Into<String>) -> SceneError {
         SceneError { file: self.path.display().to_string(), field: field.into(), message: message.into() }
+    }
+
+    /// The method and its settings: `[cd]` only with method = "cd", which needs a restitution
+    /// for every pair of materials.
+    fn method(&self, pairs: &PairTable, materials: &[Material]) -> Result<Method, SceneError> {
+        let s = &self.file;
+        let spec = match (s.method, &s.cd) {
+            (schema::MethodName::Md, None) => return Ok(Method::Md),
+            (schema::MethodName::Md, Some(_)) => return Err(self.err("cd", "is only read with method = \"cd\"")),
+            (schema::MethodName::Cd, spec) => spec.clone().unwrap_or_default(),
+        };
+        for (a, m) in materials.iter().enumerate() {
+            if pairs.get(a as u32, a as u32).restitution.is_none() {
+                return Err(self.err(format!("material[{a}]"), format!("'{}' needs a restitution with method = \"cd\"", m.name)));
+            }
+        }
+        let d = crate::cd::CdParams::default();
+        let cd = crate::cd::CdParams {
+            tolerance: spec.tolerance.unwrap_or(d.tolerance),
+            max_iterations: spec.max_iterations.unwrap_or(d.max_iterations),
+            solver: spec.solver.unwrap_or(d.solver),
+            order: spec.order.unwrap_or(d.order),
+            relaxation: spec.relaxation,
+            check_every: spec.check_every.unwrap_or(d.check_every),
+            tangential_restitution: spec.tangential_restitution.unwrap_or(d.tangential_restitution),
+        };
+        if !(cd.tolerance > 0.0 && cd.tolerance < 1.0) {
+            return Err(self.err("cd.tolerance", format!("must lie in (0, 1), got {}", cd.tolerance)));
+        }
+        if cd.max_iterations == 0 || cd.check_every == 0 {
+            return Err(self.err("cd", "max_iterations and check_every must be ≥ 1"));
+        }
+        if cd.relaxation.is_some_and(|w| !(w > 0.0 && w < 2.0)) {
+            return Err(self.err("cd.relaxation", "must lie in (0, 2)"));
+        }
+        if !(0.0..=1.0).contains(&cd.tangential_restitution) {
+            return Err(self.err("cd.tangential_restitution", "must lie in [0, 1]"));
+        }
+        Ok(Method::Cd(cd))
     }
 
     /// Validates the scene for dimension `D` (which must match `dimension`).
@@ -486,12 +525,16 @@ impl Scene {
                 stability_limit = stability_limit.min(material::stability_limit(p, lightest, max_contacts, D::INERTIA_FACTOR));
             }
         }
+        let method = self.method(&pairs, &materials)?;
         let dt = match (s.time.dt, s.time.steps_per_contact) {
             (Some(dt), None) => positive("time.dt", dt)?,
+            (None, _) if method != Method::Md => {
+                return Err(self.err("time.dt", "is required with method = \"cd\" (rigid grains have no contact time to derive it from)"))
+            }
             (None, n) => contact_time / positive("time.steps_per_contact", n.unwrap_or(50.0))?,
             (Some(_), Some(_)) => return Err(self.err("time.dt", "give dt or steps_per_contact, not both")),
         };
-        if dt > stability_limit {
+        if dt > stability_limit && method == Method::Md {
             let field = if s.time.dt.is_some() { "time.dt" } else { "time.steps_per_contact" };
             return Err(self.err(
                 field,
@@ -577,7 +620,7 @@ impl Scene {
             gradings,
             warnings,
             history,
-            model: Model { domain, walls, gravity, pairs, dt, skin, friction },
+            model: Model { domain, walls, gravity, pairs, dt, skin, friction, method },
             particles,
             plan,
             materials,

@@ -13,6 +13,12 @@ pub struct SceneFile {
     pub seed: u64,
     /// m/s²; default zero.
     pub gravity: Option<Vec<f64>>,
+    /// "md" (smooth DEM, the default) or "cd" (contact dynamics: rigid grains; needs time.dt and a
+    /// restitution for every material).
+    #[serde(default)]
+    pub method: MethodName,
+    /// Contact dynamics solver settings.
+    pub cd: Option<CdSpec>,
     pub domain: DomainSpec,
     #[serde(rename = "material")]
     pub materials: Vec<MaterialSpec>,
@@ -35,6 +41,34 @@ pub struct SceneFile {
     pub compression: Option<CompressionSpec>,
     #[serde(default)]
     pub measure: MeasureSpec,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodName {
+    #[default]
+    Md,
+    Cd,
+}
+
+/// Contact dynamics settings (all optional).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CdSpec {
+    /// ε_f of the seed's criterion |f(k+1) − f(k)| / |f(k+1)| < ε_f at every contact; default 1e-4.
+    pub tolerance: Option<f64>,
+    /// Iterations per step at most (a step that reaches it is counted in series.csv); default 1000.
+    pub max_iterations: Option<u32>,
+    /// "gauss_seidel" (default, CPU) or "jacobi" (the GPU always runs Jacobi).
+    pub solver: Option<crate::cd::Solver>,
+    /// Gauss–Seidel contact order: "sequential" (default) or "shuffled".
+    pub order: Option<crate::cd::Order>,
+    /// Jacobi relaxation ω for every contact; default ω_α = 1/max(z_i, z_j).
+    pub relaxation: Option<f64>,
+    /// Jacobi: iterations between convergence checks; default 10.
+    pub check_every: Option<u32>,
+    /// e_t; default 0.
+    pub tangential_restitution: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]

@@ -1,0 +1,105 @@
+//! Contact dynamics (seed: "Nonsmooth motion", "Contact Dynamics Method"; Moreau–Jean): rigid
+//! grains, velocity-level Signorini–Coulomb with restitution, solved every time step on the
+//! contact network of the half-step configuration r_m = r + (δt/2) U⁻.
+//!
+//! - [`local`]: one contact's Signorini–Coulomb problem (the seed's g_n, g_t and its three cases);
+//! - [`network`]: the eligible contacts of r_m, from the neighbour list and the walls;
+//! - [`gauss_seidel`]: the CPU reference solver (nonlinear Gauss–Seidel over contacts);
+//! - the Jacobi projection, the GPU's solver, is the kernel pair `shaders/cd_jacobi.wgsl` ↔
+//!   `src/cpu/cd_jacobi.rs`.
+
+pub mod gauss_seidel;
+pub mod local;
+pub mod network;
+
+use serde::{Deserialize, Serialize};
+
+/// The iterative solver of the global Signorini–Coulomb problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// Contacts one after the other, each from the latest velocities (CPU).
+    GaussSeidel,
+    /// Every contact from the previous iterate's velocities, relaxed, then gathered per particle
+    /// (the GPU's; on the CPU its twin).
+    Jacobi,
+}
+
+/// Order of the contacts in a Gauss–Seidel sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Order {
+    /// The contact network's order (by particle, then partner).
+    Sequential,
+    /// A new random permutation every iteration (seeded by step and iteration).
+    Shuffled,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CdParams {
+    /// ε_f: an iteration converges when |f(k+1) − f(k)| ≤ ε_f |f(k+1)| at every contact.
+    pub tolerance: f64,
+    /// Iterations per step at most; a step that reaches it is counted as capped.
+    pub max_iterations: u32,
+    pub solver: Solver,
+    pub order: Order,
+    /// Jacobi relaxation ω for every contact; `None`: ω_α = 1 / max(z_i, z_j) (see
+    /// `cpu::cd_jacobi`).
+    pub relaxation: Option<f64>,
+    /// Jacobi: iterations between two convergence checks.
+    pub check_every: u32,
+    /// e_t in u_t = (u_t⁺ + e_t u_t⁻)/(1 + e_t); 0: sticking contacts stop sliding.
+    pub tangential_restitution: f64,
+}
+
+impl Default for CdParams {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-4,
+            max_iterations: 1000,
+            solver: Solver::GaussSeidel,
+            order: Order::Sequential,
+            relaxation: None,
+            check_every: 10,
+            tangential_restitution: 0.0,
+        }
+    }
+}
+
+/// How one step's solve went.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Report {
+    pub iterations: u32,
+    /// Σ_α |f_α(k+1) − f_α(k)| / Σ_α |f_α(k+1)| at the last iteration (0 without forces).
+    pub residual: f64,
+    /// The largest |f_α(k+1) − f_α(k)| / |f_α(k+1)| at the last iteration (the seed's criterion).
+    pub worst: f64,
+    /// The iteration cap was reached before the criterion held.
+    pub capped: bool,
+}
+
+/// Reports summed over the steps so far, which series.csv turns into per-interval figures.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Totals {
+    pub steps: u64,
+    pub iterations: u64,
+    pub capped: u64,
+    /// The last step's report.
+    pub last: Report,
+}
+
+impl Totals {
+    pub fn add(&mut self, r: Report) {
+        self.steps += 1;
+        self.iterations += r.iterations as u64;
+        self.capped += r.capped as u64;
+        self.last = r;
+    }
+}
+
+/// The seed's convergence test for one contact: |Δf| ≤ ε_f |f|, where forces below `floor`
+/// (10⁻⁹ of the largest in the network) count as `floor`, so that vanishing contacts do not stall it.
+#[inline]
+pub fn relative_change(delta: f64, force: f64, floor: f64) -> f64 {
+    delta / force.max(floor).max(f64::MIN_POSITIVE)
+}

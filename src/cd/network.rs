@@ -1,0 +1,165 @@
+//! The contact network of the half-step configuration r_m (seed: "A typical scheme", step 2):
+//! every listed pair (the list holds all pairs within r_i + r_j + skin, and [`local::targets`]
+//! keeps open ones inactive unless the step would close them) and every wall within the skin
+//! (or within reach of the grain's normal speed in one step).
+
+use super::local::{self, Contact};
+use crate::boundary::{Domain, Wall};
+use crate::cpu::neighbors::NeighborList;
+use crate::material::PairTable;
+use crate::math::Dim;
+use crate::state::Particles;
+
+/// What the network is built from: the grains at r_m with their velocities U⁻ at the start of
+/// the step, the boundaries at the half-step time.
+pub struct Input<'a, D: Dim> {
+    pub particles: &'a Particles<D>,
+    pub domain: &'a Domain<D>,
+    pub walls: &'a [Wall<D>],
+    /// t + δt/2, s.
+    pub time: f64,
+    pub table: &'a PairTable,
+    pub dt: f64,
+    pub skin: f64,
+    pub tangential_restitution: f64,
+    /// Rotations are integrated (some pair has friction).
+    pub rotation: bool,
+}
+
+/// u = (j's contact point velocity) − (i's), from velocities `v`, `w`.
+#[inline]
+pub fn relative_velocity<D: Dim>(
+    c: &Contact<D>,
+    v: &[D::Vector],
+    w: &[D::AngVector],
+    radius: &[f64],
+    walls: &[Wall<D>],
+) -> D::Vector {
+    let i = c.i as usize;
+    let spin_i = w[i] * radius[i];
+    if c.wall {
+        walls[c.j as usize].velocity - v[i] - D::ang_cross(spin_i, c.normal)
+    } else {
+        let j = c.j as usize;
+        v[j] - v[i] - D::ang_cross(spin_i + w[j] * radius[j], c.normal)
+    }
+}
+
+/// Adds the impulse δt Δf (Δf on j, −Δf on i) to the velocities.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn apply<D: Dim>(
+    c: &Contact<D>,
+    df: D::Vector,
+    dt: f64,
+    p_inv: (&[f64], &[f64], &[f64]),
+    rotation: bool,
+    v: &mut [D::Vector],
+    w: &mut [D::AngVector],
+) {
+    let (radius, inv_mass, inv_inertia) = p_inv;
+    let i = c.i as usize;
+    v[i] -= df * (dt * inv_mass[i]);
+    let moment = D::cross(c.normal, df);
+    if rotation {
+        w[i] -= moment * (dt * radius[i] * inv_inertia[i]);
+    }
+    if !c.wall {
+        let j = c.j as usize;
+        v[j] += df * (dt * inv_mass[j]);
+        if rotation {
+            w[j] -= moment * (dt * radius[j] * inv_inertia[j]);
+        }
+    }
+}
+
+impl<D: Dim> Input<'_, D> {
+    /// The contact of particles i and j (n from i to j, minimum image).
+    #[inline]
+    pub fn pair(&self, i: usize, j: usize) -> Contact<D> {
+        let p = self.particles;
+        let d = self.domain.minimum_image(p.position[j] - p.position[i]);
+        let dist = D::norm(d);
+        let normal = if dist > 0.0 { d * (1.0 / dist) } else { D::zero() };
+        let pp = self.table.get(p.material[i], p.material[j]);
+        let rot = |k: usize| if self.rotation { p.radius[k] * p.radius[k] * p.inv_inertia[k] } else { 0.0 };
+        let w_n = p.inv_mass[i] + p.inv_mass[j];
+        let mut c = Contact {
+            i: i as u32,
+            j: j as u32,
+            wall: false,
+            normal,
+            gap: dist - p.radius[i] - p.radius[j],
+            w_n,
+            w_t: w_n + (rot(i) + rot(j)),
+            friction: if self.rotation { pp.friction } else { 0.0 },
+            target_n: 0.0,
+            target_t: D::zero(),
+        };
+        self.set_targets(&mut c, pp.restitution.unwrap_or(0.0));
+        c
+    }
+
+    /// The contact of particle i with wall `k` (n from the grain into the wall).
+    #[inline]
+    pub fn wall(&self, i: usize, k: usize) -> Contact<D> {
+        let p = self.particles;
+        let wall = &self.walls[k];
+        let pw = self.table.get(p.material[i], wall.material);
+        let rot = if self.rotation { p.radius[i] * p.radius[i] * p.inv_inertia[i] } else { 0.0 };
+        let mut c = Contact {
+            i: i as u32,
+            j: k as u32,
+            wall: true,
+            normal: -wall.normal,
+            gap: wall.distance(p.position[i], self.time) - p.radius[i],
+            w_n: p.inv_mass[i],
+            w_t: p.inv_mass[i] + rot,
+            friction: if self.rotation { pw.friction } else { 0.0 },
+            target_n: 0.0,
+            target_t: D::zero(),
+        };
+        self.set_targets(&mut c, pw.restitution.unwrap_or(0.0));
+        c
+    }
+
+    fn set_targets(&self, c: &mut Contact<D>, e_n: f64) {
+        let p = self.particles;
+        let u = relative_velocity(c, &p.velocity, &p.angular_velocity, &p.radius, self.walls);
+        (c.target_n, c.target_t) = local::targets::<D>(c.gap, u, c.normal, e_n, self.tangential_restitution, self.dt);
+    }
+
+    /// Whether wall contact `c` belongs to the network: within the skin, or within what the
+    /// grain's approach speed covers in one step.
+    #[inline]
+    pub fn wall_eligible(&self, c: &Contact<D>) -> bool {
+        c.gap <= self.skin || c.gap <= -c.target_n * self.dt
+    }
+}
+
+/// The network for Gauss–Seidel: each listed pair once (i < j, in list order), then each eligible
+/// wall contact; with the list slot (pair) or wall slot (i · n_walls + w) of each.
+pub fn build<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> (Vec<Contact<D>>, Vec<usize>) {
+    let n = input.particles.len();
+    let nw = input.walls.len();
+    let (mut contacts, mut slots) = (vec![], vec![]);
+    for i in 0..n {
+        for k in list.row(i) {
+            let j = list.partner[k] as usize;
+            if j > i {
+                contacts.push(input.pair(i, j));
+                slots.push(k);
+            }
+        }
+    }
+    for i in 0..n {
+        for w in 0..nw {
+            let c = input.wall(i, w);
+            if input.wall_eligible(&c) {
+                contacts.push(c);
+                slots.push(i * nw + w);
+            }
+        }
+    }
+    (contacts, slots)
+}

@@ -1,0 +1,154 @@
+//! Contact dynamics by a Jacobi projection, the GPU's solver (CPU twin of
+//! `shaders/cd_jacobi.wgsl`, same loop shape): every iteration, each particle computes the local
+//! solution of every contact in its row of the full list, and of its walls, from the previous
+//! iterate's velocities (`solve_contacts`), relaxed by ω_α; then each particle gathers the forces
+//! of its row into its velocity (`gather`). No atomics: each pair is solved from both sides with
+//! mirrored arithmetic, so the two slots hold opposite forces.
+//!
+//! ω rule: the iteration matrix is I − Ω D⁻¹W (W the Delassus operator, D its diagonal). With
+//! Gershgorin's theorem on the particles' rows of M^{-1/2} H Ω D⁻¹ Hᵀ M^{-1/2}, a contact adds at
+//! most ω_α (1 + x)/(1 + x²) ≤ 1.21 ω_α to each of its grains' rows (x = √(m_i/m_j)), so
+//! ω_α = 1 / max(z_i, z_j) bounds the spectrum by 1.21 < 2: convergent for any network, where one
+//! ω near 1 diverges in dense packings (a triangular lattice needs ω < 2/3, fcc ω < 1/2).
+//! z counts a grain's near contacts (gap ≤ 5 % of the radii's sum) and walls, at least 1.
+
+use crate::cd::local;
+use crate::cd::network::{relative_velocity, Input};
+use crate::cd::{gauss_seidel::measure, CdParams, Report};
+use crate::cpu::neighbors::NeighborList;
+use crate::math::Dim;
+use rayon::prelude::*;
+
+/// The gap below which a contact counts in z.
+#[inline]
+pub fn near(gap: f64, radii: f64) -> bool {
+    gap <= 0.05 * radii
+}
+
+/// z_i per particle.
+pub fn coordination<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> Vec<u32> {
+    let p = input.particles;
+    (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            let pairs = list.row(i).filter(|&k| {
+                let c = input.pair(i, list.partner[k] as usize);
+                near(c.gap, p.radius[i] + p.radius[c.j as usize])
+            });
+            let walls = (0..input.walls.len()).filter(|&w| near(input.wall(i, w).gap, p.radius[i]));
+            (pairs.count() + walls.count()).max(1) as u32
+        })
+        .collect()
+}
+
+/// Per particle: new slot forces (on the row's particle) and wall slot forces from velocities
+/// `v`, `w` and the previous forces; returns per particle the (|Δf|, |f|) of its slots.
+#[allow(clippy::too_many_arguments)]
+pub fn solve_contacts<D: Dim>(
+    input: &Input<D>,
+    list: &NeighborList<D>,
+    z: &[u32],
+    relaxation: Option<f64>,
+    v: &[D::Vector],
+    w: &[D::AngVector],
+    old: (&[D::Vector], &[D::Vector]),
+    new: (&mut [D::Vector], &mut [D::Vector]),
+) -> Vec<Vec<(f64, f64)>> {
+    let p = input.particles;
+    let nw = input.walls.len();
+    let rows = crate::cpu::forces::split_rows(new.0, &list.row_start);
+    let wall_rows: Vec<&mut [D::Vector]> = if nw == 0 { (0..p.len()).map(|_| &mut [][..]).collect() } else { new.1.chunks_mut(nw).collect() };
+    rows.into_par_iter()
+        .zip(wall_rows)
+        .enumerate()
+        .map(|(i, (row, wall_row))| {
+            let mut change = Vec::with_capacity(row.len() + nw);
+            let mut update = |c: &local::Contact<D>, stored: D::Vector, out: &mut D::Vector, zj: u32| {
+                let omega = relaxation.unwrap_or(1.0 / z[i].max(zj) as f64);
+                let f_old = -stored;
+                let u = relative_velocity(c, v, w, &p.radius, input.walls);
+                let f_local = local::solve(c, u, f_old, input.dt);
+                let f_new = f_old + (f_local - f_old) * omega;
+                *out = -f_new;
+                change.push((D::norm(f_new - f_old), D::norm(f_new)));
+            };
+            for (s, k) in list.row(i).enumerate() {
+                let j = list.partner[k] as usize;
+                update(&input.pair(i, j), old.0[k], &mut row[s], z[j]);
+            }
+            for (k, out) in wall_row.iter_mut().enumerate() {
+                let c = input.wall(i, k);
+                if input.wall_eligible(&c) {
+                    update(&c, old.1[i * nw + k], out, 1);
+                } else {
+                    *out = D::zero();
+                }
+            }
+            change
+        })
+        .collect()
+}
+
+/// Per particle: U = U_free + δt/m Σ (its slots' forces), ω likewise with the torques r_i n × F.
+pub fn gather<D: Dim>(
+    input: &Input<D>,
+    list: &NeighborList<D>,
+    free: (&[D::Vector], &[D::AngVector]),
+    force: (&[D::Vector], &[D::Vector]),
+    v: &mut [D::Vector],
+    w: &mut [D::AngVector],
+) {
+    let p = input.particles;
+    let nw = input.walls.len();
+    let dt = input.dt;
+    v.par_iter_mut().zip(w.par_iter_mut()).enumerate().for_each(|(i, (vi, wi))| {
+        let mut f = D::zero();
+        let mut m = D::AngVector::default();
+        for k in list.row(i) {
+            let c = input.pair(i, list.partner[k] as usize);
+            f += force.0[k];
+            m += D::cross(c.normal, force.0[k]) * p.radius[i];
+        }
+        for k in 0..nw {
+            let fw = force.1[i * nw + k];
+            f += fw;
+            m += D::cross(-input.walls[k].normal, fw) * p.radius[i];
+        }
+        *vi = free.0[i] + f * (dt * p.inv_mass[i]);
+        *wi = if input.rotation { free.1[i] + m * (dt * p.inv_inertia[i]) } else { free.1[i] };
+    });
+}
+
+/// The Jacobi iteration from the warm start `force` (slots, wall slots; updated in place) with
+/// `v`, `w` the free velocities on entry and U⁺ on return; converged on the seed's criterion,
+/// checked every `check_every` iterations.
+#[allow(clippy::too_many_arguments)]
+pub fn solve<D: Dim>(
+    input: &Input<D>,
+    list: &NeighborList<D>,
+    force: (&mut Vec<D::Vector>, &mut Vec<D::Vector>),
+    v: &mut [D::Vector],
+    w: &mut [D::AngVector],
+    params: &CdParams,
+) -> Report {
+    let z = coordination(input, list);
+    let free = (v.to_vec(), w.to_vec());
+    gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
+    let mut next = (force.0.clone(), force.1.clone());
+    let mut report = Report::default();
+    for k in 1..=params.max_iterations {
+        let change = solve_contacts(input, list, &z, params.relaxation, v, w, (force.0, force.1), (&mut next.0, &mut next.1));
+        std::mem::swap(force.0, &mut next.0);
+        std::mem::swap(force.1, &mut next.1);
+        gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
+        if k % params.check_every.max(1) == 0 || k == params.max_iterations {
+            let flat: Vec<(f64, f64)> = change.into_iter().flatten().collect();
+            report = measure(&flat, k);
+            if report.worst <= params.tolerance {
+                break;
+            }
+        }
+    }
+    report.capped = report.worst > params.tolerance;
+    report
+}
