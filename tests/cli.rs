@@ -374,3 +374,38 @@ fn the_large_examples_validate() {
         assert!(o.status.success(), "{example}: {}", String::from_utf8_lossy(&o.stderr));
     }
 }
+
+/// A small contact dynamics pile (200 rigid disks, Gauss–Seidel): it comes to rest, series.csv
+/// carries the solver's columns, overlaps stay at the scheme's O(δt u) and do not grow at rest,
+/// and the scene's CD settings are checked.
+#[test]
+fn contact_dynamics_pile_settles() {
+    let scene = include_str!("../examples/pile_cd_2d.toml")
+        .replace("count = 1000", "count = 200")
+        .replace("hi = [0.05, 0.10]", "hi = [0.02, 0.05]")
+        .replace("point = [0.05, 0.0]", "point = [0.02, 0.0]")
+        .replace("region_hi = [0.05, 0.10]", "region_hi = [0.02, 0.05]");
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "pile.toml", &scene);
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && stderr.contains("at rest at step"), "{stderr}");
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = series.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let col = |row: &[f64], name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+    let last = rows.last().unwrap();
+    assert!(col(last, "n_contacts") > 200.0, "a pile: {} contacts", col(last, "n_contacts"));
+    assert!(col(last, "cd_iterations") >= 1.0 && col(last, "cd_residual") < 1e-3);
+    assert!(col(last, "max_overlap_ratio") < 0.01, "overlap {}", col(last, "max_overlap_ratio"));
+    let settled = &rows[rows.len() - 3];
+    assert!(col(last, "max_overlap_ratio") <= col(settled, "max_overlap_ratio") * 1.01, "overlaps grow at rest");
+    // Settings: [cd] only with method = "cd"; CD needs time.dt.
+    let md = include_str!("../examples/pile_cd_2d.toml").replace("method = \"cd\"", "");
+    expect_error(&md, &["cd", "only read with method = \"cd\""]);
+    let no_dt = include_str!("../examples/pile_cd_2d.toml").replace("dt = 5.0e-5", "");
+    expect_error(&no_dt, &["time.dt", "required with method = \"cd\""]);
+    let bad = include_str!("../examples/pile_cd_2d.toml").replace("tolerance = 1e-4", "tolerance = 2.0");
+    expect_error(&bad, &["cd.tolerance"]);
+}

@@ -391,3 +391,87 @@ fn cd_resting_column_3d() {
     check_cd_column::<D3>(sable::cd::Solver::GaussSeidel);
     check_cd_column::<D3>(sable::cd::Solver::Jacobi);
 }
+
+/// A grain on a floor under gravity tilted by θ (the incline) with friction μ: it rolls without
+/// slipping at a = g sin θ / (1 + I/(m r²)) while tan θ < μ (1 + m r²/I), and slides at
+/// a = g (sin θ − μ cos θ) above (a free disk or sphere never sticks: it rolls).
+fn check_cd_incline<D: Dim>() {
+    let (r, mu, dt) = (1e-3, 0.3, 1e-4);
+    let k = D::INERTIA_FACTOR; // I = k m r²
+    let limit = mu * (1.0 + 1.0 / k);
+    for (theta, rolls) in [(0.8 * limit).atan(), (1.5 * limit).atan()].into_iter().zip([true, false]) {
+        let mat = material(1e6, 0.0, mu, RestitutionMapping::Seed);
+        let mut p = Particles::<D>::default();
+        let mut x = D::zero();
+        x[D::DIM - 1] = r;
+        p.push(x, r, 2500.0, D::zero(), Default::default(), 0);
+        let mut g = D::zero();
+        g[0] = 9.81 * theta.sin();
+        g[D::DIM - 1] = -9.81 * theta.cos();
+        let m = cd_model(model(&mat, cube::<D>(-1.0, 1.0, false), vec![floor::<D>()], g, dt, 0.1 * r), sable::cd::Solver::GaussSeidel, 1e-10);
+        let mut eng = CpuEngine::new(m, p);
+        let steps = 200;
+        for _ in 0..steps {
+            eng.step();
+        }
+        let a = eng.particles.velocity[0][0] / (steps as f64 * dt);
+        let expected = if rolls { 9.81 * theta.sin() / (1.0 + k) } else { 9.81 * (theta.sin() - mu * theta.cos()) };
+        eprintln!("{}D incline tan θ = {:.3}: a = {a:.6} m/s² against {expected:.6} ({})", D::DIM, theta.tan(), if rolls { "rolling" } else { "sliding" });
+        assert!((a - expected).abs() < 1e-9 * expected, "a = {a} against {expected}");
+        assert!(eng.particles.position[0][D::DIM - 1] - r > -1e-12, "stays on the floor");
+    }
+}
+
+#[test]
+fn cd_incline_2d() {
+    check_cd_incline::<D2>();
+}
+#[test]
+fn cd_incline_3d() {
+    check_cd_incline::<D3>();
+}
+
+/// The Jacobi relaxation rule on a triangular stack of 12 × 12 rigid disks in a box: with one
+/// ω = 1 for every contact the projection diverges (the lattice needs ω < 2/3), with
+/// ω_α = 1/max(z_i, z_j) it converges, and each grain's resultant force equals Gauss–Seidel's (the
+/// contact forces of a hyperstatic rigid packing are not unique; the velocities, so the
+/// resultants, are).
+#[test]
+fn cd_jacobi_relaxation_rule_on_a_triangular_lattice() {
+    use sable::cd::Solver;
+    let (r, n) = (1e-3, 12usize);
+    let mat = material(1e6, 0.0, 0.0, RestitutionMapping::Seed);
+    let mut p = Particles::<D2>::default();
+    for row in 0..n {
+        for col in 0..n - row % 2 {
+            let x = r + 2.0 * r * col as f64 + r * (row % 2) as f64;
+            let y = r + 3f64.sqrt() * r * row as f64;
+            p.push(vec_of::<D2>(&[x, y]), r, 2500.0, D2::zero(), Default::default(), 0);
+        }
+    }
+    let width = 2.0 * r * n as f64;
+    let walls = vec![
+        floor::<D2>(),
+        sable::boundary::Wall { point: D2::zero(), normal: vec_of::<D2>(&[1.0, 0.0]), velocity: D2::zero(), material: 0 },
+        sable::boundary::Wall { point: vec_of::<D2>(&[width, 0.0]), normal: vec_of::<D2>(&[-1.0, 0.0]), velocity: D2::zero(), material: 0 },
+    ];
+    let run = |solver: Solver, relaxation: Option<f64>| {
+        let mut m = cd_model(model(&mat, cube::<D2>(0.0, 0.05, false), walls.clone(), gravity::<D2>(), 1e-3, 0.1 * r), solver, 1e-6);
+        if let sable::model::Method::Cd(c) = &mut m.method {
+            c.relaxation = relaxation;
+            c.max_iterations = 20_000;
+        }
+        let mut eng = CpuEngine::new(m, p.clone());
+        eng.compute_forces();
+        (eng.cd_totals.last, eng.particles.force.clone())
+    };
+    let (diverged, _) = run(Solver::Jacobi, Some(1.0));
+    let (ruled, forces) = run(Solver::Jacobi, None);
+    let (gs, reference) = run(Solver::GaussSeidel, None);
+    eprintln!("ω = 1: {diverged:?}\nrule: {ruled:?}\nGauss–Seidel: {gs:?}");
+    assert!(diverged.capped && diverged.worst.is_infinite(), "ω = 1 must diverge here");
+    assert!(!ruled.capped && !gs.capped);
+    let weight = p.mass(0) * 9.81;
+    let worst = forces.iter().zip(&reference).map(|(&a, &b)| D2::norm(a - b)).fold(0.0, f64::max);
+    assert!(worst < 1e-4 * weight, "Jacobi and Gauss–Seidel resultants differ by {worst} N (weight {weight} N)");
+}

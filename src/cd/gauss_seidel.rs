@@ -12,6 +12,7 @@ use crate::state::Particles;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
+#[allow(clippy::too_many_arguments)]
 /// Solves for the forces `f` (on j, one per contact; given: the warm start) with `p.velocity`,
 /// `p.angular_velocity` holding the free velocities U⁻ + δt g on entry and U⁺ on return.
 pub fn solve<D: Dim>(
@@ -47,7 +48,7 @@ pub fn solve<D: Dim>(
             change[a] = (D::norm(df), D::norm(new));
         }
         report = measure(&change, k);
-        if report.worst <= params.tolerance {
+        if report.worst <= params.tolerance || report.worst.is_infinite() {
             break;
         }
     }
@@ -56,10 +57,14 @@ pub fn solve<D: Dim>(
     report
 }
 
-/// The report of one iteration from each contact's (|Δf|, |f|).
+/// The report of one iteration from each contact's (|Δf|, |f|); a non-finite force (a diverging
+/// iteration) makes the criterion infinite.
 pub fn measure(change: &[(f64, f64)], iterations: u32) -> Report {
-    let largest = change.iter().map(|c| c.1).fold(0.0, f64::max);
-    let floor = 1e-9 * largest;
+    if change.iter().any(|c| !(c.0.is_finite() && c.1.is_finite())) {
+        return Report { iterations, residual: f64::INFINITY, worst: f64::INFINITY, capped: false };
+    }
+    let (loaded, total) = change.iter().filter(|c| c.1 > 0.0).fold((0, 0.0), |(n, s), c| (n + 1, s + c.1));
+    let floor = if loaded > 0 { 1e-3 * total / loaded as f64 } else { 0.0 };
     let worst = change.iter().map(|&(d, f)| relative_change(d, f, floor)).fold(0.0, f64::max);
     let (sd, sf) = change.iter().fold((0.0, 0.0), |(a, b), &(d, f)| (a + d, b + f));
     Report { iterations, residual: if sf > 0.0 { sd / sf } else { 0.0 }, worst, capped: false }

@@ -98,7 +98,9 @@ impl Totals {
 }
 
 /// The seed's convergence test for one contact: |Δf| ≤ ε_f |f|, where forces below `floor`
-/// (10⁻⁹ of the largest in the network) count as `floor`, so that vanishing contacts do not stall it.
+/// (10⁻³ of the mean force of the loaded contacts) count as `floor`: a contact that carries
+/// almost nothing (a rattler's, one opening) is judged by its absolute change, so that it cannot
+/// stall the iteration.
 #[inline]
 pub fn relative_change(delta: f64, force: f64, floor: f64) -> f64 {
     delta / force.max(floor).max(f64::MIN_POSITIVE)

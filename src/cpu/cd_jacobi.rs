@@ -144,7 +144,7 @@ pub fn solve<D: Dim>(
         if k % params.check_every.max(1) == 0 || k == params.max_iterations {
             let flat: Vec<(f64, f64)> = change.into_iter().flatten().collect();
             report = measure(&flat, k);
-            if report.worst <= params.tolerance {
+            if report.worst <= params.tolerance || report.worst.is_infinite() {
                 break;
             }
         }

@@ -86,6 +86,9 @@ pub struct CpuEngine<D: Dim> {
     position_at_build: Vec<D::Vector>,
     time_at_build: f64,
     built: bool,
+    /// How far (m) a grain may move in the coming half step (contact dynamics; 0 for MD): the
+    /// list must hold every pair that can close before the next check.
+    lookahead: f64,
     /// Contact dynamics: the solves so far.
     pub cd_totals: crate::cd::Totals,
 }
@@ -117,6 +120,7 @@ impl<D: Dim> CpuEngine<D> {
             position_at_build: vec![],
             time_at_build: 0.0,
             built: false,
+            lookahead: 0.0,
             cd_totals: Default::default(),
         }
     }
@@ -138,7 +142,7 @@ impl<D: Dim> CpuEngine<D> {
                 &self.particles.position,
                 &self.position_at_build,
             );
-            if moved + self.model.wall_displacement(t - self.time_at_build) <= 0.5 * self.model.skin {
+            if moved + self.model.wall_displacement(t - self.time_at_build) + self.lookahead <= 0.5 * self.model.skin {
                 return;
             }
         }
@@ -193,6 +197,23 @@ impl<D: Dim> CpuEngine<D> {
         let domain = self.model.domain;
         for (x, &v) in self.particles.position.iter_mut().zip(&self.particles.velocity) {
             *x = domain.wrap(*x + v * (0.5 * dt));
+        }
+        // A pair the list leaves out is more than skin − 2 × (displacement since the build) apart
+        // at r_m; the half step to r closes at most 2 × lookahead of it. U⁺ is bounded by 2|U⁻|
+        // (restitution ≤ 1) plus gravity's δt |g|.
+        let v_max = self.particles.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max);
+        self.lookahead = 0.5 * dt * (2.0 * v_max + D::norm(self.model.gravity) * dt);
+        if 2.0 * self.lookahead > 0.5 * self.model.skin {
+            let skin = 4.0 * 2.0 * self.lookahead;
+            eprintln!(
+                "sable: contact dynamics: grains may move {:.3e} m in one step, more than half the \
+                 neighbour skin {:.3e} m; skin raised to {skin:.3e} m (a smaller time.dt keeps it)",
+                2.0 * self.lookahead,
+                self.model.skin
+            );
+            self.model.skin = skin;
+            self.grid = Hierarchy::new(&domain, &self.particles.radius, skin);
+            self.built = false;
         }
         self.update_list();
         let (n, nw, slots) = (self.particles.len(), self.model.walls.len(), self.list.partner.len());
@@ -309,7 +330,7 @@ impl<D: Dim> CpuEngine<D> {
     /// The series quantities at the current step (after [`Self::compute_forces`]).
     pub fn observe(&self) -> Observation<D> {
         let m = &self.model;
-        reduce::reduce(
+        let o = reduce::reduce(
             &self.particles,
             &reduce::ReduceInput {
                 domain: &m.domain,
@@ -323,7 +344,14 @@ impl<D: Dim> CpuEngine<D> {
                 step: self.step,
                 time: self.time(),
             },
-        )
+        );
+        if m.cd().is_none() {
+            return o;
+        }
+        // Rigid contacts: touching means carrying a force, not overlapping.
+        let pairs = self.normal_force.iter().filter(|&&f| f > 0.0).count() / 2;
+        let walls = self.wall_normal_force.iter().filter(|&&f| f > 0.0).count();
+        Observation { n_contacts: pairs + walls, cd: Some(self.cd_totals), ..o }
     }
 
     /// U(t) and ω(t) of every particle (after [`Self::compute_forces`]).

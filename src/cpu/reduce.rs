@@ -30,6 +30,8 @@ pub struct Observation<D: Dim> {
     pub max_overlap_ratio: f64,
     /// Force the particles exert on each wall, N.
     pub wall_force: Vec<D::Vector>,
+    /// Contact dynamics: the solves so far.
+    pub cd: Option<crate::cd::Totals>,
 }
 
 /// Deterministic chunked sum of `f(i)` over `0..n`.
@@ -136,6 +138,7 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
         elastic_energy,
         max_overlap_ratio,
         wall_force,
+        cd: None,
     }
 }
 

@@ -738,6 +738,7 @@ impl<D: Dim> GpuEngine<D> {
             elastic_energy: sums[2],
             max_overlap_ratio: sums[4],
             wall_force,
+            cd: None,
         })
     }
 

@@ -20,8 +20,11 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// max_overlap_ratio`, then `wall<i>_fx,wall<i>_fy[,wall<i>_fz]` per wall (N, force on the wall),
 /// then the measurements: `p,q,sin_phi` (Pa; 2D: per metre of thickness, N/m²·1 m),
 /// `packing_fraction,packing_fraction_region` (nan without `[measure] region`),
-/// `z,z_non_rattlers,rattler_fraction,fabric_anisotropy,inertial_number` and the stress
-/// components `sxx,syy[,szz],sxy[,sxz,syz]` (Pa, compression positive).
+/// `z,z_non_rattlers,rattler_fraction,fabric_anisotropy,inertial_number`, the stress
+/// components `sxx,syy[,szz],sxy[,sxz,syz]` (Pa, compression positive), and for contact dynamics
+/// `cd_iterations` (mean per step since the previous row), `cd_residual` (Σ|Δf|/Σ|f| at the last
+/// iteration of the row's step) and `cd_capped` (steps since the previous row that reached the
+/// iteration cap): 0, nan, 0 for MD.
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
         ["step", "t", "n_particles", "n_contacts", "ke_trans", "ke_rot", "elastic_energy", "max_overlap_ratio"]
@@ -37,12 +40,15 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
         h.push(name.to_string());
     }
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
+    h.extend(["cd_iterations", "cd_residual", "cd_capped"].map(String::from));
     h
 }
 
 /// Appends rows to `series.csv`; each row goes out in one write call.
 pub struct SeriesWriter {
     file: File,
+    /// The CD totals at the previous row.
+    previous: crate::cd::Totals,
 }
 
 impl SeriesWriter {
@@ -53,7 +59,7 @@ impl SeriesWriter {
         if !(append && exists) {
             file.write_all(record(&header::<D>(n_walls)).as_bytes())?;
         }
-        Ok(Self { file })
+        Ok(Self { file, previous: Default::default() })
     }
 
     pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements) -> std::io::Result<()> {
@@ -91,6 +97,17 @@ impl SeriesWriter {
             row.push((x + 0.0).to_string());
         }
         row.extend(stress_components::<D>().iter().map(|&(a, b, _)| (m.stress[a][b] + 0.0).to_string()));
+        match o.cd {
+            Some(t) => {
+                let steps = t.steps.saturating_sub(self.previous.steps);
+                let iterations = t.iterations.saturating_sub(self.previous.iterations);
+                row.push(if steps > 0 { (iterations as f64 / steps as f64).to_string() } else { "0".into() });
+                row.push(t.last.residual.to_string());
+                row.push(t.capped.saturating_sub(self.previous.capped).to_string());
+                self.previous = t;
+            }
+            None => row.extend(["0", "nan", "0"].map(String::from)),
+        }
         self.file.write_all(record(&row).as_bytes())?;
         self.file.flush()
     }
