@@ -10,20 +10,6 @@
 @group(0) @binding(6) var<storage, read_write> omega: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> omega_half: array<vec4<f32>>;
 
-fn wrap(x: vec3<f32>) -> vec3<f32> {
-    var r = x;
-    for (var a = 0u; a < DIM; a++) {
-        if (params.periodic[a] != 0u) {
-            let l = params.length[a];
-            r[a] = r[a] - l * floor((r[a] - params.lo[a]) / l);
-            if (r[a] >= params.lo[a] + l) {
-                r[a] = params.lo[a];
-            }
-        }
-    }
-    return r;
-}
-
 @compute @workgroup_size(64)
 fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = flat_index(gid, groups);

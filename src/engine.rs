@@ -128,14 +128,6 @@ pub fn make_engine<D: Dim>(
     history: &History<D>,
 ) -> Result<Box<dyn Engine<D>>, GpuError> {
     let cpu = |model, particles| Box::new(CpuEngine::with_history(model, particles, step, history));
-    if model.cd().is_some() && backend != Backend::Cpu {
-        let why = "contact dynamics (method = \"cd\") runs on the CPU path only";
-        if backend == Backend::Gpu {
-            return Err(GpuError::Unsupported(why.into()));
-        }
-        eprintln!("sable: {why}; running on the CPU");
-        return Ok(cpu(model, particles));
-    }
     match backend {
         Backend::Cpu => Ok(cpu(model, particles)),
         Backend::Gpu => Ok(Box::new(GpuEngine::with_history(model, particles, step, history)?)),

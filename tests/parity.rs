@@ -344,3 +344,52 @@ fn gpu_resume_equals_uninterrupted_run() {
     }
     assert!(whole.snapshot().unwrap() == resumed.snapshot().unwrap(), "resumed GPU run differs");
 }
+
+/// The same model with contact dynamics: Jacobi with exactly `iterations` per step (one check, at
+/// the end) unless `tolerance` stops it first.
+fn with_cd<D: Dim>(mut m: Model<D>, dt: f64, iterations: u32, tolerance: f64) -> Model<D> {
+    m.dt = dt;
+    m.method = sable::model::Method::Cd(sable::cd::CdParams {
+        solver: sable::cd::Solver::Jacobi,
+        tolerance,
+        max_iterations: iterations,
+        check_every: iterations.min(10),
+        ..Default::default()
+    });
+    m
+}
+
+/// `cd_jacobi.wgsl` against `cpu/cd_jacobi.rs`: a fixed number of iterations per step on a
+/// random frictional packing (overlaps, moving walls or periodic), 5 steps. Velocities agree to
+/// 10⁻³ of the velocity scale (f32 forces summed over some 10² iterations); positions to the
+/// rounding of two half drifts per step, 10 ε L, plus what the velocity difference moves.
+fn check_cd_jacobi<D: Dim>(periodic: bool) {
+    let (model, p, _) = packing::<D>(periodic, 150, 11);
+    let model = with_cd(model, 1e-4, 40, 1e-12);
+    let mut cpu = CpuEngine::new(model.clone(), p.clone());
+    let mut gpu = GpuEngine::new(model, p).unwrap();
+    for _ in 0..5 {
+        cpu.step();
+        gpu.step().unwrap();
+    }
+    let g = gpu.snapshot().unwrap();
+    let scale = cpu.particles.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max) + 9.81e-4;
+    let dv = (0..g.len()).map(|i| D::norm(cpu.particles.velocity[i] - g.velocity[i])).fold(0.0, f64::max);
+    let dx = (0..g.len()).map(|i| D::norm(cpu.particles.position[i] - g.position[i])).fold(0.0, f64::max);
+    eprintln!("{}D periodic {periodic}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m", D::DIM);
+    assert!(dv < 1e-3 * scale, "velocities differ by {dv}");
+    assert!(dx < 20.0 * EPS * 0.02 + 5.0 * 1e-4 * dv, "positions differ by {dx}");
+    let (c, q) = (cpu.contacts(), gpu.contacts().unwrap());
+    assert!((c.len() as f64 - q.len() as f64).abs() <= 0.02 * c.len() as f64, "contacts {} and {}", c.len(), q.len());
+}
+
+#[test]
+fn cd_jacobi_matches_cpu_twin() {
+    if !gpu_available("cd_jacobi_matches_cpu_twin") {
+        return;
+    }
+    check_cd_jacobi::<D2>(false);
+    check_cd_jacobi::<D2>(true);
+    check_cd_jacobi::<D3>(false);
+    check_cd_jacobi::<D3>(true);
+}

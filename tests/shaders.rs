@@ -85,4 +85,6 @@ fn host_structs_match_wgsl_layouts() {
     check(&parse(&kernels::forces::SPEC), &expected);
     expected = vec![("ScanInfo", std::mem::size_of::<ScanInfo>())];
     check(&parse(&kernels::prefix_sum::SPEC), &expected);
+    expected = vec![("CdInfo", std::mem::size_of::<sable::gpu::layout::CdInfo>())];
+    check(&parse(&kernels::cd_jacobi::SPEC), &expected);
 }

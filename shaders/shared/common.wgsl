@@ -47,8 +47,8 @@ struct PairParams {
     damping_ratio: f32,
     damping_coefficient: f32,
     tangential_damping_ratio: f32,
+    restitution: f32,       // e_n (contact dynamics)
     pad0: f32,
-    pad1: f32,
 }
 
 // Variants: one source, specialised by the scene.
@@ -74,6 +74,21 @@ fn minimum_image(d: vec3<f32>) -> vec3<f32> {
         if (params.periodic[a] != 0u) {
             let l = params.length[a];
             r[a] = r[a] - l * round(r[a] / l);
+        }
+    }
+    return r;
+}
+
+// A position brought back into [lo, lo + length) along the periodic axes.
+fn wrap(x: vec3<f32>) -> vec3<f32> {
+    var r = x;
+    for (var a = 0u; a < DIM; a++) {
+        if (params.periodic[a] != 0u) {
+            let l = params.length[a];
+            r[a] = r[a] - l * floor((r[a] - params.lo[a]) / l);
+            if (r[a] >= params.lo[a] + l) {
+                r[a] = params.lo[a];
+            }
         }
     }
     return r;

@@ -14,7 +14,7 @@
 
 use crate::cd::local;
 use crate::cd::network::{relative_velocity, Input};
-use crate::cd::{gauss_seidel::measure, CdParams, Report};
+use crate::cd::{relative_change, CdParams, Report};
 use crate::cpu::neighbors::NeighborList;
 use crate::math::Dim;
 use rayon::prelude::*;
@@ -42,18 +42,20 @@ pub fn coordination<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> Vec<u32
 }
 
 /// Per particle: new slot forces (on the row's particle) and wall slot forces from velocities
-/// `v`, `w` and the previous forces; returns per particle the (|Δf|, |f|) of its slots.
+/// `v`, `w` and the previous forces; returns per particle its slots' Σ|Δf|, Σ|f|, loaded slots
+/// and largest |Δf| / max(|f|, floor).
 #[allow(clippy::too_many_arguments)]
 pub fn solve_contacts<D: Dim>(
     input: &Input<D>,
     list: &NeighborList<D>,
     z: &[u32],
     relaxation: Option<f64>,
+    floor: f64,
     v: &[D::Vector],
     w: &[D::AngVector],
     old: (&[D::Vector], &[D::Vector]),
     new: (&mut [D::Vector], &mut [D::Vector]),
-) -> Vec<Vec<(f64, f64)>> {
+) -> Vec<[f64; 4]> {
     let p = input.particles;
     let nw = input.walls.len();
     let rows = crate::cpu::forces::split_rows(new.0, &list.row_start);
@@ -62,15 +64,15 @@ pub fn solve_contacts<D: Dim>(
         .zip(wall_rows)
         .enumerate()
         .map(|(i, (row, wall_row))| {
-            let mut change = Vec::with_capacity(row.len() + nw);
+            let mut s = [0.0; 4];
             let mut update = |c: &local::Contact<D>, stored: D::Vector, out: &mut D::Vector, zj: u32| {
                 let omega = relaxation.unwrap_or(1.0 / z[i].max(zj) as f64);
                 let f_old = -stored;
                 let u = relative_velocity(c, v, w, &p.radius, input.walls);
-                let f_local = local::solve(c, u, f_old, input.dt);
-                let f_new = f_old + (f_local - f_old) * omega;
+                let f_new = f_old + (local::solve(c, u, f_old, input.dt) - f_old) * omega;
                 *out = -f_new;
-                change.push((D::norm(f_new - f_old), D::norm(f_new)));
+                let (df, f) = (D::norm(f_new - f_old), D::norm(f_new));
+                s = [s[0] + df, s[1] + f, s[2] + if f > 0.0 { 1.0 } else { 0.0 }, s[3].max(relative_change(df, f, floor))];
             };
             for (s, k) in list.row(i).enumerate() {
                 let j = list.partner[k] as usize;
@@ -84,7 +86,7 @@ pub fn solve_contacts<D: Dim>(
                     *out = D::zero();
                 }
             }
-            change
+            s
         })
         .collect()
 }
@@ -119,9 +121,21 @@ pub fn gather<D: Dim>(
     });
 }
 
+/// The report of a convergence check from the particles' stats, and the floor of the next check
+/// (10⁻³ of the mean loaded force); a non-finite sum (divergence) makes the criterion infinite.
+pub fn check(stats: &[[f64; 4]], iterations: u32) -> (Report, f64) {
+    let t = stats.iter().fold([0.0, 0.0, 0.0, 0.0f64], |a, s| [a[0] + s[0], a[1] + s[1], a[2] + s[2], a[3].max(s[3])]);
+    let finite = t[0].is_finite() && t[1].is_finite();
+    let worst = if finite { t[3] } else { f64::INFINITY };
+    let residual = if !finite { f64::INFINITY } else if t[1] > 0.0 { t[0] / t[1] } else { 0.0 };
+    let floor = if t[2] > 0.0 && finite { 1e-3 * t[1] / t[2] } else { 0.0 };
+    (Report { iterations, residual, worst, capped: false }, floor)
+}
+
 /// The Jacobi iteration from the warm start `force` (slots, wall slots; updated in place) with
 /// `v`, `w` the free velocities on entry and U⁺ on return; converged on the seed's criterion,
-/// checked every `check_every` iterations.
+/// checked every `check_every` iterations with the floor of the previous check (`floor`, carried
+/// from step to step), as the GPU does.
 #[allow(clippy::too_many_arguments)]
 pub fn solve<D: Dim>(
     input: &Input<D>,
@@ -130,6 +144,7 @@ pub fn solve<D: Dim>(
     v: &mut [D::Vector],
     w: &mut [D::AngVector],
     params: &CdParams,
+    floor: &mut f64,
 ) -> Report {
     let z = coordination(input, list);
     let free = (v.to_vec(), w.to_vec());
@@ -137,13 +152,12 @@ pub fn solve<D: Dim>(
     let mut next = (force.0.clone(), force.1.clone());
     let mut report = Report::default();
     for k in 1..=params.max_iterations {
-        let change = solve_contacts(input, list, &z, params.relaxation, v, w, (force.0, force.1), (&mut next.0, &mut next.1));
+        let stats = solve_contacts(input, list, &z, params.relaxation, *floor, v, w, (force.0, force.1), (&mut next.0, &mut next.1));
         std::mem::swap(force.0, &mut next.0);
         std::mem::swap(force.1, &mut next.1);
         gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
         if k % params.check_every.max(1) == 0 || k == params.max_iterations {
-            let flat: Vec<(f64, f64)> = change.into_iter().flatten().collect();
-            report = measure(&flat, k);
+            (report, *floor) = check(&stats, k);
             if report.worst <= params.tolerance || report.worst.is_infinite() {
                 break;
             }

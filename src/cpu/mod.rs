@@ -89,6 +89,8 @@ pub struct CpuEngine<D: Dim> {
     /// How far (m) a grain may move in the coming half step (contact dynamics; 0 for MD): the
     /// list must hold every pair that can close before the next check.
     lookahead: f64,
+    /// Jacobi's convergence floor from the last check, N.
+    cd_floor: f64,
     /// Contact dynamics: the solves so far.
     pub cd_totals: crate::cd::Totals,
 }
@@ -121,6 +123,7 @@ impl<D: Dim> CpuEngine<D> {
             time_at_build: 0.0,
             built: false,
             lookahead: 0.0,
+            cd_floor: 0.0,
             cd_totals: Default::default(),
         }
     }
@@ -237,7 +240,9 @@ impl<D: Dim> CpuEngine<D> {
         let mut v: Vec<D::Vector> = p.velocity.iter().map(|&v| v + m.gravity * dt).collect();
         let mut w = p.angular_velocity.clone();
         let report = match cd.solver {
-            Solver::Jacobi => cd_jacobi::solve(&input, &self.list, (&mut slot_force, &mut wall_force), &mut v, &mut w, cd),
+            Solver::Jacobi => {
+                cd_jacobi::solve(&input, &self.list, (&mut slot_force, &mut wall_force), &mut v, &mut w, cd, &mut self.cd_floor)
+            }
             Solver::GaussSeidel => {
                 let (contacts, index) = network::build(&input, &self.list);
                 let mut f: Vec<D::Vector> =

@@ -3,6 +3,8 @@
 //! in the step loop is the 4-byte largest displacement that decides a neighbour-list rebuild
 //! (and, on a rebuild, the 4-byte size of the new list).
 
+mod contact_dynamics;
+
 use super::context::{GpuContext, GpuError};
 use super::kernels::{self, Kernel, Variant};
 use super::layout;
@@ -155,6 +157,8 @@ pub struct GpuEngine<D: Dim> {
     /// Set when the last displacement check asks for a rebuild (and before the first build).
     need_rebuild: bool,
     time_at_build: f64,
+    /// Contact dynamics: its kernel, buffers and solve totals (none for MD).
+    cd: Option<contact_dynamics::CdState>,
 }
 
 impl<D: Dim> GpuEngine<D> {
@@ -172,7 +176,8 @@ impl<D: Dim> GpuEngine<D> {
     pub fn on(ctx: GpuContext, model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
         let n = p.len();
         let nw = model.walls.len();
-        let friction = model.friction;
+        // A per-slot vector is kept: the spring (MD) or the contact force (CD's warm start).
+        let friction = model.keeps_history();
         let variant = Variant { friction, dim: D::DIM as u32 };
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
         let columns = 5 + 3 * nw as u32;
@@ -219,7 +224,8 @@ impl<D: Dim> GpuEngine<D> {
                 damping_ratio: q.damping_ratio as f32,
                 damping_coefficient: q.damping_coefficient as f32,
                 tangential_damping_ratio: q.tangential_damping_ratio as f32,
-                pad: [0.0; 2],
+                restitution: q.restitution.unwrap_or(0.0) as f32,
+                pad: 0.0,
             })
             .collect();
         let walls = gpu_walls(&model.walls);
@@ -306,6 +312,7 @@ impl<D: Dim> GpuEngine<D> {
             binds: None,
             need_rebuild: true,
             time_at_build: 0.0,
+            cd: None,
             statics: p,
             bin,
             scan,
@@ -316,6 +323,9 @@ impl<D: Dim> GpuEngine<D> {
         e.row_scans = [e.make_scan(&e.lists[0].row_start, n as u32 + 1), e.make_scan(&e.lists[1].row_start, n as u32 + 1)];
         // The history list (slot 1) is "old" for the first rebuild, which writes slot 0.
         e.current = 1;
+        if let Some(params) = e.model.cd().cloned() {
+            e.cd = Some(contact_dynamics::CdState::new(&e, params));
+        }
         Ok(e)
     }
 
@@ -563,6 +573,9 @@ impl<D: Dim> GpuEngine<D> {
 
     /// Contact forces at the current step: list (if due), particle pairs, walls.
     pub fn compute_forces(&mut self) -> Result<(), GpuError> {
+        if self.cd.is_some() {
+            return self.contact_dynamics();
+        }
         self.write_params();
         if self.need_rebuild {
             self.rebuild()?;
@@ -627,6 +640,10 @@ impl<D: Dim> GpuEngine<D> {
 
     /// Advances one step, then reads back the largest displacement to decide the next rebuild.
     pub fn integrate(&mut self) -> Result<(), GpuError> {
+        if self.cd.is_some() {
+            self.cd_end();
+            return Ok(());
+        }
         let binds = self.binds.as_ref().expect("made by the first rebuild");
         let mut enc = self.encoder();
         enc.clear_buffer(&self.flags, 0, None);
@@ -739,6 +756,11 @@ impl<D: Dim> GpuEngine<D> {
             max_overlap_ratio: sums[4],
             wall_force,
             cd: None,
+        })
+        .and_then(|o| match &self.cd {
+            // Rigid contacts: touching means carrying a force.
+            Some(cd) => Ok(Observation { n_contacts: self.contacts()?.len(), cd: Some(cd.totals), ..o }),
+            None => Ok(o),
         })
     }
 

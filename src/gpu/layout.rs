@@ -56,7 +56,21 @@ pub struct PairParams {
     pub damping_ratio: f32,
     pub damping_coefficient: f32,
     pub tangential_damping_ratio: f32,
-    pub pad: [f32; 2],
+    /// e_n, for contact dynamics.
+    pub restitution: f32,
+    pub pad: f32,
+}
+
+/// Contact dynamics settings of the Jacobi kernel. keep in sync with shaders/cd_jacobi.wgsl
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct CdInfo {
+    /// ω for every contact; ≤ 0: the rule ω_α = 1/max(z_i, z_j).
+    pub relaxation: f32,
+    /// Forces below this count as it in the convergence criterion, N.
+    pub floor: f32,
+    pub tangential_restitution: f32,
+    pub pad: f32,
 }
 
 /// Uniform of one prefix-sum level. keep in sync with shaders/prefix_sum.wgsl

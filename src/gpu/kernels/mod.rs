@@ -3,6 +3,7 @@
 //! [`Variant`] of the scene.
 
 pub mod bin_cells;
+pub mod cd_jacobi;
 pub mod forces;
 pub mod integrate;
 pub mod neighbors;
@@ -38,6 +39,7 @@ pub const ALL: &[&KernelSpec] = &[
     &walls::SPEC,
     &integrate::SPEC,
     &reduce::SPEC,
+    &cd_jacobi::SPEC,
 ];
 
 /// What the scene needs: the kernels are specialised by override constants.

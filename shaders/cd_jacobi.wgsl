@@ -1,0 +1,336 @@
+// Contact dynamics by a Jacobi projection (seed: "Contact Dynamics Method"; the ω rule is
+// derived in src/cpu/cd_jacobi.rs), one invocation per particle in every entry:
+// begin (r_m = r + (δt/2) U⁻, U⁻ kept, U_free = U⁻ + δt g, |U⁻| max into flags[1]),
+// coordination (z_i), then per iteration solve_contacts (the local solution of every contact of
+// the particle's row and of its walls from the previous iterate's velocities, relaxed by ω_α;
+// forces read from one buffer, written to the other) and gather (U = U_free + δt M⁻¹ Σ F),
+// reduce_stats at a convergence check (per block: Σ|Δf|, Σ|f|, loaded slots, worst relative
+// change), finish (resultant force and torque, f_n per slot, U⁺ into the half-step buffers),
+// end (r = r_m + (δt/2) U⁺).
+// keep in sync with src/cpu/cd_jacobi.rs (and src/cd/local.rs, src/cd/network.rs)
+
+struct CdInfo {
+    relaxation: f32,        // ≤ 0: ω_α = 1/max(z_i, z_j)
+    floor: f32,             // N
+    tangential_restitution: f32,
+    pad0: f32,
+}
+
+@group(0) @binding(1) var<uniform> cd: CdInfo;
+@group(0) @binding(2) var<storage, read_write> pos: array<vec4<f32>>;          // xyz, radius
+@group(0) @binding(3) var<storage, read_write> vel: array<vec4<f32>>;          // xyz, 1/m
+@group(0) @binding(4) var<storage, read_write> omega: array<vec4<f32>>;        // xyz, 1/I
+@group(0) @binding(5) var<storage, read_write> vel_minus: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> omega_minus: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> vel_free: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> omega_free: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read> material: array<u32>;
+@group(0) @binding(10) var<storage, read> pairs: array<PairParams>;
+@group(0) @binding(11) var<storage, read> row_start: array<u32>;
+@group(0) @binding(12) var<storage, read> partner: array<u32>;
+@group(0) @binding(13) var<storage, read> force_in: array<vec4<f32>>;        // per slot: on the row's particle
+@group(0) @binding(14) var<storage, read_write> force_out: array<vec4<f32>>;
+@group(0) @binding(15) var<storage, read> wall_in: array<vec4<f32>>;         // per wall slot i·W + w
+@group(0) @binding(16) var<storage, read_write> wall_out: array<vec4<f32>>;
+@group(0) @binding(17) var<storage, read> walls: array<Wall>;
+@group(0) @binding(18) var<storage, read_write> z: array<u32>;
+@group(0) @binding(19) var<storage, read_write> stats: array<vec4<f32>>;
+@group(0) @binding(20) var<storage, read_write> partials: array<vec4<f32>>;
+@group(0) @binding(21) var<storage, read_write> slot_force: array<vec4<f32>>;  // F on the row's particle, f_n
+@group(0) @binding(22) var<storage, read_write> wall_force: array<vec4<f32>>;
+@group(0) @binding(23) var<storage, read_write> force: array<vec4<f32>>;
+@group(0) @binding(24) var<storage, read_write> torque: array<vec4<f32>>;
+@group(0) @binding(25) var<storage, read_write> vel_half: array<vec4<f32>>;
+@group(0) @binding(26) var<storage, read_write> omega_half: array<vec4<f32>>;
+@group(0) @binding(27) var<storage, read_write> flags: array<atomic<u32>>;
+
+// One contact seen from grain i: n from i to j, f the force on j. keep in sync with src/cd/local.rs
+struct Contact {
+    normal: vec3<f32>,
+    gap: f32,
+    w_n: f32,
+    w_t: f32,
+    friction: f32,
+    target_n: f32,
+    target_t: vec3<f32>,
+}
+
+// u = (j's contact point velocity) − (i's); a wall has vj = its velocity, no spin.
+fn relative(vi: vec3<f32>, spin: vec3<f32>, vj: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return vj - vi - cross(spin, n);
+}
+
+// The targets of src/cd/local.rs (targets): s_n and the sticking u_t⁺.
+fn set_targets(c: ptr<function, Contact>, u: vec3<f32>, e_n: f32) {
+    let n = (*c).normal;
+    let un = dot(u, n);
+    let ut = u - n * un;
+    var colliding = true;
+    if ((*c).gap > 0.0) {
+        colliding = (*c).gap + un * 0.5 * params.dt <= 0.0;
+    }
+    if (!colliding) {
+        (*c).target_n = -2.0 * (*c).gap / params.dt;
+    } else if (un < 0.0) {
+        (*c).target_n = -e_n * un;
+    } else {
+        (*c).target_n = 0.0;
+    }
+    (*c).target_t = ut * (-cd.tangential_restitution);
+}
+
+fn rotational(k: u32) -> f32 {
+    if (!FRICTION) {
+        return 0.0;
+    }
+    return pos[k].w * pos[k].w * omega[k].w;
+}
+
+fn pair_contact(i: u32, j: u32) -> Contact {
+    let xi = pos[i];
+    let xj = pos[j];
+    let d = minimum_image(xj.xyz - xi.xyz);
+    let dist = length(d);
+    var c: Contact;
+    c.normal = vec3<f32>(0.0);
+    if (dist > 0.0) {
+        c.normal = d / dist;
+    }
+    c.gap = dist - xi.w - xj.w;
+    c.w_n = vel[i].w + vel[j].w;
+    c.w_t = c.w_n + (rotational(i) + rotational(j));
+    let p = pairs[pair_params(material[i], material[j])];
+    c.friction = select(0.0, p.friction, FRICTION);
+    let spin = omega_minus[i].xyz * xi.w + omega_minus[j].xyz * xj.w;
+    set_targets(&c, relative(vel_minus[i].xyz, spin, vel_minus[j].xyz, c.normal), p.restitution);
+    return c;
+}
+
+fn wall_contact(i: u32, w: u32) -> Contact {
+    let xi = pos[i];
+    let wall = walls[w];
+    var c: Contact;
+    c.normal = -wall.normal.xyz;
+    let t = params.time + 0.5 * params.dt;
+    c.gap = dot(xi.xyz - (wall.point.xyz + wall.velocity.xyz * t), wall.normal.xyz) - xi.w;
+    c.w_n = vel[i].w;
+    c.w_t = c.w_n + rotational(i);
+    let p = pairs[pair_params(material[i], wall.material)];
+    c.friction = select(0.0, p.friction, FRICTION);
+    set_targets(&c, relative(vel_minus[i].xyz, omega_minus[i].xyz * xi.w, wall.velocity.xyz, c.normal), p.restitution);
+    return c;
+}
+
+fn wall_eligible(c: Contact) -> bool {
+    return c.gap <= params.skin || c.gap <= -c.target_n * params.dt;
+}
+
+// The local solution of src/cd/local.rs (solve): breaking, rolling or sliding.
+fn local_solve(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> vec3<f32> {
+    let n = c.normal;
+    let fn_old = dot(f_old, n);
+    let ft_old = f_old - n * fn_old;
+    let u_n = dot(u, n);
+    let u_t = u - n * u_n;
+    let b_n = u_n - params.dt * c.w_n * fn_old;
+    let g_n = (c.target_n - b_n) / (params.dt * c.w_n);
+    if (g_n <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    if (c.friction == 0.0) {
+        return n * g_n;
+    }
+    let b_t = u_t - ft_old * (params.dt * c.w_t);
+    let g_t = (c.target_t - b_t) * (1.0 / (params.dt * c.w_t));
+    let limit = c.friction * g_n;
+    let size = length(g_t);
+    var f_t = g_t;
+    if (size > limit) {
+        f_t = g_t * (limit / size);
+    }
+    return n * g_n + f_t;
+}
+
+@compute @workgroup_size(64)
+fn begin(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let v = vel[i];
+    pos[i] = vec4<f32>(wrap(pos[i].xyz + v.xyz * (0.5 * params.dt)), pos[i].w);
+    vel_minus[i] = v;
+    omega_minus[i] = omega[i];
+    vel_free[i] = vec4<f32>(v.xyz + params.gravity.xyz * params.dt, v.w);
+    omega_free[i] = omega[i];
+    atomicMax(&flags[1], bitcast<u32>(length(v.xyz)));
+}
+
+// Near contacts (gap ≤ 5 % of the radii's sum) and walls, at least 1.
+@compute @workgroup_size(64)
+fn coordination(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    var count = 0u;
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let j = partner[k];
+        if (pair_contact(i, j).gap <= 0.05 * (pos[i].w + pos[j].w)) {
+            count++;
+        }
+    }
+    for (var w = 0u; w < params.n_walls; w++) {
+        if (wall_contact(i, w).gap <= 0.05 * pos[i].w) {
+            count++;
+        }
+    }
+    z[i] = max(count, 1u);
+}
+
+fn relaxation(zi: u32, zj: u32) -> f32 {
+    if (cd.relaxation > 0.0) {
+        return cd.relaxation;
+    }
+    return 1.0 / f32(max(zi, zj));
+}
+
+@compute @workgroup_size(64)
+fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let vi = vel[i].xyz;
+    let spin_i = omega[i].xyz * pos[i].w;
+    // Σ|Δf|, Σ|f|, loaded slots, the largest |Δf| / max(|f|, floor).
+    var s = vec4<f32>(0.0);
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let j = partner[k];
+        let c = pair_contact(i, j);
+        let f_old = -force_in[k].xyz;
+        let u = relative(vi, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
+        let f_new = f_old + (local_solve(c, u, f_old) - f_old) * relaxation(z[i], z[j]);
+        force_out[k] = vec4<f32>(-f_new, 0.0);
+        let df = length(f_new - f_old);
+        let f = length(f_new);
+        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
+    }
+    for (var w = 0u; w < params.n_walls; w++) {
+        let slot = i * params.n_walls + w;
+        let c = wall_contact(i, w);
+        if (!wall_eligible(c)) {
+            wall_out[slot] = vec4<f32>(0.0);
+            continue;
+        }
+        let f_old = -wall_in[slot].xyz;
+        let u = relative(vi, spin_i, walls[w].velocity.xyz, c.normal);
+        let f_new = f_old + (local_solve(c, u, f_old) - f_old) * relaxation(z[i], 1u);
+        wall_out[slot] = vec4<f32>(-f_new, 0.0);
+        let df = length(f_new - f_old);
+        let f = length(f_new);
+        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
+    }
+    stats[i] = s;
+}
+
+// The resultant of particle i's slots (force_out, wall_out) as (force, torque).
+fn resultant(i: u32) -> array<vec3<f32>, 2> {
+    var f = vec3<f32>(0.0);
+    var m = vec3<f32>(0.0);
+    let xi = pos[i];
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let d = minimum_image(pos[partner[k]].xyz - xi.xyz);
+        let dist = length(d);
+        var n = vec3<f32>(0.0);
+        if (dist > 0.0) {
+            n = d / dist;
+        }
+        let F = force_out[k].xyz;
+        f = f + F;
+        m = m + cross(n, F) * xi.w;
+    }
+    for (var w = 0u; w < params.n_walls; w++) {
+        let F = wall_out[i * params.n_walls + w].xyz;
+        f = f + F;
+        m = m + cross(-walls[w].normal.xyz, F) * xi.w;
+    }
+    return array<vec3<f32>, 2>(f, m);
+}
+
+@compute @workgroup_size(64)
+fn gather(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let r = resultant(i);
+    let inv_m = vel[i].w;
+    vel[i] = vec4<f32>(vel_free[i].xyz + r[0] * (params.dt * inv_m), inv_m);
+    let inv_i = omega[i].w;
+    if (FRICTION) {
+        omega[i] = vec4<f32>(omega_free[i].xyz + r[1] * (params.dt * inv_i), inv_i);
+    } else {
+        omega[i] = vec4<f32>(omega_free[i].xyz, inv_i);
+    }
+}
+
+var<workgroup> tile: array<vec4<f32>, 256>;
+
+// One workgroup of 256 per block of stats: sums of x, y, z and the max of w.
+@compute @workgroup_size(256)
+fn reduce_stats(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>,
+                @builtin(num_workgroups) groups: vec3<u32>) {
+    let block = wid.x + wid.y * groups.x;
+    let i = block * 256u + lid.x;
+    var v = vec4<f32>(0.0);
+    if (i < params.n) {
+        v = stats[i];
+    }
+    tile[lid.x] = v;
+    workgroupBarrier();
+    for (var half = 128u; half > 0u; half = half / 2u) {
+        if (lid.x < half) {
+            let a = tile[lid.x];
+            let b = tile[lid.x + half];
+            tile[lid.x] = vec4<f32>(a.xyz + b.xyz, max(a.w, b.w));
+        }
+        workgroupBarrier();
+    }
+    if (lid.x == 0u) {
+        partials[block] = tile[0];
+    }
+}
+
+@compute @workgroup_size(64)
+fn finish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let r = resultant(i);
+    force[i] = vec4<f32>(r[0], 0.0);
+    torque[i] = vec4<f32>(r[1], 0.0);
+    let xi = pos[i];
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let n = pair_contact(i, partner[k]).normal;
+        let F = force_out[k].xyz;
+        slot_force[k] = vec4<f32>(F, -dot(F, n));
+    }
+    for (var w = 0u; w < params.n_walls; w++) {
+        let slot = i * params.n_walls + w;
+        let F = wall_out[slot].xyz;
+        wall_force[slot] = vec4<f32>(F, dot(F, walls[w].normal.xyz));
+    }
+    vel_half[i] = vec4<f32>(vel[i].xyz, 0.0);
+    omega_half[i] = vec4<f32>(omega[i].xyz, 0.0);
+}
+
+@compute @workgroup_size(64)
+fn end(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    pos[i] = vec4<f32>(wrap(pos[i].xyz + vel[i].xyz * (0.5 * params.dt)), pos[i].w);
+}

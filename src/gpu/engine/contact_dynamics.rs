@@ -1,0 +1,262 @@
+//! The contact dynamics step on the GPU: `shaders/cd_jacobi.wgsl` driven as
+//! [`crate::cpu::cd_jacobi::solve`] drives its CPU twin. The slot forces of the list (its
+//! `spring` buffer, carried across rebuilds by pair) are the warm start; a second buffer of the
+//! same size takes every other iterate. Per convergence check, one block sum per 256 particles
+//! comes back.
+
+use super::{GpuEngine, STORAGE, WORKGROUP};
+use crate::cd::{CdParams, Report, Totals};
+use crate::gpu::context::GpuError;
+use crate::gpu::kernels::{self, Kernel, Variant};
+use crate::gpu::layout;
+use crate::math::Dim;
+use wgpu::{BindGroup, Buffer};
+
+/// Elements per block of the stats reduction. keep in sync with shaders/cd_jacobi.wgsl
+const BLOCK: u32 = 256;
+
+pub(super) struct CdState {
+    kernel: Kernel,
+    params: CdParams,
+    info: Buffer,
+    vel_minus: Buffer,
+    omega_minus: Buffer,
+    vel_free: Buffer,
+    omega_free: Buffer,
+    z: Buffer,
+    stats: Buffer,
+    partials: Buffer,
+    /// The other iterate of the slot and wall slot forces.
+    slot_next: Buffer,
+    wall_next: Buffer,
+    capacity: u64,
+    /// The convergence floor of the last check, N.
+    floor: f64,
+    pub(super) totals: Totals,
+}
+
+impl CdState {
+    pub(super) fn new<D: Dim>(e: &GpuEngine<D>, params: CdParams) -> Self {
+        let n = e.n as u64;
+        let zeros = |label: &str, bytes: u64| {
+            e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(16).next_multiple_of(16),
+                usage: STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let variant = Variant { friction: e.model.friction, dim: D::DIM as u32 };
+        Self {
+            kernel: Kernel::new(&e.ctx, &kernels::cd_jacobi::SPEC, variant),
+            params,
+            info: e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("cd info"),
+                size: 16,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            vel_minus: zeros("vel_minus", n * 16),
+            omega_minus: zeros("omega_minus", n * 16),
+            vel_free: zeros("vel_free", n * 16),
+            omega_free: zeros("omega_free", n * 16),
+            z: zeros("z", n * 4),
+            stats: zeros("cd stats", n * 16),
+            partials: zeros("cd partials", (n as u32).div_ceil(BLOCK) as u64 * 16),
+            slot_next: zeros("slot_next", 16),
+            wall_next: zeros("wall_next", n * e.n_walls as u64 * 16),
+            capacity: 0,
+            floor: 0.0,
+            totals: Totals::default(),
+        }
+    }
+}
+
+impl<D: Dim> GpuEngine<D> {
+    /// Bind group with forces read from (`list spring`, wall spring) and written to the other
+    /// iterate, or (`reversed`) the other way round.
+    fn cd_bind(&self, reversed: bool) -> BindGroup {
+        let cd = self.cd.as_ref().expect("a CD engine");
+        let l = &self.lists[self.current];
+        let (a, b) = ((&l.spring, &self.wall_spring), (&cd.slot_next, &cd.wall_next));
+        let ((f_in, w_in), (f_out, w_out)) = if reversed { (b, a) } else { (a, b) };
+        cd.kernel.bind(
+            &self.ctx,
+            &[
+                &self.params,
+                &cd.info,
+                &self.pos,
+                &self.vel,
+                &self.omega,
+                &cd.vel_minus,
+                &cd.omega_minus,
+                &cd.vel_free,
+                &cd.omega_free,
+                &self.material,
+                &self.pairs,
+                &l.row_start,
+                &l.partner,
+                f_in,
+                f_out,
+                w_in,
+                w_out,
+                &self.wall_buf,
+                &cd.z,
+                &cd.stats,
+                &cd.partials,
+                &l.slot_force,
+                &self.wall_force,
+                &self.force,
+                &self.torque,
+                &self.vel_half,
+                &self.omega_half,
+                &self.flags,
+            ],
+        )
+    }
+
+    /// The seed's steps 1–3 (r_m, the network there, the impulses and U⁺); positions stay at r_m
+    /// until [`Self::cd_end`].
+    pub(super) fn contact_dynamics(&mut self) -> Result<(), GpuError> {
+        self.write_params();
+        let (params, floor) = {
+            let cd = self.cd.as_ref().expect("a CD engine");
+            (cd.params.clone(), cd.floor)
+        };
+        let info = layout::CdInfo {
+            relaxation: params.relaxation.unwrap_or(0.0) as f32,
+            floor: floor as f32,
+            tangential_restitution: params.tangential_restitution as f32,
+            pad: 0.0,
+        };
+        self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").info, 0, bytemuck::cast_slice(&[info]));
+        self.ensure_cd_capacity();
+        // r_m, U⁻, U_free; then the displacement since the build and the largest |U⁻|.
+        let first = self.binds.is_none();
+        let mut enc = self.encoder();
+        enc.clear_buffer(&self.flags, 0, None);
+        {
+            let bind = self.cd_bind(false);
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            self.cd_kernel().dispatch(&mut pass, "begin", &bind, self.n, WORKGROUP);
+            if let Some(binds) = &self.binds {
+                self.neighbors.dispatch(&mut pass, "max_displacement", &binds.displacement, self.n, WORKGROUP);
+            }
+        }
+        self.submit(enc);
+        let bytes = self.read_via(&self.flags_staging, &self.flags, 0, 8)?;
+        let word = |k: usize| f32::from_bits(u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().expect("4 bytes"))) as f64;
+        let (moved, v_max) = (word(0), word(1));
+        let dt = self.model.dt;
+        let lookahead = 0.5 * dt * (2.0 * v_max + D::norm(self.model.gravity) * dt);
+        if 2.0 * lookahead > 0.5 * self.model.skin {
+            return Err(GpuError::Unsupported(format!(
+                "contact dynamics: grains may move {:.3e} m in one step, more than half the neighbour skin {:.3e} m \
+                 (the CPU path raises the skin; here use a smaller time.dt or a larger neighbor.skin)",
+                2.0 * lookahead,
+                self.model.skin
+            )));
+        }
+        let wall = self.model.wall_displacement(self.time() - self.time_at_build);
+        if first || self.need_rebuild || moved + wall + lookahead > 0.5 * self.model.skin {
+            self.rebuild()?;
+            self.need_rebuild = false;
+            self.ensure_cd_capacity();
+        }
+        let binds = [self.cd_bind(false), self.cd_bind(true)];
+        let kernel = self.cd_kernel();
+        let mut enc = self.encoder();
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            kernel.dispatch(&mut pass, "coordination", &binds[0], self.n, WORKGROUP);
+            // U from the warm start (the list's forces are the "out" side of the reversed group).
+            kernel.dispatch(&mut pass, "gather", &binds[1], self.n, WORKGROUP);
+        }
+        self.submit(enc);
+        let blocks = self.n.div_ceil(BLOCK);
+        let mut report = Report::default();
+        let mut floor_now = floor;
+        let mut k = 0u32;
+        while k < params.max_iterations {
+            let burst = params.check_every.max(1).min(params.max_iterations - k);
+            let mut enc = self.encoder();
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                for _ in 0..burst {
+                    let b = &binds[(k % 2) as usize];
+                    kernel.dispatch(&mut pass, "solve_contacts", b, self.n, WORKGROUP);
+                    kernel.dispatch(&mut pass, "gather", b, self.n, WORKGROUP);
+                    k += 1;
+                }
+                kernel.dispatch(&mut pass, "reduce_stats", &binds[0], blocks * BLOCK, BLOCK);
+            }
+            self.submit(enc);
+            let partials = self.read_f32x4(&self.cd.as_ref().expect("a CD engine").partials, blocks as usize)?;
+            let stats: Vec<[f64; 4]> = partials.iter().map(|p| p.map(|x| x as f64)).collect();
+            let (r, next_floor) = crate::cpu::cd_jacobi::check(&stats, k);
+            report = r;
+            floor_now = next_floor;
+            let info = layout::CdInfo { floor: next_floor as f32, ..info };
+            self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").info, 0, bytemuck::cast_slice(&[info]));
+            if report.worst <= params.tolerance || report.worst.is_infinite() {
+                break;
+            }
+        }
+        report.capped = report.worst > params.tolerance;
+        // The last iterate is the "out" side of the group of its iteration.
+        let last = ((k + 1) % 2) as usize;
+        let mut enc = self.encoder();
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            kernel.dispatch(&mut pass, "finish", &binds[last], self.n, WORKGROUP);
+        }
+        if last == 0 {
+            let cd = self.cd.as_ref().expect("a CD engine");
+            let l = &self.lists[self.current];
+            let slots = self.read_u32_at(&l.row_start, self.n as u64)? as u64;
+            if slots > 0 {
+                enc.copy_buffer_to_buffer(&cd.slot_next, 0, &l.spring, 0, slots * 16);
+            }
+            let wall_slots = self.n as u64 * self.n_walls as u64;
+            if wall_slots > 0 {
+                enc.copy_buffer_to_buffer(&cd.wall_next, 0, &self.wall_spring, 0, wall_slots * 16);
+            }
+        }
+        self.submit(enc);
+        let cd = self.cd.as_mut().expect("a CD engine");
+        cd.floor = floor_now;
+        cd.totals.add(report);
+        Ok(())
+    }
+
+    /// r = r_m + (δt/2) U⁺.
+    pub(super) fn cd_end(&mut self) {
+        let bind = self.cd_bind(false);
+        let mut enc = self.encoder();
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            self.cd_kernel().dispatch(&mut pass, "end", &bind, self.n, WORKGROUP);
+        }
+        self.submit(enc);
+        self.step += 1;
+    }
+
+    fn cd_kernel(&self) -> &Kernel {
+        &self.cd.as_ref().expect("a CD engine").kernel
+    }
+
+    /// The second iterate holds as many slots as the current list.
+    fn ensure_cd_capacity(&mut self) {
+        let capacity = self.lists[self.current].capacity;
+        let cd = self.cd.as_mut().expect("a CD engine");
+        if cd.capacity < capacity {
+            cd.slot_next = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("slot_next"),
+                size: (capacity * 16).max(16),
+                usage: STORAGE,
+                mapped_at_creation: false,
+            });
+            cd.capacity = capacity;
+        }
+    }
+}
