@@ -312,7 +312,7 @@ fn cd_head_on_collision_3d() {
 
 /// A binary collision in CD gives exactly the requested e_n, whatever δt (here over a factor 100)
 /// and wherever in a step the grains meet.
-fn check_cd_restitution<D: Dim>(solver: sable::cd::Solver) {
+fn check_cd_restitution<D: Dim>(solver: sable::cd::Solver, backend: Backend) {
     let e = 0.6;
     let mat = material(1e6, e, 0.0, RestitutionMapping::Seed);
     let r = 1e-3;
@@ -321,33 +321,37 @@ fn check_cd_restitution<D: Dim>(solver: sable::cd::Solver) {
         p.push(vec_of::<D>(&[-r - 0.37e-3]), r, 2500.0, vec_of::<D>(&[0.5]), Default::default(), 0);
         p.push(vec_of::<D>(&[r + 0.21e-3]), r, 2500.0, vec_of::<D>(&[-0.3]), Default::default(), 0);
         let m = cd_model(model(&mat, cube::<D>(-0.05, 0.05, false), vec![], D::zero(), dt, 0.2 * r), solver, 1e-10);
-        let mut eng = CpuEngine::new(m, p);
+        let mut eng = engine(backend, m, p);
         let steps = (3e-3 / dt) as usize;
         for _ in 0..steps {
-            eng.step();
+            eng.compute_forces().unwrap();
+            eng.integrate().unwrap();
         }
-        let v = &eng.particles.velocity;
+        let q = eng.snapshot().unwrap();
+        let v = &q.velocity;
         let after = v[1][0] - v[0][0];
-        assert!((after - e * 0.8).abs() < 1e-12, "{solver:?} δt = {dt}: separation speed {after} against {}", e * 0.8);
-        let momentum = eng.particles.mass(0) * (v[0][0] + v[1][0]);
-        assert!((momentum - eng.particles.mass(0) * 0.2).abs() < 1e-15, "momentum");
+        // f64 exactly; f32 to its rounding of the velocities.
+        let tol = if backend == Backend::Gpu { 1e-6 } else { 1e-12 };
+        assert!((after - e * 0.8).abs() < tol, "{solver:?} {backend:?} δt = {dt}: separation speed {after} against {}", e * 0.8);
+        let momentum = q.mass(0) * (v[0][0] + v[1][0]);
+        assert!((momentum - q.mass(0) * 0.2).abs() < tol * q.mass(0), "momentum");
     }
 }
 
 #[test]
 fn cd_restitution_is_exact_2d() {
-    check_cd_restitution::<D2>(sable::cd::Solver::GaussSeidel);
-    check_cd_restitution::<D2>(sable::cd::Solver::Jacobi);
+    check_cd_restitution::<D2>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
+    on_backends("cd_restitution_is_exact_2d", |b| check_cd_restitution::<D2>(sable::cd::Solver::Jacobi, b));
 }
 #[test]
 fn cd_restitution_is_exact_3d() {
-    check_cd_restitution::<D3>(sable::cd::Solver::GaussSeidel);
-    check_cd_restitution::<D3>(sable::cd::Solver::Jacobi);
+    check_cd_restitution::<D3>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
+    on_backends("cd_restitution_is_exact_3d", |b| check_cd_restitution::<D3>(sable::cd::Solver::Jacobi, b));
 }
 
 /// A resting column of rigid grains: every contact carries the weight above it, to the solver's
 /// tolerance, with Gauss–Seidel and with Jacobi (ω_α = 1/2 on the chain).
-fn check_cd_column<D: Dim>(solver: sable::cd::Solver) {
+fn check_cd_column<D: Dim>(solver: sable::cd::Solver, backend: Backend) {
     let (r, n) = (1e-3, 10usize);
     let mat = material(1e6, 0.3, 0.0, RestitutionMapping::Seed);
     let mut p = Particles::<D>::default();
@@ -360,36 +364,41 @@ fn check_cd_column<D: Dim>(solver: sable::cd::Solver) {
     domain.lo[D::DIM - 1] = 0.0;
     let tolerance = 1e-6;
     let m = cd_model(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-3, 0.1 * r), solver, tolerance);
-    let mut eng = CpuEngine::new(m, p);
+    let mut eng = engine(backend, m, p);
     for _ in 0..50 {
-        eng.step();
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
     }
-    eng.compute_forces();
-    let report = eng.cd_totals.last;
-    let contacts = eng.contacts();
+    eng.compute_forces().unwrap();
+    let report = eng.observe().unwrap().cd.unwrap().last;
+    let contacts = eng.contacts().unwrap();
+    let q = eng.snapshot().unwrap();
     assert_eq!(contacts.len(), n);
     let mut worst = 0.0f64;
     for c in &contacts {
         let above = if c.wall { n } else { n - 1 - c.first.min(c.second) as usize };
         worst = worst.max((c.normal_force - above as f64 * weight).abs() / (above as f64 * weight));
     }
-    let drift = (0..n).map(|i| (eng.particles.position[i][D::DIM - 1] - (r + 2.0 * r * i as f64)).abs()).fold(0.0, f64::max);
-    eprintln!("{solver:?} {}D column: {} iterations, worst force error {worst:.2e}, drift {drift:.2e} m", D::DIM, report.iterations);
+    // Positions at r_m of the last step, U⁺ ≈ 0 there.
+    let drift = (0..n).map(|i| (q.position[i][D::DIM - 1] - (r + 2.0 * r * i as f64)).abs()).fold(0.0, f64::max);
+    eprintln!("{solver:?} {backend:?} {}D column: {} iterations, worst force error {worst:.2e}, drift {drift:.2e} m", D::DIM, report.iterations);
     assert!(!report.capped);
     assert!(worst < 100.0 * tolerance, "worst relative force error {worst}");
-    // Unresolved, gravity would sink each grain by about g δt² = 10⁻⁵ m per step.
-    assert!(drift < 1e-5 * r, "the column stays put: {drift} m");
+    // Unresolved, gravity would sink each grain by about g δt² = 10⁻⁵ m per step; f32 positions
+    // (about 2·10⁻⁹ m here) and f32 force changes below the criterion allow more on the GPU.
+    let bound = if backend == Backend::Gpu { 1e-4 * r } else { 1e-5 * r };
+    assert!(drift < bound, "the column stays put: {drift} m");
 }
 
 #[test]
 fn cd_resting_column_2d() {
-    check_cd_column::<D2>(sable::cd::Solver::GaussSeidel);
-    check_cd_column::<D2>(sable::cd::Solver::Jacobi);
+    check_cd_column::<D2>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
+    on_backends("cd_resting_column_2d", |b| check_cd_column::<D2>(sable::cd::Solver::Jacobi, b));
 }
 #[test]
 fn cd_resting_column_3d() {
-    check_cd_column::<D3>(sable::cd::Solver::GaussSeidel);
-    check_cd_column::<D3>(sable::cd::Solver::Jacobi);
+    check_cd_column::<D3>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
+    on_backends("cd_resting_column_3d", |b| check_cd_column::<D3>(sable::cd::Solver::Jacobi, b));
 }
 
 /// A grain on a floor under gravity tilted by θ (the incline) with friction μ: it rolls without

@@ -97,6 +97,17 @@ impl Totals {
     }
 }
 
+/// The skin for a step in which grains may move `reach` (m), more than half the `skin`: four
+/// times the reach, said on stderr (both backends call it, so both tell the user).
+pub fn raised_skin(reach: f64, skin: f64) -> f64 {
+    let raised = 4.0 * reach;
+    eprintln!(
+        "sable: contact dynamics: grains may move {reach:.3e} m in one step, more than half the neighbour \
+         skin {skin:.3e} m; skin raised to {raised:.3e} m (a smaller time.dt keeps it)"
+    );
+    raised
+}
+
 /// The seed's convergence test for one contact: |Δf| ≤ ε_f |f|, where forces below `floor`
 /// (10⁻³ of the mean force of the loaded contacts) count as `floor`: a contact that carries
 /// almost nothing (a rattler's, one opening) is judged by its absolute change, so that it cannot

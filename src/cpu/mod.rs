@@ -207,13 +207,7 @@ impl<D: Dim> CpuEngine<D> {
         let v_max = self.particles.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max);
         self.lookahead = 0.5 * dt * (2.0 * v_max + D::norm(self.model.gravity) * dt);
         if 2.0 * self.lookahead > 0.5 * self.model.skin {
-            let skin = 4.0 * 2.0 * self.lookahead;
-            eprintln!(
-                "sable: contact dynamics: grains may move {:.3e} m in one step, more than half the \
-                 neighbour skin {:.3e} m; skin raised to {skin:.3e} m (a smaller time.dt keeps it)",
-                2.0 * self.lookahead,
-                self.model.skin
-            );
+            let skin = crate::cd::raised_skin(2.0 * self.lookahead, self.model.skin);
             self.model.skin = skin;
             self.grid = Hierarchy::new(&domain, &self.particles.radius, skin);
             self.built = false;

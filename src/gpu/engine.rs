@@ -667,6 +667,29 @@ impl<D: Dim> GpuEngine<D> {
         self.need_rebuild = true;
     }
 
+    /// A new neighbour skin (m): the cell grid is sized again (its buffers grow if it needs more
+    /// cells) and the next step rebuilds the list.
+    pub fn set_skin(&mut self, skin: f64) {
+        self.model.skin = skin;
+        self.grid = Hierarchy::new(&self.model.domain, &self.statics.radius, skin);
+        let n_cells = self.grid.n_cells() as u64;
+        if (n_cells + 1) * 4 > self.cell_start.size() {
+            let make = |label: &str, bytes: u64| {
+                self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: bytes.next_multiple_of(16),
+                    usage: STORAGE,
+                    mapped_at_creation: false,
+                })
+            };
+            self.cell_count = make("cell_count", n_cells * 4);
+            self.cell_start = make("cell_start", (n_cells + 1) * 4);
+            self.cell_scan = self.make_scan(&self.cell_start, n_cells as u32 + 1);
+        }
+        self.write_params();
+        self.need_rebuild = true;
+    }
+
     /// Makes the next [`Self::compute_forces`] rebuild the list (for benchmarks and tests).
     pub fn request_rebuild(&mut self) {
         self.need_rebuild = true;

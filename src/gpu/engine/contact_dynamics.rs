@@ -150,12 +150,8 @@ impl<D: Dim> GpuEngine<D> {
         let dt = self.model.dt;
         let lookahead = 0.5 * dt * (2.0 * v_max + D::norm(self.model.gravity) * dt);
         if 2.0 * lookahead > 0.5 * self.model.skin {
-            return Err(GpuError::Unsupported(format!(
-                "contact dynamics: grains may move {:.3e} m in one step, more than half the neighbour skin {:.3e} m \
-                 (the CPU path raises the skin; here use a smaller time.dt or a larger neighbor.skin)",
-                2.0 * lookahead,
-                self.model.skin
-            )));
+            let skin = crate::cd::raised_skin(2.0 * lookahead, self.model.skin);
+            self.set_skin(skin);
         }
         let wall = self.model.wall_displacement(self.time() - self.time_at_build);
         if first || self.need_rebuild || moved + wall + lookahead > 0.5 * self.model.skin {
