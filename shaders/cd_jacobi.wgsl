@@ -203,16 +203,18 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     }
     let vi = vel[i].xyz;
     let spin_i = omega[i].xyz * pos[i].w;
-    // Σ|Δf|, Σ|f|, loaded slots, the largest |Δf| / max(|f|, floor).
+    // Σ|Δf|, Σ|f|, loaded slots, the largest |Δf| / max(|f|, floor); Δf the local correction
+    // before relaxation (src/cpu/cd_jacobi.rs).
     var s = vec4<f32>(0.0);
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
         let c = pair_contact(i, j);
         let f_old = -force_in[k].xyz;
         let u = relative(vi, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
-        let f_new = f_old + (local_solve(c, u, f_old) - f_old) * relaxation(z[i], z[j]);
+        let correction = local_solve(c, u, f_old) - f_old;
+        let f_new = f_old + correction * relaxation(z[i], z[j]);
         force_out[k] = vec4<f32>(-f_new, 0.0);
-        let df = length(f_new - f_old);
+        let df = length(correction);
         let f = length(f_new);
         s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
     }
@@ -225,9 +227,10 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         }
         let f_old = -wall_in[slot].xyz;
         let u = relative(vi, spin_i, walls[w].velocity.xyz, c.normal);
-        let f_new = f_old + (local_solve(c, u, f_old) - f_old) * relaxation(z[i], 1u);
+        let correction = local_solve(c, u, f_old) - f_old;
+        let f_new = f_old + correction * relaxation(z[i], 1u);
         wall_out[slot] = vec4<f32>(-f_new, 0.0);
-        let df = length(f_new - f_old);
+        let df = length(correction);
         let f = length(f_new);
         s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
     }

@@ -393,3 +393,66 @@ fn cd_jacobi_matches_cpu_twin() {
     check_cd_jacobi::<D3>(false);
     check_cd_jacobi::<D3>(true);
 }
+
+/// A 2D pile of 400 frictional disks settled by MD (examples/pour_2d.toml), then held by contact
+/// dynamics (ε_f = 10⁻⁴, warm started step to step): on the CPU by Gauss–Seidel for 2000 steps
+/// (the walls carry the pile's weight to 10⁻³, the floor about 102 % of it as the side walls'
+/// friction holds grains down on stress MD locked in; at rest; no overlap grows), on the GPU by
+/// Jacobi for 10 steps (weight to 1 %, no overlap grows). Plain Jacobi needs some 10⁴ iterations
+/// a step on this pile 20 grains high, Gauss–Seidel a few hundred: the grains' resultants are not
+/// compared one by one (see the README).
+#[test]
+fn cd_pile_holds_on_both_backends() {
+    if !gpu_available("cd_pile_holds_on_both_backends") {
+        return;
+    }
+    let s = sable::scene::Scene::parse(include_str!("../examples/pour_2d.toml"), std::path::Path::new("pour_2d.toml"))
+        .unwrap()
+        .build::<D2>()
+        .unwrap();
+    let mut md = CpuEngine::new(s.model.clone(), s.particles.clone());
+    for _ in 0..s.plan.n_steps {
+        md.step();
+    }
+    let mut p = md.particles.clone();
+    for i in 0..p.len() {
+        p.velocity[i] = D2::zero();
+        p.velocity_half[i] = D2::zero();
+        p.angular_velocity[i] = Default::default();
+        p.angular_velocity_half[i] = Default::default();
+    }
+    let p = f32_rounded(&p);
+    let weight: f64 = (0..p.len()).map(|i| p.mass(i) * 9.81).sum();
+    let cd = |solver| {
+        let mut m = with_cd(s.model.clone(), 1e-4, 20_000, 1e-4);
+        if let sable::model::Method::Cd(c) = &mut m.method {
+            c.solver = solver;
+        }
+        m
+    };
+    let hold = |e: &mut dyn sable::engine::Engine<D2>, steps: usize, tolerance: f64, ke: f64| {
+        e.compute_forces().unwrap();
+        let start = e.observe().unwrap().max_overlap_ratio;
+        for _ in 0..steps {
+            e.integrate().unwrap();
+            e.compute_forces().unwrap();
+        }
+        let o = e.observe().unwrap();
+        let t = o.cd.unwrap();
+        let carried = -o.wall_force.iter().map(|f| f[1]).sum::<f64>();
+        eprintln!(
+            "{}: {steps} steps, {:.0} iterations per step, last {:?}; walls' vertical force / weight {:.5}, ke {:.2e} J, max overlap {start:.4e} → {:.4e}",
+            e.backend(),
+            t.iterations as f64 / t.steps as f64,
+            t.last,
+            carried / weight,
+            o.ke_trans + o.ke_rot,
+            o.max_overlap_ratio
+        );
+        assert!((carried / weight - 1.0).abs() < tolerance, "the walls carry the pile: {carried} N of {weight} N");
+        assert!(o.max_overlap_ratio <= start * 1.001, "overlaps grow");
+        assert!(o.ke_trans + o.ke_rot < ke, "the pile stays at rest");
+    };
+    hold(&mut CpuEngine::new(cd(sable::cd::Solver::GaussSeidel), p.clone()), 2000, 1e-3, 1e-9);
+    hold(&mut GpuEngine::new(cd(sable::cd::Solver::Jacobi), p).unwrap(), 10, 1e-2, 1e-4);
+}

@@ -43,7 +43,7 @@ pub fn coordination<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> Vec<u32
 
 /// Per particle: new slot forces (on the row's particle) and wall slot forces from velocities
 /// `v`, `w` and the previous forces; returns per particle its slots' Σ|Δf|, Σ|f|, loaded slots
-/// and largest |Δf| / max(|f|, floor).
+/// and largest |Δf| / max(|f|, floor), Δf the unrelaxed local correction.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_contacts<D: Dim>(
     input: &Input<D>,
@@ -69,9 +69,12 @@ pub fn solve_contacts<D: Dim>(
                 let omega = relaxation.unwrap_or(1.0 / z[i].max(zj) as f64);
                 let f_old = -stored;
                 let u = relative_velocity(c, v, w, &p.radius, input.walls);
-                let f_new = f_old + (local::solve(c, u, f_old, input.dt) - f_old) * omega;
+                let correction = local::solve(c, u, f_old, input.dt) - f_old;
+                let f_new = f_old + correction * omega;
                 *out = -f_new;
-                let (df, f) = (D::norm(f_new - f_old), D::norm(f_new));
+                // The criterion reads the local correction, not the relaxed step: an
+                // under-relaxed iteration moves little without being converged.
+                let (df, f) = (D::norm(correction), D::norm(f_new));
                 s = [s[0] + df, s[1] + f, s[2] + if f > 0.0 { 1.0 } else { 0.0 }, s[3].max(relative_change(df, f, floor))];
             };
             for (s, k) in list.row(i).enumerate() {
