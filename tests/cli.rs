@@ -368,7 +368,7 @@ fn render_draws_a_checkpoint() {
 
 #[test]
 fn the_large_examples_validate() {
-    for example in ["examples/deposition_3d.toml", "examples/compression_2d.toml", "examples/pour_3d.toml"] {
+    for example in ["examples/deposition_3d.toml", "examples/compression_2d.toml", "examples/pour_3d.toml", "examples/pile_cd_2d.toml"] {
         let path = format!("{}/{example}", env!("CARGO_MANIFEST_DIR"));
         let o = sable(&["check", &path]);
         assert!(o.status.success(), "{example}: {}", String::from_utf8_lossy(&o.stderr));
