@@ -60,6 +60,11 @@ enum Command {
         /// per pair (default sizes 2D 10000,100000 and 3D 100000; --quick: 2D 10000).
         #[arg(long)]
         search: bool,
+        /// The seed's two contact dynamics figures on a settled 2D pile of 400 instead: iterations
+        /// against ε_f (Gauss–Seidel and Jacobi, from zero forces) and the normal force
+        /// distribution over the iterations, as CSV and PNG in --out.
+        #[arg(long)]
+        cd: bool,
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
@@ -115,13 +120,30 @@ pub fn main() -> ExitCode {
             }
             Ok(())
         })(),
-        Command::Bench { backend, sizes, json, quick, accuracy, search, out } => (|| -> Result<(), RunError> {
+        Command::Bench { backend, sizes, json, quick, accuracy, search, cd, out } => (|| -> Result<(), RunError> {
             let backends = match backend.as_str() {
                 "cpu" => vec![Backend::Cpu],
                 "gpu" => vec![Backend::Gpu],
                 "both" => vec![Backend::Cpu, Backend::Gpu],
                 other => return Err(RunError::Input(format!("--backend must be cpu, gpu or both, got '{other}'"))),
             };
+            if cd {
+                let (model, p) = crate::bench::cd::pile();
+                let (tolerances, cap, counts): (&[f64], u32, &[u32]) = if quick {
+                    (&[1e-1, 1e-2, 1e-3], 5000, &[1, 10, 100])
+                } else {
+                    (&[1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6], 20_000, &[1, 3, 10, 30, 100, 300, 1000])
+                };
+                let rows = crate::bench::cd::iterations_study(&model, &p, tolerances, cap);
+                println!("{:<13} {:>9} {:>10} {:>10}", "solver", "ε_f", "iterations", "ms");
+                for r in &rows {
+                    println!("{:<13} {:>9.0e} {:>10}{} {:>10.1}", r.solver, r.tolerance, r.iterations, if r.capped { "+" } else { " " }, r.ms);
+                }
+                println!("(one step of a 2D pile of 400 frictional disks from zero forces, CPU; + : the cap, not converged)");
+                let evolution = crate::bench::cd::force_evolution(&model, &p, counts);
+                return crate::bench::cd::write(&out, &rows, &evolution)
+                    .map_err(|source| RunError::Io { path: out.display().to_string(), source });
+            }
             if accuracy {
                 let rows = crate::bench::accuracy::time_step_study(&backends);
                 println!("{:<5} {:>6} {:>10} {:>11} {:>11} {:>10}", "", "t_c/dt", "e_n", "e_n error", "t_c error", "seconds");

@@ -409,3 +409,23 @@ fn contact_dynamics_pile_settles() {
     let bad = include_str!("../examples/pile_cd_2d.toml").replace("tolerance = 1e-4", "tolerance = 2.0");
     expect_error(&bad, &["cd.tolerance"]);
 }
+
+/// `sable bench --cd --quick`: the seed's two CD figures as CSV and PNG; from zero forces,
+/// a tighter criterion takes more Gauss–Seidel iterations, and Jacobi more than Gauss–Seidel.
+#[test]
+fn bench_cd_writes_the_seeds_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = sable(&["bench", "--cd", "--quick", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.path().join("cd_iterations.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let iterations = |solver: &str| -> Vec<u32> { rows.iter().filter(|r| r[0] == solver).map(|r| r[2].parse().unwrap()).collect() };
+    let (gs, jacobi) = (iterations("gauss_seidel"), iterations("jacobi"));
+    assert_eq!(gs.len(), 3);
+    assert!(gs.windows(2).all(|w| w[0] < w[1]), "Gauss–Seidel: {gs:?}");
+    assert!(gs.iter().zip(&jacobi).all(|(g, j)| g < j), "Jacobi {jacobi:?} against Gauss–Seidel {gs:?}");
+    let evolution = std::fs::read_to_string(dir.path().join("cd_force_evolution.csv")).unwrap();
+    assert!(evolution.lines().any(|l| l.starts_with("0,")) && evolution.lines().any(|l| l.starts_with("100,")));
+    assert_plot(&dir.path().join("cd_iterations.png"), 800, 560);
+    assert_plot(&dir.path().join("cd_force_evolution.png"), 800, 560);
+}

@@ -5,6 +5,7 @@
 //! search against the width of the grading.
 
 pub mod accuracy;
+pub mod cd;
 pub mod search;
 
 use crate::boundary::{Domain, Wall};

@@ -57,6 +57,24 @@ fn bounds(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
+/// A tick label: on a log axis the value rounded to 3 significant digits (1e-5, 0.001, 2000),
+/// on a linear one as plotters would print it, trimmed.
+fn tick(v: f64, log: bool) -> String {
+    if log {
+        let s = format!("{v:.2e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        let exponent: i32 = exponent.parse().unwrap_or(0);
+        if (-3..=4).contains(&exponent) {
+            let x: f64 = format!("{mantissa}e{exponent}").parse().unwrap_or(v);
+            return format!("{x}");
+        }
+        return format!("{mantissa}e{exponent}");
+    }
+    let s = format!("{v:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 fn err(e: impl std::fmt::Display) -> std::io::Error {
     std::io::Error::other(e.to_string())
 }
@@ -80,7 +98,15 @@ fn draw(path: &Path, f: &Figure) -> std::io::Result<()> {
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart;
-            chart.configure_mesh().x_desc(f.x_label).y_desc(f.y_label).label_style(("sans-serif", 15)).draw().map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc(f.x_label)
+                .y_desc(f.y_label)
+                .x_label_formatter(&|x| tick(*x, f.log_x))
+                .y_label_formatter(&|y| tick(*y, f.log_y))
+                .label_style(("sans-serif", 15))
+                .draw()
+                .map_err(err)?;
             for (k, s) in f.series.iter().enumerate() {
                 let color = COLORS[k % COLORS.len()];
                 let keep = |p: &&(f64, f64)| (!f.log_x || p.0 > 0.0) && (!f.log_y || p.1 > 0.0) && p.0.is_finite() && p.1.is_finite();

@@ -1,0 +1,140 @@
+//! The seed's two contact dynamics figures on a pile (`sable bench --cd`): the number of
+//! iterations against the convergence criterion ε_f for Gauss–Seidel and Jacobi, from zero forces;
+//! and the normal force distribution after k Gauss–Seidel iterations, normalised by the mean
+//! force of the converged state.
+//!
+//! The pile: `examples/pour_2d.toml` (400 frictional disks) settled by MD, at rest.
+
+use crate::cd::{CdParams, Solver};
+use crate::cpu::CpuEngine;
+use crate::math::{Dim, D2};
+use crate::measure::forces::normal_force_distribution;
+use crate::model::{Method, Model};
+use crate::output::plot::{self, Figure, Series};
+use crate::state::Particles;
+use std::path::Path;
+
+/// Iterations one cold-started solve took to reach ε_f.
+pub struct IterationRow {
+    pub solver: &'static str,
+    pub tolerance: f64,
+    pub iterations: u32,
+    pub capped: bool,
+    pub ms: f64,
+}
+
+/// The settled pile, as a CD model at rest.
+pub fn pile() -> (Model<D2>, Particles<D2>) {
+    let s = crate::scene::Scene::parse(include_str!("../../examples/pour_2d.toml"), Path::new("pour_2d.toml"))
+        .and_then(|s| s.build::<D2>())
+        .expect("the built-in example is valid");
+    let mut md = CpuEngine::new(s.model.clone(), s.particles);
+    for _ in 0..s.plan.n_steps {
+        md.step();
+    }
+    let mut p = md.particles;
+    for i in 0..p.len() {
+        p.velocity[i] = D2::zero();
+        p.velocity_half[i] = D2::zero();
+        p.angular_velocity[i] = Default::default();
+        p.angular_velocity_half[i] = Default::default();
+    }
+    let mut m = s.model;
+    m.dt = 1e-4;
+    (m, p)
+}
+
+/// One step from zero forces with `params`: the engine after it.
+fn solve(model: &Model<D2>, p: &Particles<D2>, params: CdParams) -> CpuEngine<D2> {
+    let mut m = model.clone();
+    m.method = Method::Cd(params);
+    let mut e = CpuEngine::new(m, p.clone());
+    e.compute_forces();
+    e
+}
+
+pub fn iterations_study(model: &Model<D2>, p: &Particles<D2>, tolerances: &[f64], cap: u32) -> Vec<IterationRow> {
+    let mut rows = vec![];
+    for (solver, name) in [(Solver::GaussSeidel, "gauss_seidel"), (Solver::Jacobi, "jacobi")] {
+        for &tolerance in tolerances {
+            let params = CdParams { solver, tolerance, max_iterations: cap, check_every: 1, ..Default::default() };
+            let t = std::time::Instant::now();
+            let e = solve(model, p, params);
+            let r = e.cd_totals.last;
+            rows.push(IterationRow { solver: name, tolerance, iterations: r.iterations, capped: r.capped, ms: t.elapsed().as_secs_f64() * 1e3 });
+        }
+    }
+    rows
+}
+
+/// Per iteration count k (0: converged to 10⁻⁶): the density of f_n/⟨f_n⟩_converged in bins of 0.1
+/// up to 5, after k Gauss–Seidel iterations from zero forces.
+pub fn force_evolution(model: &Model<D2>, p: &Particles<D2>, counts: &[u32]) -> Vec<(u32, Vec<(f64, f64)>)> {
+    let gs = |tolerance, max_iterations| CdParams { tolerance, max_iterations, ..Default::default() };
+    let converged = solve(model, p, gs(1e-6, 20_000));
+    let mean = normal_force_distribution(&converged.particles, &model.domain, &converged.contact_state(), 0.1, 5.0).mean;
+    let mut out = vec![];
+    for &k in counts.iter().chain(std::iter::once(&0)) {
+        let e = if k == 0 { solve(model, p, gs(1e-6, 20_000)) } else { solve(model, p, gs(1e-12, k)) };
+        let d = normal_force_distribution(&e.particles, &model.domain, &e.contact_state(), 0.1, 5.0);
+        // Re-binned against the converged mean: x scales by ⟨f⟩_k / ⟨f⟩_conv, densities inversely.
+        let s = if mean > 0.0 { d.mean / mean } else { 1.0 };
+        out.push((k, d.edges.iter().zip(&d.density).map(|(&x, &y)| ((x + 0.5 * d.width) * s, y / s)).collect()));
+    }
+    out
+}
+
+/// Writes `cd_iterations.csv/.png` and `cd_force_evolution.csv/.png` into `dir`.
+pub fn write(dir: &Path, rows: &[IterationRow], evolution: &[(u32, Vec<(f64, f64)>)]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut csv = String::from("solver,tolerance,iterations,capped,ms\n");
+    for r in rows {
+        csv += &format!("{},{},{},{},{}\n", r.solver, r.tolerance, r.iterations, r.capped, r.ms);
+    }
+    crate::output::write_atomic(&dir.join("cd_iterations.csv"), |w| w.write_all(csv.as_bytes()))?;
+    let series = ["gauss_seidel", "jacobi"]
+        .iter()
+        .map(|&name| Series {
+            label: name.replace('_', "–"),
+            points: rows.iter().filter(|r| r.solver == name).map(|r| (r.tolerance, r.iterations as f64)).collect(),
+            markers: true,
+        })
+        .collect();
+    plot::write(
+        &dir.join("cd_iterations.png"),
+        &Figure {
+            title: "CD: iterations from zero forces (2D pile of 400)",
+            x_label: "convergence criterion ε_f",
+            y_label: "iterations",
+            log_x: true,
+            log_y: true,
+            series,
+        },
+    )?;
+    let mut csv = String::from("iterations,f_over_mean,density\n");
+    for (k, points) in evolution {
+        for (x, y) in points {
+            csv += &format!("{k},{x},{y}\n");
+        }
+    }
+    crate::output::write_atomic(&dir.join("cd_force_evolution.csv"), |w| w.write_all(csv.as_bytes()))?;
+    let series = evolution
+        .iter()
+        .map(|(k, points)| Series {
+            label: if *k == 0 { "converged".into() } else { format!("{k} iterations") },
+            points: points.iter().filter(|p| p.1 > 0.0).cloned().collect(),
+            markers: false,
+        })
+        .collect();
+    plot::write(
+        &dir.join("cd_force_evolution.png"),
+        &Figure {
+            title: "CD: normal force distribution over Gauss–Seidel iterations",
+            x_label: "f_n / <f_n> (converged)",
+            y_label: "probability density",
+            log_x: false,
+            log_y: true,
+            series,
+        },
+    )
+}
