@@ -376,15 +376,18 @@ fn the_large_examples_validate() {
 }
 
 /// A small contact dynamics pile (200 rigid disks, Gauss–Seidel): it comes to rest, series.csv
-/// carries the solver's columns, overlaps stay at the scheme's O(δt u) and do not grow at rest,
-/// and the scene's CD settings are checked.
+/// carries the solver's columns, overlaps stay at the scheme's O(δt u) and do not grow at rest;
+/// the same pile settled by MD with stiff contacts (k_n = 10⁶ N/m, overlaps 0.2 %) has the same
+/// packing fraction in a central box within 0.01 and the same mean stress within 6 %. The scene's
+/// CD settings are checked.
 #[test]
-fn contact_dynamics_pile_settles() {
+fn contact_dynamics_pile_settles_as_md_does() {
     let scene = include_str!("../examples/pile_cd_2d.toml")
         .replace("count = 1000", "count = 200")
         .replace("hi = [0.05, 0.10]", "hi = [0.02, 0.05]")
         .replace("point = [0.05, 0.0]", "point = [0.02, 0.0]")
-        .replace("region_hi = [0.05, 0.10]", "region_hi = [0.02, 0.05]");
+        .replace("region_hi = [0.05, 0.10]", "region_hi = [0.02, 0.05]")
+        + "\n[measure]\nregion = { lo = [0.003, 0.003], hi = [0.017, 0.013] }\n";
     let dir = tempfile::tempdir().unwrap();
     let path = write(dir.path(), "pile.toml", &scene);
     let out = dir.path().join("out");
@@ -401,6 +404,22 @@ fn contact_dynamics_pile_settles() {
     assert!(col(last, "max_overlap_ratio") < 0.01, "overlap {}", col(last, "max_overlap_ratio"));
     let settled = &rows[rows.len() - 3];
     assert!(col(last, "max_overlap_ratio") <= col(settled, "max_overlap_ratio") * 1.01, "overlaps grow at rest");
+    let md = scene
+        .replace("method = \"cd\"\n", "")
+        .replace("[cd]\ntolerance = 1e-4\nmax_iterations = 2000\n", "")
+        .replace("dt = 5.0e-5", "steps_per_contact = 50.0")
+        .replace("normal_stiffness = 1.0e5", "normal_stiffness = 1.0e6");
+    let path = write(dir.path(), "pile_md.toml", &md);
+    let out_md = dir.path().join("out_md");
+    let o = sable(&["run", &path, "--out", out_md.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let series = std::fs::read_to_string(out_md.join("series.csv")).unwrap();
+    let md_last: Vec<f64> = series.lines().last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let (p_cd, p_md) = (col(last, "p"), col(&md_last, "p"));
+    let (phi_cd, phi_md) = (col(last, "packing_fraction_region"), col(&md_last, "packing_fraction_region"));
+    eprintln!("CD: p = {p_cd} Pa, φ = {phi_cd}; MD: p = {p_md} Pa, φ = {phi_md}");
+    assert!((p_cd - p_md).abs() < 0.06 * p_md, "mean stress CD {p_cd} against MD {p_md}");
+    assert!((phi_cd - phi_md).abs() < 0.01, "packing fraction CD {phi_cd} against MD {phi_md}");
     // Settings: [cd] only with method = "cd"; CD needs time.dt.
     let md = include_str!("../examples/pile_cd_2d.toml").replace("method = \"cd\"", "");
     expect_error(&md, &["cd", "only read with method = \"cd\""]);
