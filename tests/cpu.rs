@@ -181,18 +181,28 @@ fn results_do_not_depend_on_thread_count() {
     check_thread_independence::<D3>();
 }
 
-fn check_resume<D: Dim>() {
-    let mut whole = pour::<D>();
-    run_steps(&mut whole, 4000);
-    let mut first = pour::<D>();
-    run_steps(&mut first, 2500);
+/// The pour as rigid grains: contact dynamics by Gauss–Seidel, δt = 10⁻⁴ s.
+fn pour_cd<D: Dim>() -> CpuEngine<D> {
+    let e = pour::<D>();
+    let mut m = e.model.clone();
+    m.dt = 1e-4;
+    // Capped or not, a step is deterministic: a few hundred iterations keep the test short.
+    m.method = sable::model::Method::Cd(sable::cd::CdParams { tolerance: 1e-4, max_iterations: 200, ..Default::default() });
+    CpuEngine::new(m, e.particles)
+}
+
+fn check_resume<D: Dim>(make: fn() -> CpuEngine<D>, (before, after): (u64, u64)) {
+    let mut whole = make();
+    run_steps(&mut whole, before + after);
+    let mut first = make();
+    run_steps(&mut first, before);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("c.bin");
     Checkpoint::new(first.step, first.model.dt, first.particles.clone(), first.history(), first.model.walls.clone()).save(&path).unwrap();
     let c = Checkpoint::<D>::load(&path).unwrap();
     eprintln!("{}D checkpoint: {} pair springs, {} wall springs", D::DIM, c.history.pairs.len(), c.history.wall_pairs.len());
     let mut resumed = CpuEngine::with_history(first.model.clone(), c.particles, c.step, &c.history);
-    run_steps(&mut resumed, 1500);
+    run_steps(&mut resumed, after);
     assert!(!c.history.pairs.is_empty() && !c.history.wall_pairs.is_empty(), "springs must be active at the checkpoint");
     assert!(whole.particles == resumed.particles, "{}D: resumed run differs", D::DIM);
     // And the springs: the next forces agree too.
@@ -203,8 +213,16 @@ fn check_resume<D: Dim>() {
 
 #[test]
 fn resume_equals_uninterrupted_run() {
-    check_resume::<D2>();
-    check_resume::<D3>();
+    check_resume::<D2>(pour, (2500, 1500));
+    check_resume::<D3>(pour, (2500, 1500));
+}
+
+/// The same for contact dynamics (Gauss–Seidel): the checkpoint's contact forces are the warm
+/// start, and the resumed run is bit for bit the uninterrupted one.
+#[test]
+fn cd_resume_equals_uninterrupted_run() {
+    check_resume::<D2>(pour_cd, (1200, 200));
+    check_resume::<D3>(pour_cd, (800, 200));
 }
 
 mod grading {
