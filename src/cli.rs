@@ -60,9 +60,10 @@ enum Command {
         /// per pair (default sizes 2D 10000,100000 and 3D 100000; --quick: 2D 10000).
         #[arg(long)]
         search: bool,
-        /// The seed's two contact dynamics figures on a settled 2D pile of 400 instead: iterations
-        /// against ε_f (Gauss–Seidel and Jacobi, from zero forces) and the normal force
-        /// distribution over the iterations, as CSV and PNG in --out.
+        /// Contact dynamics instead: the seed's two figures on a settled 2D pile of 400 (iterations
+        /// against ε_f, Gauss–Seidel and Jacobi, from zero forces; the normal force distribution
+        /// over the iterations; CSV and PNG in --out), then step time and iterations against N
+        /// (default 1000,10000; --quick: 1000).
         #[arg(long)]
         cd: bool,
         #[arg(long, default_value = ".")]
@@ -141,8 +142,17 @@ pub fn main() -> ExitCode {
                 }
                 println!("(one step of a 2D pile of 400 frictional disks from zero forces, CPU; + : the cap, not converged)");
                 let evolution = crate::bench::cd::force_evolution(&model, &p, counts);
-                return crate::bench::cd::write(&out, &rows, &evolution)
-                    .map_err(|source| RunError::Io { path: out.display().to_string(), source });
+                crate::bench::cd::write(&out, &rows, &evolution)
+                    .map_err(|source| RunError::Io { path: out.display().to_string(), source })?;
+                // 10⁵ takes minutes a step with Jacobi on 2 cores: only when asked for (--sizes).
+                let sizes = sizes.unwrap_or(if quick { vec![1000] } else { vec![1000, 10_000] });
+                println!("{:>7} {:<13} {:>10} {:>10} {:>10}  backend", "N", "solver", "ms/step", "iterations", "capped");
+                let steps = crate::bench::cd::step_bench(&sizes, &backends, if quick { 2 } else { 5 }, 2000);
+                for r in &steps {
+                    println!("{}", crate::bench::cd::format_step_row(r));
+                }
+                println!("(dense periodic 2D packing agitated at 0.1 m/s, δt = 10⁻⁵ s, ε_f = 10⁻⁴, cap 2000 iterations)");
+                return Ok(());
             }
             if accuracy {
                 let rows = crate::bench::accuracy::time_step_study(&backends);

@@ -138,3 +138,93 @@ pub fn write(dir: &Path, rows: &[IterationRow], evolution: &[(u32, Vec<(f64, f64
         },
     )
 }
+
+/// One row of the CD step bench.
+pub struct StepRow {
+    pub n: usize,
+    pub backend: String,
+    pub solver: &'static str,
+    pub ms_per_step: f64,
+    pub iterations: f64,
+    pub capped: u64,
+    pub steps: u64,
+}
+
+/// CD step time against N: a dense periodic 2D packing (`bench::search::packing`, span 0.5,
+/// nominal φ = 0.85) agitated at 0.1 m/s in random directions, no gravity, δt = 10⁻⁵ s, ε_f =
+/// 10⁻⁴, capped at `cap` iterations; Gauss–Seidel on the CPU and Jacobi on the GPU (and on the
+/// CPU for comparison). One warm-up step, then `steps` timed.
+pub fn step_bench(sizes: &[usize], backends: &[crate::engine::Backend], steps: u64, cap: u32) -> Vec<StepRow> {
+    use crate::engine::{make_engine, Backend};
+    use rand::{Rng, SeedableRng};
+    let mut rows = vec![];
+    for &n in sizes {
+        let Ok((mut model, mut p)) = crate::bench::search::packing::<D2>(n, 0.5) else {
+            eprintln!("sable bench --cd: N = {n} skipped: the packing does not fit");
+            continue;
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for v in p.velocity.iter_mut() {
+            let a: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+            *v = D2::from_slice(&[0.1 * a.cos(), 0.1 * a.sin()]).expect("two components");
+        }
+        p.velocity_half.clone_from(&p.velocity);
+        model.dt = 1e-5;
+        let cases: Vec<(Backend, Solver, &'static str)> = backends
+            .iter()
+            .flat_map(|&b| match b {
+                Backend::Gpu => vec![(b, Solver::Jacobi, "jacobi")],
+                _ => vec![(b, Solver::GaussSeidel, "gauss_seidel"), (b, Solver::Jacobi, "jacobi")],
+            })
+            .collect();
+        for (backend, solver, name) in cases {
+            let mut m = model.clone();
+            m.method = Method::Cd(CdParams { solver, tolerance: 1e-4, max_iterations: cap, ..Default::default() });
+            let mut e = match make_engine(backend, m, p.clone(), 0, &Default::default()) {
+                Ok(e) => e,
+                Err(err) => {
+                    eprintln!("sable bench --cd: {backend:?} skipped: {err}");
+                    continue;
+                }
+            };
+            let run = |e: &mut Box<dyn crate::engine::Engine<D2>>| -> Result<(), crate::gpu::context::GpuError> {
+                e.compute_forces()?;
+                e.integrate()
+            };
+            if run(&mut e).is_err() {
+                continue;
+            }
+            let before = e.observe().ok().and_then(|o| o.cd).unwrap_or_default();
+            let t = std::time::Instant::now();
+            let mut ok = true;
+            for _ in 0..steps {
+                ok &= run(&mut e).is_ok();
+            }
+            let _ = e.sync();
+            let elapsed = t.elapsed().as_secs_f64();
+            let after = e.observe().ok().and_then(|o| o.cd).unwrap_or_default();
+            if !ok {
+                continue;
+            }
+            // observe() follows the last integrate: its totals count the timed steps and one more
+            // solve is not included (observe does not solve).
+            let k = after.steps - before.steps;
+            let row = StepRow {
+                n,
+                backend: e.backend(),
+                solver: name,
+                ms_per_step: elapsed * 1e3 / steps as f64,
+                iterations: (after.iterations - before.iterations) as f64 / k.max(1) as f64,
+                capped: after.capped - before.capped,
+                steps: k,
+            };
+            eprintln!("{}", format_step_row(&row));
+            rows.push(row);
+        }
+    }
+    rows
+}
+
+pub fn format_step_row(r: &StepRow) -> String {
+    format!("{:>7} {:<13} {:>10.2} {:>10.0} {:>6}/{:<3} {}", r.n, r.solver, r.ms_per_step, r.iterations, r.capped, r.steps, r.backend)
+}
