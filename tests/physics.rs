@@ -350,8 +350,13 @@ fn cd_restitution_is_exact_3d() {
 }
 
 /// A resting column of rigid grains: every contact carries the weight above it, to the solver's
-/// tolerance, with Gauss–Seidel and with Jacobi (ω_α = 1/2 on the chain).
+/// tolerance, with Gauss–Seidel (in the network's order and shuffled) and with Jacobi (ω_α = 1/2
+/// on the chain).
 fn check_cd_column<D: Dim>(solver: sable::cd::Solver, backend: Backend) {
+    check_cd_column_in::<D>(solver, sable::cd::Order::Sequential, backend);
+}
+
+fn check_cd_column_in<D: Dim>(solver: sable::cd::Solver, order: sable::cd::Order, backend: Backend) {
     let (r, n) = (1e-3, 10usize);
     let mat = material(1e6, 0.3, 0.0, RestitutionMapping::Seed);
     let mut p = Particles::<D>::default();
@@ -363,7 +368,10 @@ fn check_cd_column<D: Dim>(solver: sable::cd::Solver, backend: Backend) {
     let mut domain = cube::<D>(-0.01, 0.05, false);
     domain.lo[D::DIM - 1] = 0.0;
     let tolerance = 1e-6;
-    let m = cd_model(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-3, 0.1 * r), solver, tolerance);
+    let mut m = cd_model(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-3, 0.1 * r), solver, tolerance);
+    if let sable::model::Method::Cd(c) = &mut m.method {
+        c.order = order;
+    }
     let mut eng = engine(backend, m, p);
     for _ in 0..50 {
         eng.compute_forces().unwrap();
@@ -381,7 +389,7 @@ fn check_cd_column<D: Dim>(solver: sable::cd::Solver, backend: Backend) {
     }
     // Positions at r_m of the last step, U⁺ ≈ 0 there.
     let drift = (0..n).map(|i| (q.position[i][D::DIM - 1] - (r + 2.0 * r * i as f64)).abs()).fold(0.0, f64::max);
-    eprintln!("{solver:?} {backend:?} {}D column: {} iterations, worst force error {worst:.2e}, drift {drift:.2e} m", D::DIM, report.iterations);
+    eprintln!("{solver:?} {order:?} {backend:?} {}D column: {} iterations, worst force error {worst:.2e}, drift {drift:.2e} m", D::DIM, report.iterations);
     assert!(!report.capped);
     assert!(worst < 100.0 * tolerance, "worst relative force error {worst}");
     // Unresolved, gravity would sink each grain by about g δt² = 10⁻⁵ m per step; f32 positions
@@ -393,11 +401,13 @@ fn check_cd_column<D: Dim>(solver: sable::cd::Solver, backend: Backend) {
 #[test]
 fn cd_resting_column_2d() {
     check_cd_column::<D2>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
+    check_cd_column_in::<D2>(sable::cd::Solver::GaussSeidel, sable::cd::Order::Shuffled, Backend::Cpu);
     on_backends("cd_resting_column_2d", |b| check_cd_column::<D2>(sable::cd::Solver::Jacobi, b));
 }
 #[test]
 fn cd_resting_column_3d() {
     check_cd_column::<D3>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
+    check_cd_column_in::<D3>(sable::cd::Solver::GaussSeidel, sable::cd::Order::Shuffled, Backend::Cpu);
     on_backends("cd_resting_column_3d", |b| check_cd_column::<D3>(sable::cd::Solver::Jacobi, b));
 }
 
