@@ -260,10 +260,28 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     println!("mass            {m_min:.4e} .. {m_max:.4e} kg (total {:.4e} kg)", masses.iter().sum::<f64>());
     println!("materials       {}", s.materials.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "));
     println!("walls           {}", m.walls.len());
-    println!("friction        {}", if m.friction { "yes (tangential springs kept)" } else { "no (no tangential state)" });
-    println!("contact time    t_c = {:.4e} s (lightest, stiffest pair)", s.contact_time);
-    println!("time step       dt = {:.4e} s = t_c / {:.1}", m.dt, s.contact_time / m.dt);
-    println!("stability limit {:.4e} s (dt is {:.3} of it)", s.stability_limit, m.dt / s.stability_limit);
+    let friction = match (m.friction, m.cd().is_some()) {
+        (true, false) => "yes (tangential springs kept)",
+        (true, true) => "yes (Coulomb cone; rotations integrated)",
+        (false, _) => "no (no tangential state)",
+    };
+    println!("friction        {friction}");
+    match m.cd() {
+        None => {
+            println!("method          MD (smooth DEM, leap-frog)");
+            println!("contact time    t_c = {:.4e} s (lightest, stiffest pair)", s.contact_time);
+            println!("time step       dt = {:.4e} s = t_c / {:.1}", m.dt, s.contact_time / m.dt);
+            println!("stability limit {:.4e} s (dt is {:.3} of it)", s.stability_limit, m.dt / s.stability_limit);
+        }
+        Some(cd) => {
+            println!("method          CD (contact dynamics, rigid grains; normal_stiffness is not used)");
+            println!(
+                "solver          {:?}, ε_f = {:.1e}, at most {} iterations a step (the GPU runs Jacobi)",
+                cd.solver, cd.tolerance, cd.max_iterations
+            );
+            println!("time step       dt = {:.4e} s", m.dt);
+        }
+    }
     println!(
         "run             {} steps ({:.4e} s), output every {} steps, {} outputs",
         s.plan.n_steps,
