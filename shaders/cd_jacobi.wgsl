@@ -86,17 +86,23 @@ fn rotational(k: u32) -> f32 {
     return pos[k].w * pos[k].w * omega[k].w;
 }
 
+// The unit normal from i to j (minimum image), and the distance of their centres in w.
+fn pair_normal(i: u32, j: u32) -> vec4<f32> {
+    let d = minimum_image(pos[j].xyz - pos[i].xyz);
+    let dist = length(d);
+    if (dist > 0.0) {
+        return vec4<f32>(d / dist, dist);
+    }
+    return vec4<f32>(0.0);
+}
+
 fn pair_contact(i: u32, j: u32) -> Contact {
     let xi = pos[i];
     let xj = pos[j];
-    let d = minimum_image(xj.xyz - xi.xyz);
-    let dist = length(d);
+    let nd = pair_normal(i, j);
     var c: Contact;
-    c.normal = vec3<f32>(0.0);
-    if (dist > 0.0) {
-        c.normal = d / dist;
-    }
-    c.gap = dist - xi.w - xj.w;
+    c.normal = nd.xyz;
+    c.gap = nd.w - xi.w - xj.w;
     c.w_n = vel[i].w + vel[j].w;
     c.w_t = c.w_n + (rotational(i) + rotational(j));
     let p = pairs[pair_params(material[i], material[j])];
@@ -243,15 +249,9 @@ fn resultant(i: u32) -> array<vec3<f32>, 2> {
     var m = vec3<f32>(0.0);
     let xi = pos[i];
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
-        let d = minimum_image(pos[partner[k]].xyz - xi.xyz);
-        let dist = length(d);
-        var n = vec3<f32>(0.0);
-        if (dist > 0.0) {
-            n = d / dist;
-        }
         let F = force_out[k].xyz;
         f = f + F;
-        m = m + cross(n, F) * xi.w;
+        m = m + cross(pair_normal(i, partner[k]).xyz, F) * xi.w;
     }
     for (var w = 0u; w < params.n_walls; w++) {
         let F = wall_out[i * params.n_walls + w].xyz;
@@ -314,9 +314,8 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     let r = resultant(i);
     force[i] = vec4<f32>(r[0], 0.0);
     torque[i] = vec4<f32>(r[1], 0.0);
-    let xi = pos[i];
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
-        let n = pair_contact(i, partner[k]).normal;
+        let n = pair_normal(i, partner[k]).xyz;
         let F = force_out[k].xyz;
         slot_force[k] = vec4<f32>(F, -dot(F, n));
     }

@@ -292,7 +292,8 @@ fn check_cd_head_on<D: Dim>() {
     q.velocity = vec![vec_of::<D>(&[dt * f1 / m1]), vec_of::<D>(&[-dt * f2 / m2])];
     let mut f = vec![D::zero()];
     let params = CdParams { tolerance: 1e-12, ..Default::default() };
-    gauss_seidel::solve(&contacts, &mut f, &mut q, &[], dt, false, &params, 0);
+    let inv = (&q.radius[..], &q.inv_mass[..], &q.inv_inertia[..]);
+    gauss_seidel::solve(&contacts, &mut f, inv, &mut q.velocity, &mut q.angular_velocity, &[], dt, false, &params, 0);
     let resolved = (m2 * f1 + m1 * f2) / (m1 + m2);
     assert!((f[0][0] - resolved).abs() < 1e-12 * resolved, "f_n = {} against {resolved}", f[0][0]);
     let common = dt * (f1 - f2) / (m1 + m2);

@@ -108,6 +108,19 @@ pub fn raised_skin(reach: f64, skin: f64) -> f64 {
     raised
 }
 
+/// The report of a convergence check from stats [Σ|Δf|, Σ|f|, loaded contacts, largest
+/// relative change] (per particle or per block: they are summed, the last by max), and the floor
+/// for the next check (10⁻³ of the mean loaded force); a non-finite sum (divergence) makes the
+/// criterion infinite.
+pub fn check(stats: &[[f64; 4]], iterations: u32) -> (Report, f64) {
+    let t = stats.iter().fold([0.0, 0.0, 0.0, 0.0f64], |a, s| [a[0] + s[0], a[1] + s[1], a[2] + s[2], a[3].max(s[3])]);
+    let finite = t[0].is_finite() && t[1].is_finite();
+    let worst = if finite { t[3] } else { f64::INFINITY };
+    let residual = if !finite { f64::INFINITY } else if t[1] > 0.0 { t[0] / t[1] } else { 0.0 };
+    let floor = if t[2] > 0.0 && finite { 1e-3 * t[1] / t[2] } else { 0.0 };
+    (Report { iterations, residual, worst, capped: false }, floor)
+}
+
 /// The seed's convergence test for one contact: |Δf| ≤ ε_f |f|, where forces below `floor`
 /// (10⁻³ of the mean force of the loaded contacts) count as `floor`: a contact that carries
 /// almost nothing (a rattler's, one opening) is judged by its absolute change, so that it cannot

@@ -74,13 +74,20 @@ pub fn apply<D: Dim>(
 }
 
 impl<D: Dim> Input<'_, D> {
+    /// The unit normal from i to j (minimum image) and the distance of their centres.
+    #[inline]
+    pub fn normal(&self, i: usize, j: usize) -> (D::Vector, f64) {
+        let p = self.particles;
+        let d = self.domain.minimum_image(p.position[j] - p.position[i]);
+        let dist = D::norm(d);
+        (if dist > 0.0 { d * (1.0 / dist) } else { D::zero() }, dist)
+    }
+
     /// The contact of particles i and j (n from i to j, minimum image).
     #[inline]
     pub fn pair(&self, i: usize, j: usize) -> Contact<D> {
         let p = self.particles;
-        let d = self.domain.minimum_image(p.position[j] - p.position[i]);
-        let dist = D::norm(d);
-        let normal = if dist > 0.0 { d * (1.0 / dist) } else { D::zero() };
+        let (normal, dist) = self.normal(i, j);
         let pp = self.table.get(p.material[i], p.material[j]);
         let rot = |k: usize| if self.rotation { p.radius[k] * p.radius[k] * p.inv_inertia[k] } else { 0.0 };
         let w_n = p.inv_mass[i] + p.inv_mass[j];

@@ -14,7 +14,7 @@
 
 use crate::cd::local;
 use crate::cd::network::{relative_velocity, Input};
-use crate::cd::{relative_change, CdParams, Report};
+use crate::cd::{check, relative_change, CdParams, Report};
 use crate::cpu::neighbors::NeighborList;
 use crate::math::Dim;
 use rayon::prelude::*;
@@ -94,6 +94,25 @@ pub fn solve_contacts<D: Dim>(
         .collect()
 }
 
+/// The resultant force and torque (r_i n × F) on particle i of its slots' and wall slots' forces.
+#[inline]
+pub fn resultant<D: Dim>(input: &Input<D>, list: &NeighborList<D>, force: (&[D::Vector], &[D::Vector]), i: usize) -> (D::Vector, D::AngVector) {
+    let r = input.particles.radius[i];
+    let nw = input.walls.len();
+    let mut f = D::zero();
+    let mut m = D::AngVector::default();
+    for k in list.row(i) {
+        f += force.0[k];
+        m += D::cross(input.normal(i, list.partner[k] as usize).0, force.0[k]) * r;
+    }
+    for k in 0..nw {
+        let fw = force.1[i * nw + k];
+        f += fw;
+        m += D::cross(-input.walls[k].normal, fw) * r;
+    }
+    (f, m)
+}
+
 /// Per particle: U = U_free + δt/m Σ (its slots' forces), ω likewise with the torques r_i n × F.
 pub fn gather<D: Dim>(
     input: &Input<D>,
@@ -104,35 +123,12 @@ pub fn gather<D: Dim>(
     w: &mut [D::AngVector],
 ) {
     let p = input.particles;
-    let nw = input.walls.len();
     let dt = input.dt;
     v.par_iter_mut().zip(w.par_iter_mut()).enumerate().for_each(|(i, (vi, wi))| {
-        let mut f = D::zero();
-        let mut m = D::AngVector::default();
-        for k in list.row(i) {
-            let c = input.pair(i, list.partner[k] as usize);
-            f += force.0[k];
-            m += D::cross(c.normal, force.0[k]) * p.radius[i];
-        }
-        for k in 0..nw {
-            let fw = force.1[i * nw + k];
-            f += fw;
-            m += D::cross(-input.walls[k].normal, fw) * p.radius[i];
-        }
+        let (f, m) = resultant(input, list, force, i);
         *vi = free.0[i] + f * (dt * p.inv_mass[i]);
         *wi = if input.rotation { free.1[i] + m * (dt * p.inv_inertia[i]) } else { free.1[i] };
     });
-}
-
-/// The report of a convergence check from the particles' stats, and the floor of the next check
-/// (10⁻³ of the mean loaded force); a non-finite sum (divergence) makes the criterion infinite.
-pub fn check(stats: &[[f64; 4]], iterations: u32) -> (Report, f64) {
-    let t = stats.iter().fold([0.0, 0.0, 0.0, 0.0f64], |a, s| [a[0] + s[0], a[1] + s[1], a[2] + s[2], a[3].max(s[3])]);
-    let finite = t[0].is_finite() && t[1].is_finite();
-    let worst = if finite { t[3] } else { f64::INFINITY };
-    let residual = if !finite { f64::INFINITY } else if t[1] > 0.0 { t[0] / t[1] } else { 0.0 };
-    let floor = if t[2] > 0.0 && finite { 1e-3 * t[1] / t[2] } else { 0.0 };
-    (Report { iterations, residual, worst, capped: false }, floor)
 }
 
 /// The Jacobi iteration from the warm start `force` (slots, wall slots; updated in place) with

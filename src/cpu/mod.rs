@@ -241,9 +241,8 @@ impl<D: Dim> CpuEngine<D> {
                 let (contacts, index) = network::build(&input, &self.list);
                 let mut f: Vec<D::Vector> =
                     contacts.iter().zip(&index).map(|(c, &k)| -(if c.wall { wall_force[k] } else { slot_force[k] })).collect();
-                let mut q = Particles { velocity: v, angular_velocity: w, ..p.clone() };
-                let report = gauss_seidel::solve(&contacts, &mut f, &mut q, &m.walls, dt, m.friction, cd, self.step);
-                (v, w) = (q.velocity, q.angular_velocity);
+                let inv = (&p.radius[..], &p.inv_mass[..], &p.inv_inertia[..]);
+                let report = gauss_seidel::solve(&contacts, &mut f, inv, &mut v, &mut w, &m.walls, dt, m.friction, cd, self.step);
                 slot_force.iter_mut().for_each(|s| *s = D::zero());
                 wall_force.iter_mut().for_each(|s| *s = D::zero());
                 for ((c, &k), &fc) in contacts.iter().zip(&index).zip(&f) {
@@ -265,20 +264,13 @@ impl<D: Dim> CpuEngine<D> {
         self.wall_normal_force = vec![0.0; n * nw];
         let (mut force, mut torque) = (vec![D::zero(); n], vec![D::AngVector::default(); n]);
         for i in 0..n {
-            let (mut f, mut t) = (D::zero(), D::AngVector::default());
+            (force[i], torque[i]) = cd_jacobi::resultant(&input, &self.list, (&slot_force, &wall_force), i);
             for k in self.list.row(i) {
-                let c = input.pair(i, self.list.partner[k] as usize);
-                f += slot_force[k];
-                t += D::cross(c.normal, slot_force[k]) * p.radius[i];
-                self.normal_force[k] = -D::dot(slot_force[k], c.normal);
+                self.normal_force[k] = -D::dot(slot_force[k], input.normal(i, self.list.partner[k] as usize).0);
             }
             for k in 0..nw {
-                let fw = wall_force[i * nw + k];
-                f += fw;
-                t += D::cross(-m.walls[k].normal, fw) * p.radius[i];
-                self.wall_normal_force[i * nw + k] = D::dot(fw, m.walls[k].normal);
+                self.wall_normal_force[i * nw + k] = D::dot(wall_force[i * nw + k], m.walls[k].normal);
             }
-            (force[i], torque[i]) = (f, t);
         }
         p.velocity_half.clone_from(&v);
         p.angular_velocity_half.clone_from(&w);

@@ -43,6 +43,16 @@ fn ang_from4<D: Dim>(v: &[f32; 4]) -> D::AngVector {
     D::ang_from_slice(&s).expect("ANG_DIM components")
 }
 
+/// A zeroed storage buffer of at least `bytes` (16 at least, rounded up to a multiple of 16).
+fn storage_buffer(device: &wgpu::Device, label: &str, bytes: u64) -> Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16).next_multiple_of(16),
+        usage: STORAGE,
+        mapped_at_creation: false,
+    })
+}
+
 /// The walls as the shaders read them (at least one element: a binding is never empty).
 fn gpu_walls<D: Dim>(walls: &[crate::boundary::Wall<D>]) -> Vec<layout::Wall> {
     let mut out: Vec<layout::Wall> = walls
@@ -198,14 +208,7 @@ impl<D: Dim> GpuEngine<D> {
             };
             dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
-        let zeros = |label: &str, bytes: u64| {
-            dev.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: bytes.max(16).next_multiple_of(16),
-                usage: STORAGE,
-                mapped_at_creation: false,
-            })
-        };
+        let zeros = |label: &str, bytes: u64| storage_buffer(dev, label, bytes);
         let pos: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.position[i], p.radius[i])).collect();
         let vel: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.velocity[i], p.inv_mass[i])).collect();
         let vel_half: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.velocity_half[i], 0.0)).collect();
@@ -459,14 +462,7 @@ impl<D: Dim> GpuEngine<D> {
     /// Grows list `k` to hold `slots` (its contents are lost: it is about to be filled).
     fn grow(&mut self, k: usize, slots: u64) {
         let capacity = slots + slots / 2 + 64;
-        let make = |label: &str, bytes: u64| {
-            self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: bytes.next_multiple_of(16),
-                usage: STORAGE,
-                mapped_at_creation: false,
-            })
-        };
+        let make = |label: &str, bytes: u64| storage_buffer(&self.ctx.device, label, bytes);
         let l = &mut self.lists[k];
         l.partner = make("partner", capacity * 4);
         l.slot_force = make("slot_force", capacity * 16);
@@ -674,14 +670,7 @@ impl<D: Dim> GpuEngine<D> {
         self.grid = Hierarchy::new(&self.model.domain, &self.statics.radius, skin);
         let n_cells = self.grid.n_cells() as u64;
         if (n_cells + 1) * 4 > self.cell_start.size() {
-            let make = |label: &str, bytes: u64| {
-                self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size: bytes.next_multiple_of(16),
-                    usage: STORAGE,
-                    mapped_at_creation: false,
-                })
-            };
+            let make = |label: &str, bytes: u64| storage_buffer(&self.ctx.device, label, bytes);
             self.cell_count = make("cell_count", n_cells * 4);
             self.cell_start = make("cell_start", (n_cells + 1) * 4);
             self.cell_scan = self.make_scan(&self.cell_start, n_cells as u32 + 1);

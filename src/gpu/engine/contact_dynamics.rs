@@ -4,7 +4,7 @@
 //! same size takes every other iterate. Per convergence check, one block sum per 256 particles
 //! comes back.
 
-use super::{GpuEngine, STORAGE, WORKGROUP};
+use super::{storage_buffer, GpuEngine, WORKGROUP};
 use crate::cd::{CdParams, Report, Totals};
 use crate::gpu::context::GpuError;
 use crate::gpu::kernels::{self, Kernel, Variant};
@@ -38,14 +38,7 @@ pub(super) struct CdState {
 impl CdState {
     pub(super) fn new<D: Dim>(e: &GpuEngine<D>, params: CdParams) -> Self {
         let n = e.n as u64;
-        let zeros = |label: &str, bytes: u64| {
-            e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: bytes.max(16).next_multiple_of(16),
-                usage: STORAGE,
-                mapped_at_creation: false,
-            })
-        };
+        let zeros = |label: &str, bytes: u64| storage_buffer(&e.ctx.device, label, bytes);
         let variant = Variant { friction: e.model.friction, dim: D::DIM as u32 };
         Self {
             kernel: Kernel::new(&e.ctx, &kernels::cd_jacobi::SPEC, variant),
@@ -189,7 +182,7 @@ impl<D: Dim> GpuEngine<D> {
             self.submit(enc);
             let partials = self.read_f32x4(&self.cd.as_ref().expect("a CD engine").partials, blocks as usize)?;
             let stats: Vec<[f64; 4]> = partials.iter().map(|p| p.map(|x| x as f64)).collect();
-            let (r, next_floor) = crate::cpu::cd_jacobi::check(&stats, k);
+            let (r, next_floor) = crate::cd::check(&stats, k);
             report = r;
             floor_now = next_floor;
             let info = layout::CdInfo { floor: next_floor as f32, ..info };
@@ -207,12 +200,10 @@ impl<D: Dim> GpuEngine<D> {
             kernel.dispatch(&mut pass, "finish", &binds[last], self.n, WORKGROUP);
         }
         if last == 0 {
+            // Both iterates hold the list's capacity: copied whole, no readback of its length.
             let cd = self.cd.as_ref().expect("a CD engine");
             let l = &self.lists[self.current];
-            let slots = self.read_u32_at(&l.row_start, self.n as u64)? as u64;
-            if slots > 0 {
-                enc.copy_buffer_to_buffer(&cd.slot_next, 0, &l.spring, 0, slots * 16);
-            }
+            enc.copy_buffer_to_buffer(&cd.slot_next, 0, &l.spring, 0, l.capacity * 16);
             let wall_slots = self.n as u64 * self.n_walls as u64;
             if wall_slots > 0 {
                 enc.copy_buffer_to_buffer(&cd.wall_next, 0, &self.wall_spring, 0, wall_slots * 16);
@@ -246,12 +237,7 @@ impl<D: Dim> GpuEngine<D> {
         let capacity = self.lists[self.current].capacity;
         let cd = self.cd.as_mut().expect("a CD engine");
         if cd.capacity < capacity {
-            cd.slot_next = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("slot_next"),
-                size: (capacity * 16).max(16),
-                usage: STORAGE,
-                mapped_at_creation: false,
-            });
+            cd.slot_next = storage_buffer(&self.ctx.device, "slot_next", capacity * 16);
             cd.capacity = capacity;
         }
     }
