@@ -3,7 +3,9 @@
 // begin (r_m = r + (δt/2) U⁻, U⁻ kept, U_free = U⁻ + δt g, |U⁻| max into flags[1]),
 // coordination (z_i), then per iteration solve_contacts (the local solution of every contact of
 // the particle's row and of its walls from the previous iterate's velocities, relaxed by ω_α;
-// forces read from one buffer, written to the other) and gather (U = U_free + δt M⁻¹ Σ F),
+// forces read from one buffer, written to the other; with Nesterov's momentum the relaxed
+// solution x goes to `previous` and x + β (x − previous) to the other buffer) and gather
+// (U = U_free + δt M⁻¹ Σ F; it also counts the iterations since a restart in flags[2]),
 // reduce_stats at a convergence check (per block: Σ|Δf|, Σ|f|, loaded slots, worst relative
 // change), finish (resultant force and torque, f_n per slot, U⁺ into the half-step buffers),
 // end (r = r_m + (δt/2) U⁺).
@@ -13,7 +15,7 @@ struct CdInfo {
     relaxation: f32,        // ≤ 0: ω_α = 1/max(z_i, z_j)
     floor: f32,             // N
     tangential_restitution: f32,
-    pad0: f32,
+    acceleration: u32,      // 0: none, 1: Nesterov
 }
 
 @group(0) @binding(1) var<uniform> cd: CdInfo;
@@ -43,6 +45,8 @@ struct CdInfo {
 @group(0) @binding(25) var<storage, read_write> vel_half: array<vec4<f32>>;
 @group(0) @binding(26) var<storage, read_write> omega_half: array<vec4<f32>>;
 @group(0) @binding(27) var<storage, read_write> flags: array<atomic<u32>>;
+@group(0) @binding(28) var<storage, read_write> previous: array<vec4<f32>>;     // x per slot (momentum only)
+@group(0) @binding(29) var<storage, read_write> wall_previous: array<vec4<f32>>;
 
 // One contact seen from grain i: n from i to j, f the force on j. keep in sync with src/cd/local.rs
 struct Contact {
@@ -209,6 +213,9 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     }
     let vi = vel[i].xyz;
     let spin_i = omega[i].xyz * pos[i].w;
+    let accelerated = cd.acceleration == 1u;
+    let m = f32(atomicLoad(&flags[2]));
+    let beta = select(0.0, (m - 1.0) / (m + 2.0), accelerated);
     // Σ|Δf|, Σ|f|, loaded slots, the largest |Δf| / max(|f|, floor); Δf the local correction
     // before relaxation (src/cpu/cd_jacobi.rs).
     var s = vec4<f32>(0.0);
@@ -219,7 +226,12 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         let u = relative(vi, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
         let correction = local_solve(c, u, f_old) - f_old;
         let f_new = f_old + correction * relaxation(z[i], z[j]);
-        force_out[k] = vec4<f32>(-f_new, 0.0);
+        if (accelerated) {
+            force_out[k] = vec4<f32>(-(f_new + (f_new + previous[k].xyz) * beta), 0.0);
+            previous[k] = vec4<f32>(-f_new, 0.0);
+        } else {
+            force_out[k] = vec4<f32>(-f_new, 0.0);
+        }
         let df = length(correction);
         let f = length(f_new);
         s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
@@ -229,13 +241,21 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         let c = wall_contact(i, w);
         if (!wall_eligible(c)) {
             wall_out[slot] = vec4<f32>(0.0);
+            if (accelerated) {
+                wall_previous[slot] = vec4<f32>(0.0);
+            }
             continue;
         }
         let f_old = -wall_in[slot].xyz;
         let u = relative(vi, spin_i, walls[w].velocity.xyz, c.normal);
         let correction = local_solve(c, u, f_old) - f_old;
         let f_new = f_old + correction * relaxation(z[i], 1u);
-        wall_out[slot] = vec4<f32>(-f_new, 0.0);
+        if (accelerated) {
+            wall_out[slot] = vec4<f32>(-(f_new + (f_new + wall_previous[slot].xyz) * beta), 0.0);
+            wall_previous[slot] = vec4<f32>(-f_new, 0.0);
+        } else {
+            wall_out[slot] = vec4<f32>(-f_new, 0.0);
+        }
         let df = length(correction);
         let f = length(f_new);
         s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
@@ -266,6 +286,9 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     let i = flat_index(gid, groups);
     if (i >= params.n) {
         return;
+    }
+    if (i == 0u) {
+        atomicAdd(&flags[2], 1u);
     }
     let r = resultant(i);
     let inv_m = vel[i].w;

@@ -136,9 +136,9 @@ pub fn main() -> ExitCode {
                     (&[1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6], 20_000, &[1, 3, 10, 30, 100, 300, 1000])
                 };
                 let rows = crate::bench::cd::iterations_study(&model, &p, tolerances, cap);
-                println!("{:<13} {:>9} {:>10} {:>10}", "solver", "ε_f", "iterations", "ms");
+                println!("{:<16} {:>9} {:>10} {:>10}", "solver", "ε_f", "iterations", "ms");
                 for r in &rows {
-                    println!("{:<13} {:>9.0e} {:>10}{} {:>10.1}", r.solver, r.tolerance, r.iterations, if r.capped { "+" } else { " " }, r.ms);
+                    println!("{:<16} {:>9.0e} {:>10}{} {:>10.1}", r.solver, r.tolerance, r.iterations, if r.capped { "+" } else { " " }, r.ms);
                 }
                 println!("(one step of a 2D pile of 400 frictional disks from zero forces, CPU; + : the cap, not converged)");
                 let evolution = crate::bench::cd::force_evolution(&model, &p, counts);
@@ -146,7 +146,7 @@ pub fn main() -> ExitCode {
                     .map_err(|source| RunError::Io { path: out.display().to_string(), source })?;
                 // 10⁵ takes minutes a step with Jacobi on 2 cores: only when asked for (--sizes).
                 let sizes = sizes.unwrap_or(if quick { vec![1000] } else { vec![1000, 10_000] });
-                println!("{:>7} {:<13} {:>10} {:>10} {:>10}  backend", "N", "solver", "ms/step", "iterations", "capped");
+                println!("{:>7} {:<16} {:>10} {:>10} {:>10}  backend", "N", "solver", "ms/step", "iterations", "capped");
                 let steps = crate::bench::cd::step_bench(&sizes, &backends, if quick { 2 } else { 5 }, 2000);
                 for r in &steps {
                     println!("{}", crate::bench::cd::format_step_row(r));
@@ -276,8 +276,8 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         Some(cd) => {
             println!("method          CD (contact dynamics, rigid grains; normal_stiffness is not used)");
             println!(
-                "solver          {:?}, ε_f = {:.1e}, at most {} iterations a step (the GPU runs Jacobi)",
-                cd.solver, cd.tolerance, cd.max_iterations
+                "solver          {:?}, ε_f = {:.1e}, at most {} iterations a step (the GPU runs Jacobi, acceleration {:?})",
+                cd.solver, cd.tolerance, cd.max_iterations, cd.acceleration
             );
             println!("time step       dt = {:.4e} s", m.dt);
         }

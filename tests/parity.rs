@@ -360,12 +360,16 @@ fn with_cd<D: Dim>(mut m: Model<D>, dt: f64, iterations: u32, tolerance: f64) ->
 }
 
 /// `cd_jacobi.wgsl` against `cpu/cd_jacobi.rs`: a fixed number of iterations per step on a
-/// random frictional packing (overlaps, moving walls or periodic), 5 steps. Velocities agree to
+/// random frictional packing (overlaps, moving walls or periodic), 5 steps, with and without
+/// momentum. Velocities agree to
 /// 10⁻³ of the velocity scale (f32 forces summed over some 10² iterations); positions to the
 /// rounding of two half drifts per step, 10 ε L, plus what the velocity difference moves.
-fn check_cd_jacobi<D: Dim>(periodic: bool) {
+fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration) {
     let (model, p, _) = packing::<D>(periodic, 150, 11);
-    let model = with_cd(model, 1e-4, 40, 1e-12);
+    let mut model = with_cd(model, 1e-4, 40, 1e-12);
+    if let sable::model::Method::Cd(c) = &mut model.method {
+        c.acceleration = acceleration;
+    }
     let mut cpu = CpuEngine::new(model.clone(), p.clone());
     let mut gpu = GpuEngine::new(model, p).unwrap();
     for _ in 0..5 {
@@ -376,7 +380,7 @@ fn check_cd_jacobi<D: Dim>(periodic: bool) {
     let scale = cpu.particles.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max) + 9.81e-4;
     let dv = (0..g.len()).map(|i| D::norm(cpu.particles.velocity[i] - g.velocity[i])).fold(0.0, f64::max);
     let dx = (0..g.len()).map(|i| D::norm(cpu.particles.position[i] - g.position[i])).fold(0.0, f64::max);
-    eprintln!("{}D periodic {periodic}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m", D::DIM);
+    eprintln!("{}D periodic {periodic}, {acceleration:?}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m", D::DIM);
     assert!(dv < 1e-3 * scale, "velocities differ by {dv}");
     assert!(dx < 20.0 * EPS * 0.02 + 5.0 * 1e-4 * dv, "positions differ by {dx}");
     let (c, q) = (cpu.contacts(), gpu.contacts().unwrap());
@@ -388,19 +392,20 @@ fn cd_jacobi_matches_cpu_twin() {
     if !gpu_available("cd_jacobi_matches_cpu_twin") {
         return;
     }
-    check_cd_jacobi::<D2>(false);
-    check_cd_jacobi::<D2>(true);
-    check_cd_jacobi::<D3>(false);
-    check_cd_jacobi::<D3>(true);
+    for a in [sable::cd::Acceleration::None, sable::cd::Acceleration::Nesterov] {
+        check_cd_jacobi::<D2>(false, a);
+        check_cd_jacobi::<D2>(true, a);
+        check_cd_jacobi::<D3>(false, a);
+        check_cd_jacobi::<D3>(true, a);
+    }
 }
 
 /// A 2D pile of 400 frictional disks settled by MD (examples/pour_2d.toml), then held by contact
 /// dynamics (ε_f = 10⁻⁴, warm started step to step): on the CPU by Gauss–Seidel for 2000 steps
 /// (the walls carry the pile's weight to 10⁻³, the floor about 102 % of it as the side walls'
 /// friction holds grains down on stress MD locked in; at rest; no overlap grows), on the GPU by
-/// Jacobi for 10 steps (weight to 1 %, no overlap grows). Plain Jacobi needs some 10⁴ iterations
-/// a step on this pile 20 grains high, Gauss–Seidel a few hundred: the grains' resultants are not
-/// compared one by one (see the README).
+/// Jacobi for 10 steps (weight to 1 %, no overlap grows); and frictionless, the grains'
+/// resultants of one step by GPU Jacobi and by Gauss–Seidel, grain by grain.
 #[test]
 fn cd_pile_holds_on_both_backends() {
     if !gpu_available("cd_pile_holds_on_both_backends") {
@@ -454,5 +459,35 @@ fn cd_pile_holds_on_both_backends() {
         assert!(o.ke_trans + o.ke_rot < ke, "the pile stays at rest");
     };
     hold(&mut CpuEngine::new(cd(sable::cd::Solver::GaussSeidel), p.clone()), 2000, 1e-3, 1e-9);
-    hold(&mut GpuEngine::new(cd(sable::cd::Solver::Jacobi), p).unwrap(), 10, 1e-2, 1e-4);
+    hold(&mut GpuEngine::new(cd(sable::cd::Solver::Jacobi), p.clone()).unwrap(), 10, 1e-2, 1e-4);
+
+    // Frictionless, one step from rest and zero forces: U⁺ is the unique minimiser of a strictly
+    // convex problem, so each grain's resultant is unique although its contact forces need not
+    // be. GPU Jacobi with momentum at ε_f = 10⁻⁵ against Gauss–Seidel at 10⁻⁸.
+    let frictionless = |solver, tolerance| {
+        let mut m = with_cd(s.model.clone(), 1e-4, 20_000, tolerance);
+        m.pairs.entries.iter_mut().for_each(|e| e.friction = 0.0);
+        m.friction = false;
+        if let sable::model::Method::Cd(c) = &mut m.method {
+            c.solver = solver;
+        }
+        m
+    };
+    let mut gs = CpuEngine::new(frictionless(sable::cd::Solver::GaussSeidel, 1e-8), p.clone());
+    gs.compute_forces();
+    let mut gpu = GpuEngine::new(frictionless(sable::cd::Solver::Jacobi, 1e-5), p.clone()).unwrap();
+    gpu.compute_forces().unwrap();
+    let g = gpu.snapshot().unwrap();
+    let worst = (0..p.len()).map(|i| D2::norm(g.force[i] - gs.particles.force[i]) / (p.mass(i) * 9.81)).fold(0.0, f64::max);
+    let mean = (0..p.len()).map(|i| D2::norm(gs.particles.force[i]) / (p.mass(i) * 9.81)).sum::<f64>() / p.len() as f64;
+    eprintln!(
+        "frictionless: Gauss–Seidel {:?}, GPU {:?}; resultants differ by {worst:.2e} of a grain's weight at most (mean resultant {mean:.3} weights)",
+        gs.cd_totals.last,
+        gpu.observe().unwrap().cd.unwrap().last
+    );
+    // An estimate, not a theorem: each contact force is settled to ε_f of itself, forces at the
+    // base of this pile (20 grains high) are some 20 weights, and a grain sums up to 6 contacts:
+    // 20 · 6 · ε_f = 1.2·10⁻³ weights (measured 4.7·10⁻⁴).
+    let bound = 20.0 * 6.0 * 1e-5;
+    assert!(worst < bound, "GPU and Gauss–Seidel resultants differ by {worst} weights (bound {bound})");
 }

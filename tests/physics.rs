@@ -453,12 +453,13 @@ fn cd_incline_3d() {
 
 /// The Jacobi relaxation rule on a triangular stack of 12 × 12 rigid disks in a box: with one
 /// ω = 1 for every contact the projection diverges (the lattice needs ω < 2/3), with
-/// ω_α = 1/max(z_i, z_j) it converges, and each grain's resultant force equals Gauss–Seidel's (the
-/// contact forces of a hyperstatic rigid packing are not unique; the velocities, so the
-/// resultants, are).
+/// ω_α = 1/max(z_i, z_j) it converges, with and without Nesterov's momentum (which keeps the
+/// fixed point and takes fewer iterations), and each grain's resultant force equals
+/// Gauss–Seidel's (the contact forces of a hyperstatic rigid packing are not unique; the
+/// velocities, so the resultants, are).
 #[test]
 fn cd_jacobi_relaxation_rule_on_a_triangular_lattice() {
-    use sable::cd::Solver;
+    use sable::cd::{Acceleration, Solver};
     let (r, n) = (1e-3, 12usize);
     let mat = material(1e6, 0.0, 0.0, RestitutionMapping::Seed);
     let mut p = Particles::<D2>::default();
@@ -475,23 +476,31 @@ fn cd_jacobi_relaxation_rule_on_a_triangular_lattice() {
         sable::boundary::Wall { point: D2::zero(), normal: vec_of::<D2>(&[1.0, 0.0]), velocity: D2::zero(), material: 0 },
         sable::boundary::Wall { point: vec_of::<D2>(&[width, 0.0]), normal: vec_of::<D2>(&[-1.0, 0.0]), velocity: D2::zero(), material: 0 },
     ];
-    let run = |solver: Solver, relaxation: Option<f64>| {
+    let run = |solver: Solver, relaxation: Option<f64>, acceleration: Acceleration| {
         let mut m = cd_model(model(&mat, cube::<D2>(0.0, 0.05, false), walls.clone(), gravity::<D2>(), 1e-3, 0.1 * r), solver, 1e-6);
         if let sable::model::Method::Cd(c) = &mut m.method {
             c.relaxation = relaxation;
             c.max_iterations = 20_000;
+            c.acceleration = acceleration;
         }
         let mut eng = CpuEngine::new(m, p.clone());
         eng.compute_forces();
         (eng.cd_totals.last, eng.particles.force.clone())
     };
-    let (diverged, _) = run(Solver::Jacobi, Some(1.0));
-    let (ruled, forces) = run(Solver::Jacobi, None);
-    let (gs, reference) = run(Solver::GaussSeidel, None);
-    eprintln!("ω = 1: {diverged:?}\nrule: {ruled:?}\nGauss–Seidel: {gs:?}");
+    let (diverged, _) = run(Solver::Jacobi, Some(1.0), Acceleration::None);
+    let (gs, reference) = run(Solver::GaussSeidel, None, Acceleration::None);
+    eprintln!("ω = 1: {diverged:?}\nGauss–Seidel: {gs:?}");
     assert!(diverged.capped && diverged.worst.is_infinite(), "ω = 1 must diverge here");
-    assert!(!ruled.capped && !gs.capped);
+    assert!(!gs.capped);
     let weight = p.mass(0) * 9.81;
-    let worst = forces.iter().zip(&reference).map(|(&a, &b)| D2::norm(a - b)).fold(0.0, f64::max);
-    assert!(worst < 1e-4 * weight, "Jacobi and Gauss–Seidel resultants differ by {worst} N (weight {weight} N)");
+    let mut iterations = vec![];
+    for acceleration in [Acceleration::None, Acceleration::Nesterov] {
+        let (ruled, forces) = run(Solver::Jacobi, None, acceleration);
+        eprintln!("rule, {acceleration:?}: {ruled:?}");
+        assert!(!ruled.capped);
+        let worst = forces.iter().zip(&reference).map(|(&a, &b)| D2::norm(a - b)).fold(0.0, f64::max);
+        assert!(worst < 1e-4 * weight, "Jacobi ({acceleration:?}) and Gauss–Seidel resultants differ by {worst} N (weight {weight} N)");
+        iterations.push(ruled.iterations);
+    }
+    assert!(iterations[1] < iterations[0], "momentum takes fewer iterations: {iterations:?}");
 }

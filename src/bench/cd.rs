@@ -5,7 +5,7 @@
 //!
 //! The pile: `examples/pour_2d.toml` (400 frictional disks) settled by MD, at rest.
 
-use crate::cd::{CdParams, Solver};
+use crate::cd::{Acceleration, CdParams, Solver};
 use crate::cpu::CpuEngine;
 use crate::math::{Dim, D2};
 use crate::measure::forces::normal_force_distribution;
@@ -53,11 +53,18 @@ fn solve(model: &Model<D2>, p: &Particles<D2>, params: CdParams) -> CpuEngine<D2
     e
 }
 
+/// The solvers of the iterations figure.
+const SOLVERS: [(Solver, Acceleration, &str); 3] = [
+    (Solver::GaussSeidel, Acceleration::None, "gauss_seidel"),
+    (Solver::Jacobi, Acceleration::None, "jacobi"),
+    (Solver::Jacobi, Acceleration::Nesterov, "jacobi_nesterov"),
+];
+
 pub fn iterations_study(model: &Model<D2>, p: &Particles<D2>, tolerances: &[f64], cap: u32) -> Vec<IterationRow> {
     let mut rows = vec![];
-    for (solver, name) in [(Solver::GaussSeidel, "gauss_seidel"), (Solver::Jacobi, "jacobi")] {
+    for (solver, acceleration, name) in SOLVERS {
         for &tolerance in tolerances {
-            let params = CdParams { solver, tolerance, max_iterations: cap, check_every: 1, ..Default::default() };
+            let params = CdParams { solver, acceleration, tolerance, max_iterations: cap, check_every: 1, ..Default::default() };
             let t = std::time::Instant::now();
             let e = solve(model, p, params);
             let r = e.cd_totals.last;
@@ -92,9 +99,9 @@ pub fn write(dir: &Path, rows: &[IterationRow], evolution: &[(u32, Vec<(f64, f64
         csv += &format!("{},{},{},{},{}\n", r.solver, r.tolerance, r.iterations, r.capped, r.ms);
     }
     crate::output::write_atomic(&dir.join("cd_iterations.csv"), |w| w.write_all(csv.as_bytes()))?;
-    let series = ["gauss_seidel", "jacobi"]
+    let series = SOLVERS
         .iter()
-        .map(|&name| Series {
+        .map(|&(_, _, name)| Series {
             label: name.replace('_', "–"),
             points: rows.iter().filter(|r| r.solver == name).map(|r| (r.tolerance, r.iterations as f64)).collect(),
             markers: true,
@@ -170,16 +177,11 @@ pub fn step_bench(sizes: &[usize], backends: &[crate::engine::Backend], steps: u
         }
         p.velocity_half.clone_from(&p.velocity);
         model.dt = 1e-5;
-        let cases: Vec<(Backend, Solver, &'static str)> = backends
-            .iter()
-            .flat_map(|&b| match b {
-                Backend::Gpu => vec![(b, Solver::Jacobi, "jacobi")],
-                _ => vec![(b, Solver::GaussSeidel, "gauss_seidel"), (b, Solver::Jacobi, "jacobi")],
-            })
-            .collect();
-        for (backend, solver, name) in cases {
+        // The GPU runs Jacobi only.
+        let cases = backends.iter().flat_map(|&b| SOLVERS.iter().filter(move |s| b != Backend::Gpu || s.0 == Solver::Jacobi).map(move |&s| (b, s)));
+        for (backend, (solver, acceleration, name)) in cases {
             let mut m = model.clone();
-            m.method = Method::Cd(CdParams { solver, tolerance: 1e-4, max_iterations: cap, ..Default::default() });
+            m.method = Method::Cd(CdParams { solver, acceleration, tolerance: 1e-4, max_iterations: cap, ..Default::default() });
             let mut e = match make_engine(backend, m, p.clone(), 0, &Default::default()) {
                 Ok(e) => e,
                 Err(err) => {
@@ -226,5 +228,5 @@ pub fn step_bench(sizes: &[usize], backends: &[crate::engine::Backend], steps: u
 }
 
 pub fn format_step_row(r: &StepRow) -> String {
-    format!("{:>7} {:<13} {:>10.2} {:>10.0} {:>6}/{:<3} {}", r.n, r.solver, r.ms_per_step, r.iterations, r.capped, r.steps, r.backend)
+    format!("{:>7} {:<16} {:>10.2} {:>10.0} {:>6}/{:<3} {}", r.n, r.solver, r.ms_per_step, r.iterations, r.capped, r.steps, r.backend)
 }

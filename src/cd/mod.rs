@@ -25,6 +25,19 @@ pub enum Solver {
     Jacobi,
 }
 
+/// Acceleration of the Jacobi iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Acceleration {
+    /// Plain relaxed Jacobi: f(k+1) = T(f(k)).
+    None,
+    /// Nesterov's momentum: x(k+1) = T(y(k)), y(k+1) = x(k+1) + β_m (x(k+1) − x(k)) with
+    /// β_m = (m − 1)/(m + 2), m the iterations since the last restart; restarted whenever a
+    /// convergence check finds the residual grown (O'Donoghue and Candès' adaptive restart). It
+    /// keeps Jacobi's fixed points, so it converges to the same forces.
+    Nesterov,
+}
+
 /// Order of the contacts in a Gauss–Seidel sweep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -48,6 +61,7 @@ pub struct CdParams {
     pub relaxation: Option<f64>,
     /// Jacobi: iterations between two convergence checks.
     pub check_every: u32,
+    pub acceleration: Acceleration,
     /// e_t in u_t = (u_t⁺ + e_t u_t⁻)/(1 + e_t); 0: sticking contacts stop sliding.
     pub tangential_restitution: f64,
 }
@@ -61,6 +75,7 @@ impl Default for CdParams {
             order: Order::Sequential,
             relaxation: None,
             check_every: 10,
+            acceleration: Acceleration::Nesterov,
             tangential_restitution: 0.0,
         }
     }
@@ -94,6 +109,15 @@ impl Totals {
         self.iterations += r.iterations as u64;
         self.capped += r.capped as u64;
         self.last = r;
+    }
+}
+
+/// β of [`Acceleration::Nesterov`] for the m-th iteration since a restart (m ≥ 1); 0 without
+/// acceleration.
+pub fn momentum(acceleration: Acceleration, m: u32) -> f64 {
+    match acceleration {
+        Acceleration::None => 0.0,
+        Acceleration::Nesterov => (m as f64 - 1.0) / (m as f64 + 2.0),
     }
 }
 

@@ -14,7 +14,7 @@
 
 use crate::cd::local;
 use crate::cd::network::{relative_velocity, Input};
-use crate::cd::{check, relative_change, CdParams, Report};
+use crate::cd::{check, momentum, relative_change, Acceleration, CdParams, Report};
 use crate::cpu::neighbors::NeighborList;
 use crate::math::Dim;
 use rayon::prelude::*;
@@ -42,8 +42,9 @@ pub fn coordination<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> Vec<u32
 }
 
 /// Per particle: new slot forces (on the row's particle) and wall slot forces from velocities
-/// `v`, `w` and the previous forces; returns per particle its slots' Σ|Δf|, Σ|f|, loaded slots
-/// and largest |Δf| / max(|f|, floor), Δf the unrelaxed local correction.
+/// `v`, `w` and the previous forces y; with momentum β, the relaxed local solutions x go to
+/// `previous` and y + … = x + β (x − previous) to `new`. Returns per particle its slots' Σ|Δf|,
+/// Σ|f|, loaded slots and largest |Δf| / max(|f|, floor), Δf the unrelaxed local correction.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_contacts<D: Dim>(
     input: &Input<D>,
@@ -51,27 +52,29 @@ pub fn solve_contacts<D: Dim>(
     z: &[u32],
     relaxation: Option<f64>,
     floor: f64,
+    momentum: f64,
     v: &[D::Vector],
     w: &[D::AngVector],
     old: (&[D::Vector], &[D::Vector]),
     new: (&mut [D::Vector], &mut [D::Vector]),
+    previous: (&mut [D::Vector], &mut [D::Vector]),
 ) -> Vec<[f64; 4]> {
     let p = input.particles;
     let nw = input.walls.len();
-    let rows = crate::cpu::forces::split_rows(new.0, &list.row_start);
-    let wall_rows: Vec<&mut [D::Vector]> = if nw == 0 { (0..p.len()).map(|_| &mut [][..]).collect() } else { new.1.chunks_mut(nw).collect() };
-    rows.into_par_iter()
-        .zip(wall_rows)
+    by_particle(list, nw, new)
+        .into_par_iter()
+        .zip(by_particle(list, nw, previous))
         .enumerate()
-        .map(|(i, (row, wall_row))| {
+        .map(|(i, ((row, wall_row), (prev_row, prev_wall_row)))| {
             let mut s = [0.0; 4];
-            let mut update = |c: &local::Contact<D>, stored: D::Vector, out: &mut D::Vector, zj: u32| {
+            let mut update = |c: &local::Contact<D>, stored: D::Vector, out: &mut D::Vector, prev: &mut D::Vector, zj: u32| {
                 let omega = relaxation.unwrap_or(1.0 / z[i].max(zj) as f64);
                 let f_old = -stored;
                 let u = relative_velocity(c, v, w, &p.radius, input.walls);
                 let correction = local::solve(c, u, f_old, input.dt) - f_old;
                 let f_new = f_old + correction * omega;
-                *out = -f_new;
+                *out = if momentum > 0.0 { -(f_new + (f_new + *prev) * momentum) } else { -f_new };
+                *prev = -f_new;
                 // The criterion reads the local correction, not the relaxed step: an
                 // under-relaxed iteration moves little without being converged.
                 let (df, f) = (D::norm(correction), D::norm(f_new));
@@ -79,19 +82,28 @@ pub fn solve_contacts<D: Dim>(
             };
             for (s, k) in list.row(i).enumerate() {
                 let j = list.partner[k] as usize;
-                update(&input.pair(i, j), old.0[k], &mut row[s], z[j]);
+                update(&input.pair(i, j), old.0[k], &mut row[s], &mut prev_row[s], z[j]);
             }
-            for (k, out) in wall_row.iter_mut().enumerate() {
+            for (k, (out, prev)) in wall_row.iter_mut().zip(prev_wall_row.iter_mut()).enumerate() {
                 let c = input.wall(i, k);
                 if input.wall_eligible(&c) {
-                    update(&c, old.1[i * nw + k], out, 1);
+                    update(&c, old.1[i * nw + k], out, prev, 1);
                 } else {
                     *out = D::zero();
+                    *prev = D::zero();
                 }
             }
             s
         })
         .collect()
+}
+
+/// Per particle: its row of slots and its wall slots.
+fn by_particle<'a, D: Dim>(list: &NeighborList<D>, walls: usize, slots: (&'a mut [D::Vector], &'a mut [D::Vector])) -> Vec<(&'a mut [D::Vector], &'a mut [D::Vector])> {
+    let rows = crate::cpu::forces::split_rows(slots.0, &list.row_start);
+    let n = rows.len();
+    let wall_rows: Vec<&mut [D::Vector]> = if walls == 0 { (0..n).map(|_| &mut [][..]).collect() } else { slots.1.chunks_mut(walls).collect() };
+    rows.into_iter().zip(wall_rows).collect()
 }
 
 /// The resultant force and torque (r_i n × F) on particle i of its slots' and wall slots' forces.
@@ -134,7 +146,8 @@ pub fn gather<D: Dim>(
 /// The Jacobi iteration from the warm start `force` (slots, wall slots; updated in place) with
 /// `v`, `w` the free velocities on entry and U⁺ on return; converged on the seed's criterion,
 /// checked every `check_every` iterations with the floor of the previous check (`floor`, carried
-/// from step to step), as the GPU does.
+/// from step to step), as the GPU does. With momentum, a check that finds the residual grown
+/// restarts it, and the step ends on the last x (not the extrapolated y), gathered once more.
 #[allow(clippy::too_many_arguments)]
 pub fn solve<D: Dim>(
     input: &Input<D>,
@@ -149,9 +162,24 @@ pub fn solve<D: Dim>(
     let free = (v.to_vec(), w.to_vec());
     gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
     let mut next = (force.0.clone(), force.1.clone());
+    let mut previous = (force.0.clone(), force.1.clone());
     let mut report = Report::default();
+    let (mut restart, mut last_residual) = (0, f64::INFINITY);
     for k in 1..=params.max_iterations {
-        let stats = solve_contacts(input, list, &z, params.relaxation, *floor, v, w, (force.0, force.1), (&mut next.0, &mut next.1));
+        let beta = momentum(params.acceleration, k - restart);
+        let stats = solve_contacts(
+            input,
+            list,
+            &z,
+            params.relaxation,
+            *floor,
+            beta,
+            v,
+            w,
+            (force.0, force.1),
+            (&mut next.0, &mut next.1),
+            (&mut previous.0, &mut previous.1),
+        );
         std::mem::swap(force.0, &mut next.0);
         std::mem::swap(force.1, &mut next.1);
         gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
@@ -160,7 +188,16 @@ pub fn solve<D: Dim>(
             if report.worst <= params.tolerance || report.worst.is_infinite() {
                 break;
             }
+            if report.residual > last_residual {
+                restart = k;
+            }
+            last_residual = report.residual;
         }
+    }
+    if params.acceleration != Acceleration::None {
+        *force.0 = previous.0;
+        *force.1 = previous.1;
+        gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
     }
     report.capped = report.worst > params.tolerance;
     report

@@ -70,7 +70,8 @@ pub struct CdInfo {
     /// Forces below this count as it in the convergence criterion, N.
     pub floor: f32,
     pub tangential_restitution: f32,
-    pub pad: f32,
+    /// 0: plain Jacobi, 1: Nesterov's momentum (`cd::Acceleration`).
+    pub acceleration: u32,
 }
 
 /// Uniform of one prefix-sum level. keep in sync with shaders/prefix_sum.wgsl

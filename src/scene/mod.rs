@@ -133,6 +133,7 @@ impl Scene {
             order: spec.order.unwrap_or(d.order),
             relaxation: spec.relaxation,
             check_every: spec.check_every.unwrap_or(d.check_every),
+            acceleration: spec.acceleration.unwrap_or(d.acceleration),
             tangential_restitution: spec.tangential_restitution.unwrap_or(d.tangential_restitution),
         };
         if !(cd.tolerance > 0.0 && cd.tolerance < 1.0) {

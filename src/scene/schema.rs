@@ -67,6 +67,8 @@ pub struct CdSpec {
     pub relaxation: Option<f64>,
     /// Jacobi: iterations between convergence checks; default 10.
     pub check_every: Option<u32>,
+    /// Jacobi: "nesterov" (default; momentum with adaptive restart) or "none".
+    pub acceleration: Option<crate::cd::Acceleration>,
     /// e_t; default 0.
     pub tangential_restitution: Option<f64>,
 }

@@ -1,11 +1,11 @@
 //! The contact dynamics step on the GPU: `shaders/cd_jacobi.wgsl` driven as
 //! [`crate::cpu::cd_jacobi::solve`] drives its CPU twin. The slot forces of the list (its
 //! `spring` buffer, carried across rebuilds by pair) are the warm start; a second buffer of the
-//! same size takes every other iterate. Per convergence check, one block sum per 256 particles
-//! comes back.
+//! same size takes every other iterate (and, with momentum, a third the relaxed solutions x).
+//! Per convergence check, one block sum per 256 particles comes back.
 
 use super::{storage_buffer, GpuEngine, WORKGROUP};
-use crate::cd::{CdParams, Report, Totals};
+use crate::cd::{Acceleration, CdParams, Report, Totals};
 use crate::gpu::context::GpuError;
 use crate::gpu::kernels::{self, Kernel, Variant};
 use crate::gpu::layout;
@@ -29,6 +29,10 @@ pub(super) struct CdState {
     /// The other iterate of the slot and wall slot forces.
     slot_next: Buffer,
     wall_next: Buffer,
+    /// With momentum: the relaxed solutions x of the last iteration (slots, wall slots); else
+    /// 16 bytes, never read.
+    previous: Buffer,
+    wall_previous: Buffer,
     capacity: u64,
     /// The convergence floor of the last check, N.
     floor: f64,
@@ -42,7 +46,6 @@ impl CdState {
         let variant = Variant { friction: e.model.friction, dim: D::DIM as u32 };
         Self {
             kernel: Kernel::new(&e.ctx, &kernels::cd_jacobi::SPEC, variant),
-            params,
             info: e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("cd info"),
                 size: 16,
@@ -58,9 +61,15 @@ impl CdState {
             partials: zeros("cd partials", (n as u32).div_ceil(BLOCK) as u64 * 16),
             slot_next: zeros("slot_next", 16),
             wall_next: zeros("wall_next", n * e.n_walls as u64 * 16),
+            previous: zeros("cd previous", 16),
+            wall_previous: zeros(
+                "cd wall previous",
+                if params.acceleration == Acceleration::None { 16 } else { n * e.n_walls as u64 * 16 },
+            ),
             capacity: 0,
             floor: 0.0,
             totals: Totals::default(),
+            params,
         }
     }
 }
@@ -104,6 +113,8 @@ impl<D: Dim> GpuEngine<D> {
                 &self.vel_half,
                 &self.omega_half,
                 &self.flags,
+                &cd.previous,
+                &cd.wall_previous,
             ],
         )
     }
@@ -120,7 +131,7 @@ impl<D: Dim> GpuEngine<D> {
             relaxation: params.relaxation.unwrap_or(0.0) as f32,
             floor: floor as f32,
             tangential_restitution: params.tangential_restitution as f32,
-            pad: 0.0,
+            acceleration: (params.acceleration == Acceleration::Nesterov) as u32,
         };
         self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").info, 0, bytemuck::cast_slice(&[info]));
         self.ensure_cd_capacity();
@@ -166,6 +177,7 @@ impl<D: Dim> GpuEngine<D> {
         let mut report = Report::default();
         let mut floor_now = floor;
         let mut k = 0u32;
+        let mut last_residual = f64::INFINITY;
         while k < params.max_iterations {
             let burst = params.check_every.max(1).min(params.max_iterations - k);
             let mut enc = self.encoder();
@@ -190,21 +202,39 @@ impl<D: Dim> GpuEngine<D> {
             if report.worst <= params.tolerance || report.worst.is_infinite() {
                 break;
             }
+            if report.residual > last_residual {
+                // Restart the momentum: the next iteration is the first since the restart.
+                self.ctx.queue.write_buffer(&self.flags, 8, bytemuck::bytes_of(&1u32));
+            }
+            last_residual = report.residual;
         }
         report.capped = report.worst > params.tolerance;
         // The last iterate is the "out" side of the group of its iteration.
         let last = ((k + 1) % 2) as usize;
         let mut enc = self.encoder();
+        let cd = self.cd.as_ref().expect("a CD engine");
+        let l = &self.lists[self.current];
+        let wall_slots = self.n as u64 * self.n_walls as u64;
+        let accelerated = params.acceleration != Acceleration::None;
+        if accelerated {
+            // The step ends on the last x, not the extrapolated y: into the last iterate's
+            // buffers, then gathered once more.
+            let (slots, walls) = if last == 0 { (&cd.slot_next, &cd.wall_next) } else { (&l.spring, &self.wall_spring) };
+            enc.copy_buffer_to_buffer(&cd.previous, 0, slots, 0, l.capacity * 16);
+            if wall_slots > 0 {
+                enc.copy_buffer_to_buffer(&cd.wall_previous, 0, walls, 0, wall_slots * 16);
+            }
+        }
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
+            if accelerated {
+                kernel.dispatch(&mut pass, "gather", &binds[last], self.n, WORKGROUP);
+            }
             kernel.dispatch(&mut pass, "finish", &binds[last], self.n, WORKGROUP);
         }
         if last == 0 {
             // Both iterates hold the list's capacity: copied whole, no readback of its length.
-            let cd = self.cd.as_ref().expect("a CD engine");
-            let l = &self.lists[self.current];
             enc.copy_buffer_to_buffer(&cd.slot_next, 0, &l.spring, 0, l.capacity * 16);
-            let wall_slots = self.n as u64 * self.n_walls as u64;
             if wall_slots > 0 {
                 enc.copy_buffer_to_buffer(&cd.wall_next, 0, &self.wall_spring, 0, wall_slots * 16);
             }
@@ -238,6 +268,9 @@ impl<D: Dim> GpuEngine<D> {
         let cd = self.cd.as_mut().expect("a CD engine");
         if cd.capacity < capacity {
             cd.slot_next = storage_buffer(&self.ctx.device, "slot_next", capacity * 16);
+            if cd.params.acceleration != Acceleration::None {
+                cd.previous = storage_buffer(&self.ctx.device, "cd previous", capacity * 16);
+            }
             cd.capacity = capacity;
         }
     }
