@@ -182,13 +182,19 @@ fn results_do_not_depend_on_thread_count() {
 }
 
 /// The pour as rigid grains: contact dynamics by Gauss–Seidel, δt = 10⁻⁴ s.
-fn pour_cd<D: Dim>() -> CpuEngine<D> {
+fn pour_cd_with<D: Dim>(solver: sable::cd::Solver) -> CpuEngine<D> {
     let e = pour::<D>();
     let mut m = e.model.clone();
     m.dt = 1e-4;
     // Capped or not, a step is deterministic: a few hundred iterations keep the test short.
-    m.method = sable::model::Method::Cd(sable::cd::CdParams { tolerance: 1e-4, max_iterations: 200, ..Default::default() });
+    m.method = sable::model::Method::Cd(sable::cd::CdParams { solver, tolerance: 1e-4, max_iterations: 200, ..Default::default() });
     CpuEngine::new(m, e.particles)
+}
+fn pour_cd<D: Dim>() -> CpuEngine<D> {
+    pour_cd_with(sable::cd::Solver::GaussSeidel)
+}
+fn pour_cd_jacobi<D: Dim>() -> CpuEngine<D> {
+    pour_cd_with(sable::cd::Solver::Jacobi)
 }
 
 fn check_resume<D: Dim>(make: fn() -> CpuEngine<D>, (before, after): (u64, u64)) {
@@ -217,12 +223,13 @@ fn resume_equals_uninterrupted_run() {
     check_resume::<D3>(pour, (2500, 1500));
 }
 
-/// The same for contact dynamics (Gauss–Seidel): the checkpoint's contact forces are the warm
-/// start, and the resumed run is bit for bit the uninterrupted one.
+/// The same for contact dynamics: the checkpoint's contact forces are the warm start (and, for
+/// Jacobi, its convergence floor), and the resumed run is bit for bit the uninterrupted one.
 #[test]
 fn cd_resume_equals_uninterrupted_run() {
     check_resume::<D2>(pour_cd, (1200, 200));
     check_resume::<D3>(pour_cd, (800, 200));
+    check_resume::<D2>(pour_cd_jacobi, (1200, 100));
 }
 
 mod grading {

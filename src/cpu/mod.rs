@@ -55,8 +55,10 @@ impl<D: Dim> ContactState<D> {
     }
 }
 
-/// Tangential springs of touching contacts, as a checkpoint keeps them: particle slots (i, j),
-/// both orders, sorted; and wall slots (i, w), sorted.
+/// Tangential springs of touching contacts (contact dynamics: their forces, the warm start), as
+/// a checkpoint keeps them: particle slots (i, j), both orders, sorted; and wall slots (i, w),
+/// sorted. With Jacobi contact dynamics also the convergence floor of the last check, which the
+/// next step's first check reads.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
 pub struct History<D: Dim> {
@@ -64,6 +66,8 @@ pub struct History<D: Dim> {
     pub pair_spring: Vec<D::Vector>,
     pub wall_pairs: Vec<[u32; 2]>,
     pub wall_spring: Vec<D::Vector>,
+    /// N; 0 outside Jacobi contact dynamics.
+    pub cd_floor: f64,
 }
 
 /// The smooth-DEM step on the CPU: state plus the neighbour list and the last contact forces.
@@ -123,7 +127,7 @@ impl<D: Dim> CpuEngine<D> {
             time_at_build: 0.0,
             built: false,
             lookahead: 0.0,
-            cd_floor: 0.0,
+            cd_floor: history.cd_floor,
             cd_totals: Default::default(),
         }
     }
@@ -372,7 +376,7 @@ impl<D: Dim> CpuEngine<D> {
 
     /// The tangential springs worth keeping, for a checkpoint.
     pub fn history(&self) -> History<D> {
-        History::from_parts(&self.list, &self.wall_spring, self.model.walls.len())
+        History { cd_floor: self.cd_floor, ..History::from_parts(&self.list, &self.wall_spring, self.model.walls.len()) }
     }
 }
 
@@ -387,7 +391,7 @@ impl<D: Dim> History<D> {
                 springs.push(s);
             }
         }
-        History { pairs, pair_spring, wall_pairs, wall_spring: springs }
+        History { pairs, pair_spring, wall_pairs, wall_spring: springs, cd_floor: 0.0 }
     }
 }
 

@@ -327,7 +327,7 @@ impl<D: Dim> GpuEngine<D> {
         // The history list (slot 1) is "old" for the first rebuild, which writes slot 0.
         e.current = 1;
         if let Some(params) = e.model.cd().cloned() {
-            e.cd = Some(contact_dynamics::CdState::new(&e, params));
+            e.cd = Some(contact_dynamics::CdState::new(&e, params, history.cd_floor));
         }
         Ok(e)
     }
@@ -831,7 +831,8 @@ impl<D: Dim> GpuEngine<D> {
     pub fn history(&self) -> Result<History<D>, GpuError> {
         let (list, _, _) = self.list()?;
         let (wall_spring, _, _) = self.wall_slots()?;
-        Ok(History::from_parts(&list, &wall_spring, self.n_walls as usize))
+        let cd_floor = self.cd.as_ref().map_or(0.0, |cd| cd.floor);
+        Ok(History { cd_floor, ..History::from_parts(&list, &wall_spring, self.n_walls as usize) })
     }
 
     /// The list with the force of every slot and wall slot, for measurements.

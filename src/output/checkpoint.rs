@@ -9,7 +9,7 @@ use crate::state::Particles;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SABLECK2";
+const MAGIC: &[u8; 8] = b"SABLECK3";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
@@ -57,6 +57,12 @@ impl<D: Dim> Checkpoint<D> {
         let invalid = |reason: String| CheckpointError::Invalid { path: name.clone(), reason };
         let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
         if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            if bytes.starts_with(&MAGIC[..7]) && bytes.len() >= MAGIC.len() {
+                return Err(invalid(format!(
+                    "format {} (an older sable); this one reads format {}: run the scene again",
+                    bytes[7] as char, MAGIC[7] as char
+                )));
+            }
             return Err(invalid("wrong magic bytes".into()));
         }
         let c: Self = postcard::from_bytes(&bytes[MAGIC.len()..]).map_err(|e| invalid(e.to_string()))?;

@@ -35,12 +35,12 @@ pub(super) struct CdState {
     wall_previous: Buffer,
     capacity: u64,
     /// The convergence floor of the last check, N.
-    floor: f64,
+    pub(super) floor: f64,
     pub(super) totals: Totals,
 }
 
 impl CdState {
-    pub(super) fn new<D: Dim>(e: &GpuEngine<D>, params: CdParams) -> Self {
+    pub(super) fn new<D: Dim>(e: &GpuEngine<D>, params: CdParams, floor: f64) -> Self {
         let n = e.n as u64;
         let zeros = |label: &str, bytes: u64| storage_buffer(&e.ctx.device, label, bytes);
         let variant = Variant { friction: e.model.friction, dim: D::DIM as u32 };
@@ -67,7 +67,7 @@ impl CdState {
                 if params.acceleration == Acceleration::None { 16 } else { n * e.n_walls as u64 * 16 },
             ),
             capacity: 0,
-            floor: 0.0,
+            floor,
             totals: Totals::default(),
             params,
         }
