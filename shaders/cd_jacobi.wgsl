@@ -198,6 +198,12 @@ fn coordination(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     z[i] = max(count, 1u);
 }
 
+// The least force change f32 resolves at a contact of grains moving at `speed` (src/cd/network.rs,
+// resolution): 4 ε (|U_i| + r_i|ω_i| + |U_j| + r_j|ω_j|) / (δt W_nn), ε = 2⁻²³.
+fn resolution(speed: f32, w_n: f32) -> f32 {
+    return 4.0 * 1.1920929e-7 * speed / (params.dt * w_n);
+}
+
 fn relaxation(zi: u32, zj: u32) -> f32 {
     if (cd.relaxation > 0.0) {
         return cd.relaxation;
@@ -213,6 +219,7 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     }
     let vi = vel[i].xyz;
     let spin_i = omega[i].xyz * pos[i].w;
+    let speed_i = length(vi) + length(spin_i);
     let accelerated = cd.acceleration == 1u;
     let m = f32(atomicLoad(&flags[2]));
     let beta = select(0.0, (m - 1.0) / (m + 2.0), accelerated);
@@ -234,7 +241,8 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         }
         let df = length(correction);
         let f = length(f_new);
-        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
+        let res = resolution(speed_i + length(vel[j].xyz) + length(omega[j].xyz) * pos[j].w, c.w_n);
+        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, max(df - res, 0.0) / max(max(f, cd.floor), 1e-30)));
     }
     for (var w = 0u; w < params.n_walls; w++) {
         let slot = i * params.n_walls + w;
@@ -258,7 +266,8 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         }
         let df = length(correction);
         let f = length(f_new);
-        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, df / max(max(f, cd.floor), 1e-30)));
+        let res = resolution(speed_i + length(walls[w].velocity.xyz), c.w_n);
+        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, max(df - res, 0.0) / max(max(f, cd.floor), 1e-30)));
     }
     stats[i] = s;
 }

@@ -383,8 +383,14 @@ fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration
     eprintln!("{}D periodic {periodic}, {acceleration:?}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m", D::DIM);
     assert!(dv < 1e-3 * scale, "velocities differ by {dv}");
     assert!(dx < 20.0 * EPS * 0.02 + 5.0 * 1e-4 * dv, "positions differ by {dx}");
-    let (c, q) = (cpu.contacts(), gpu.contacts().unwrap());
-    assert!((c.len() as f64 - q.len() as f64).abs() <= 0.02 * c.len() as f64, "contacts {} and {}", c.len(), q.len());
+    // Contacts that carry a force f32 resolves (where the network has opened, forces of some
+    // 10⁻¹³ N are left on the CPU and the GPU's are 0): above 10⁻⁶ of the largest or of the mean
+    // grain's weight.
+    let weight = (0..g.len()).map(|i| cpu.particles.mass(i) * 9.81).sum::<f64>() / g.len() as f64;
+    let scale = cpu.contacts().iter().map(|c| c.normal_force).fold(weight, f64::max);
+    let loaded = |c: Vec<sable::cpu::Contact>| c.into_iter().filter(|c| c.normal_force > 1e-6 * scale).count();
+    let (c, q) = (loaded(cpu.contacts()), loaded(gpu.contacts().unwrap()));
+    assert!((c as f64 - q as f64).abs() <= 0.02 * c as f64, "contacts {c} and {q}");
 }
 
 #[test]

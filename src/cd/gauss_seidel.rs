@@ -4,7 +4,7 @@
 //! |f(k+1) − f(k)| ≤ ε_f |f(k+1)| holds at every contact, or the cap.
 
 use super::local::{self, Contact};
-use super::network::{apply, relative_velocity};
+use super::network::{apply, relative_velocity, resolution};
 use super::{check, relative_change, CdParams, Order, Report};
 use crate::boundary::Wall;
 use crate::math::Dim;
@@ -32,7 +32,7 @@ pub fn solve<D: Dim>(
     }
     let mut order: Vec<usize> = (0..contacts.len()).collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(step);
-    let mut change = vec![(0.0, 0.0); contacts.len()];
+    let mut change = vec![(0.0, 0.0, 0.0); contacts.len()];
     let mut report = Report::default();
     for k in 1..=params.max_iterations {
         if params.order == Order::Shuffled {
@@ -45,7 +45,7 @@ pub fn solve<D: Dim>(
             let df = new - f[a];
             apply(c, df, dt, inv, rotation, v, w);
             f[a] = new;
-            change[a] = (D::norm(df), D::norm(new));
+            change[a] = (D::norm(df), D::norm(new), resolution(c, v, w, inv.0, walls, dt, f64::EPSILON));
         }
         report = measure(&change, k);
         if report.worst <= params.tolerance || report.worst.is_infinite() {
@@ -56,11 +56,11 @@ pub fn solve<D: Dim>(
     report
 }
 
-/// The report of one sweep from each contact's (|Δf|, |f|), judged against the floor of this
+/// The report of one sweep from each contact's (|Δf|, |f|, resolution), judged against the floor of this
 /// sweep's own forces.
-fn measure(change: &[(f64, f64)], iterations: u32) -> Report {
-    let sums = change.iter().fold([0.0; 4], |a, &(d, f)| [a[0] + d, a[1] + f, a[2] + if f > 0.0 { 1.0 } else { 0.0 }, 0.0]);
+fn measure(change: &[(f64, f64, f64)], iterations: u32) -> Report {
+    let sums = change.iter().fold([0.0; 4], |a, &(d, f, _)| [a[0] + d, a[1] + f, a[2] + if f > 0.0 { 1.0 } else { 0.0 }, 0.0]);
     let (_, floor) = check(&[sums], iterations);
-    let worst = change.iter().map(|&(d, f)| relative_change(d, f, floor)).fold(0.0, f64::max);
+    let worst = change.iter().map(|&(d, f, res)| relative_change(d, f, floor, res)).fold(0.0, f64::max);
     check(&[[sums[0], sums[1], sums[2], worst]], iterations).0
 }

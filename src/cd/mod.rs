@@ -148,8 +148,10 @@ pub fn check(stats: &[[f64; 4]], iterations: u32) -> (Report, f64) {
 /// The seed's convergence test for one contact: |Δf| ≤ ε_f |f|, where forces below `floor`
 /// (10⁻³ of the mean force of the loaded contacts) count as `floor`: a contact that carries
 /// almost nothing (a rattler's, one opening) is judged by its absolute change, so that it cannot
-/// stall the iteration.
+/// stall the iteration. A change within `resolution`, the least force change the arithmetic
+/// resolves at the contact (`network::resolution`), counts as none: in f32 rounding alone can
+/// keep a lightly loaded contact cycling by more than ε_f of its force.
 #[inline]
-pub fn relative_change(delta: f64, force: f64, floor: f64) -> f64 {
-    delta / force.max(floor).max(f64::MIN_POSITIVE)
+pub fn relative_change(delta: f64, force: f64, floor: f64, resolution: f64) -> f64 {
+    (delta - resolution).max(0.0) / force.max(floor).max(f64::MIN_POSITIVE)
 }

@@ -13,7 +13,7 @@
 //! z counts a grain's near contacts (gap ≤ 5 % of the radii's sum) and walls, at least 1.
 
 use crate::cd::local;
-use crate::cd::network::{relative_velocity, Input};
+use crate::cd::network::{relative_velocity, resolution, Input};
 use crate::cd::{check, momentum, relative_change, Acceleration, CdParams, Report};
 use crate::cpu::neighbors::NeighborList;
 use crate::math::Dim;
@@ -78,7 +78,8 @@ pub fn solve_contacts<D: Dim>(
                 // The criterion reads the local correction, not the relaxed step: an
                 // under-relaxed iteration moves little without being converged.
                 let (df, f) = (D::norm(correction), D::norm(f_new));
-                s = [s[0] + df, s[1] + f, s[2] + if f > 0.0 { 1.0 } else { 0.0 }, s[3].max(relative_change(df, f, floor))];
+                let res = resolution(c, v, w, &p.radius, input.walls, input.dt, f64::EPSILON);
+                s = [s[0] + df, s[1] + f, s[2] + if f > 0.0 { 1.0 } else { 0.0 }, s[3].max(relative_change(df, f, floor, res))];
             };
             for (s, k) in list.row(i).enumerate() {
                 let j = list.partner[k] as usize;
