@@ -270,6 +270,21 @@ fn a_breakdown_fails_loudly_and_keeps_the_last_good_state() {
     assert!(out.join("checkpoint.bin").exists(), "the last good state is kept");
 }
 
+/// An elastic gas at the coarsest step the stability check allows gains energy at impacts
+/// until the run stops on the runaway, with the step and the last good state.
+#[test]
+fn a_runaway_energy_fails_loudly_and_keeps_the_last_good_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "gas.toml", include_str!("../examples/hard/elastic_gas_coarse_2d.toml"));
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{stderr}");
+    assert!(stderr.contains("the mechanical energy grew") && stderr.contains("likely cause: a time step too coarse"), "{stderr}");
+    assert!(!stderr.contains("panicked"));
+    assert!(out.join("checkpoint.bin").exists(), "the last good state is kept");
+}
+
 /// SIGINT writes a checkpoint and exits; --resume finishes the run.
 #[test]
 fn sigint_checkpoints_and_resume_continues() {

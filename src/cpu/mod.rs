@@ -343,10 +343,10 @@ impl<D: Dim> CpuEngine<D> {
         if m.cd().is_none() {
             return o;
         }
-        // Rigid contacts: touching means carrying a force, not overlapping.
+        // Rigid contacts: touching means carrying a force, not overlapping; they store no energy.
         let pairs = self.normal_force.iter().filter(|&&f| f > 0.0).count() / 2;
         let walls = self.wall_normal_force.iter().filter(|&&f| f > 0.0).count();
-        Observation { n_contacts: pairs + walls, cd: Some(self.cd_totals), ..o }
+        Observation { n_contacts: pairs + walls, elastic_energy: 0.0, cd: Some(self.cd_totals), ..o }
     }
 
     /// U(t) and ω(t) of every particle (after [`Self::compute_forces`]).

@@ -24,7 +24,7 @@ pub struct Observation<D: Dim> {
     pub ke_trans: f64,
     /// Σ ½ I |ω(t)|², J.
     pub ke_rot: f64,
-    /// Σ ½ k_n ξ_n² + ½ κ_t |ξ_t|² over touching contacts, J.
+    /// Σ ½ k_n ξ_n² + ½ κ_t |ξ_t|² over touching contacts, J (0 in contact dynamics: rigid).
     pub elastic_energy: f64,
     /// Largest ξ_n / (2 min(r_i, r_j)) (walls: ξ_n / 2r).
     pub max_overlap_ratio: f64,

@@ -770,8 +770,8 @@ impl<D: Dim> GpuEngine<D> {
             cd: None,
         })
         .and_then(|o| match &self.cd {
-            // Rigid contacts: touching means carrying a force.
-            Some(cd) => Ok(Observation { n_contacts: self.contacts()?.len(), cd: Some(cd.totals), ..o }),
+            // Rigid contacts: touching means carrying a force; they store no energy.
+            Some(cd) => Ok(Observation { n_contacts: self.contacts()?.len(), elastic_energy: 0.0, cd: Some(cd.totals), ..o }),
             None => Ok(o),
         })
     }
