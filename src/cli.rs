@@ -169,10 +169,32 @@ pub fn main() -> ExitCode {
                     );
                 }
                 println!("(3D head-on collision, e_n = 0.5 by the seed's mapping; errors against the clamped law's analytic values)");
-                std::fs::create_dir_all(&out).map_err(|source| RunError::Io { path: out.display().to_string(), source })?;
+                let io = |path: &std::path::Path| {
+                    let path = path.display().to_string();
+                    move |source| RunError::Io { path, source }
+                };
+                std::fs::create_dir_all(&out).map_err(io(&out))?;
                 let path = out.join("accuracy_dt.csv");
-                return crate::bench::accuracy::write_csv(&path, &rows)
-                    .map_err(|source| RunError::Io { path: path.display().to_string(), source });
+                crate::bench::accuracy::write_csv(&path, &rows).map_err(io(&path))?;
+                let path = out.join("accuracy_dt.png");
+                crate::bench::accuracy::write_plot(&path, &rows).map_err(io(&path))?;
+                let tolerances: &[f64] = if quick { &[1e-2, 1e-4] } else { &[1e-2, 1e-3, 1e-4, 1e-5, 1e-6] };
+                let rows = crate::bench::cd::tolerance_study(&backends, tolerances, if quick { 5000 } else { 20_000 });
+                println!("\n{:<16} {:>7} {:>10} {:>10} {:>10}  backend", "CD solver", "ε_f", "iterations", "ms", "error");
+                for r in &rows {
+                    println!(
+                        "{:<16} {:>7.0e} {:>10}{} {:>10.1} {:>10.2e}  {}",
+                        r.solver,
+                        r.tolerance,
+                        r.iterations,
+                        if r.capped { "+" } else { " " },
+                        r.ms,
+                        r.error,
+                        r.backend
+                    );
+                }
+                println!("(one step of the 400-disk pile made frictionless, from rest; error of the grains' resultants against Gauss–Seidel at 10⁻¹⁰; + : the cap)");
+                return crate::bench::cd::write_tolerance_study(&out, &rows).map_err(io(&out));
             }
             if search {
                 let (s2, s3) = match (&sizes, quick) {

@@ -157,3 +157,28 @@ pub fn write_csv(path: &std::path::Path, rows: &[(String, Collision)]) -> std::i
         c.flush()
     })
 }
+
+/// Writes the study as a PNG: wall time against the relative errors of e_n and t_c, one curve per
+/// backend and quantity, one point per δt.
+pub fn write_plot(path: &std::path::Path, rows: &[(String, Collision)]) -> std::io::Result<()> {
+    use crate::output::plot::{write, Figure, Series};
+    let mut series = vec![];
+    let mut backends: Vec<&String> = rows.iter().map(|(b, _)| b).collect();
+    backends.dedup();
+    for b in backends {
+        let of = |error: fn(&Collision) -> f64| rows.iter().filter(|(x, _)| x == b).map(|(_, r)| (r.seconds, error(r))).collect();
+        series.push(Series { label: format!("e_n, {b}"), points: of(Collision::restitution_error), markers: true });
+        series.push(Series { label: format!("t_c, {b}"), points: of(Collision::contact_time_error), markers: true });
+    }
+    write(
+        path,
+        &Figure {
+            title: "MD: time against error, binary collision at t_c/δt = 10 … 200",
+            x_label: "wall time of the run, s",
+            y_label: "relative error",
+            log_x: true,
+            log_y: true,
+            series,
+        },
+    )
+}

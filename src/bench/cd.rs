@@ -230,3 +230,92 @@ pub fn step_bench(sizes: &[usize], backends: &[crate::engine::Backend], steps: u
 pub fn format_step_row(r: &StepRow) -> String {
     format!("{:>7} {:<16} {:>10.2} {:>10.0} {:>6}/{:<3} {}", r.n, r.solver, r.ms_per_step, r.iterations, r.capped, r.steps, r.backend)
 }
+
+/// One point of the CD accuracy study: a solver at ε_f, the time of its step and the error of its
+/// grains' resultants against a tightly converged reference.
+pub struct ToleranceRow {
+    pub solver: &'static str,
+    pub backend: String,
+    pub tolerance: f64,
+    pub iterations: u32,
+    pub capped: bool,
+    pub ms: f64,
+    /// Σ_i |R_i − R_i,ref| / Σ_i |R_i,ref|.
+    pub error: f64,
+}
+
+/// Speed against error for CD: one step of the pile made frictionless, from rest and zero forces
+/// (U⁺ is then the unique minimiser of a strictly convex problem, so each grain's resultant is
+/// unique and a reference exists: Gauss–Seidel at ε_f = 10⁻¹⁰), for each ε_f and solver on each
+/// backend, capped at `cap` iterations.
+pub fn tolerance_study(backends: &[crate::engine::Backend], tolerances: &[f64], cap: u32) -> Vec<ToleranceRow> {
+    use crate::engine::{make_engine, Backend};
+    let (mut model, p) = pile();
+    model.pairs.entries.iter_mut().for_each(|e| e.friction = 0.0);
+    model.friction = false;
+    let solve_on = |backend: Backend, params: CdParams| -> Result<(Vec<<D2 as Dim>::Vector>, crate::cd::Report, f64, String), crate::gpu::context::GpuError> {
+        let mut m = model.clone();
+        m.method = Method::Cd(params);
+        let mut e = make_engine(backend, m, p.clone(), 0, &Default::default())?;
+        let t = std::time::Instant::now();
+        e.compute_forces()?;
+        e.sync()?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let report = e.observe()?.cd.unwrap_or_default().last;
+        Ok((e.snapshot()?.force, report, ms, e.backend()))
+    };
+    let gs = |tolerance, max_iterations| CdParams { tolerance, max_iterations, ..Default::default() };
+    let Ok((reference, _, _, _)) = solve_on(Backend::Cpu, gs(1e-10, 100_000)) else {
+        return vec![];
+    };
+    let norm: f64 = reference.iter().map(|&r| D2::norm(r)).sum();
+    let mut rows = vec![];
+    for &backend in backends {
+        for &(solver, acceleration, name) in SOLVERS.iter().filter(|s| backend != Backend::Gpu || s.0 == Solver::Jacobi) {
+            for &tolerance in tolerances {
+                let params = CdParams { solver, acceleration, tolerance, max_iterations: cap, ..Default::default() };
+                match solve_on(backend, params) {
+                    Ok((force, report, ms, label)) => {
+                        let error = force.iter().zip(&reference).map(|(&a, &b)| D2::norm(a - b)).sum::<f64>() / norm;
+                        rows.push(ToleranceRow { solver: name, backend: label, tolerance, iterations: report.iterations, capped: report.capped, ms, error });
+                    }
+                    Err(err) => {
+                        eprintln!("sable bench --accuracy: {backend:?} skipped: {err}");
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// Writes `accuracy_cd.csv` and `accuracy_cd.png` (time per step against the error, one curve
+/// per solver and backend, one point per ε_f) into `dir`.
+pub fn write_tolerance_study(dir: &Path, rows: &[ToleranceRow]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut csv = String::from("solver,backend,tolerance,iterations,capped,ms,error\n");
+    for r in rows {
+        csv += &format!("{},{},{},{},{},{},{}\n", r.solver, r.backend, r.tolerance, r.iterations, r.capped, r.ms, r.error);
+    }
+    crate::output::write_atomic(&dir.join("accuracy_cd.csv"), |w| w.write_all(csv.as_bytes()))?;
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = vec![];
+    for r in rows {
+        let label = format!("{}, {}", r.solver.replace('_', " "), r.backend.split(' ').next().unwrap_or(""));
+        match curves.iter_mut().find(|c| c.0 == label) {
+            Some(c) => c.1.push((r.ms, r.error)),
+            None => curves.push((label, vec![(r.ms, r.error)])),
+        }
+    }
+    plot::write(
+        &dir.join("accuracy_cd.png"),
+        &Figure {
+            title: "CD: time per step against the resultants' error (frictionless pile of 400, one step)",
+            x_label: "ms per step",
+            y_label: "Σ|R − R_ref| / Σ|R_ref|",
+            log_x: true,
+            log_y: true,
+            series: curves.into_iter().map(|(label, points)| Series { label, points, markers: true }).collect(),
+        },
+    )
+}
