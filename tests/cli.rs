@@ -463,3 +463,23 @@ fn bench_cd_writes_the_seeds_figures() {
     assert_plot(&dir.path().join("cd_iterations.png"), 800, 560);
     assert_plot(&dir.path().join("cd_force_evolution.png"), 800, 560);
 }
+
+/// `sable bench --accuracy --quick` (CPU): both studies as CSV and PNG; the CD error follows ε_f
+/// (within 20 ε_f for Gauss–Seidel and for Jacobi with momentum; 13 ε_f at 10⁻²) and falls as ε_f does.
+#[test]
+fn bench_accuracy_writes_both_studies() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = sable(&["bench", "--accuracy", "--quick", "--backend", "cpu", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dt = std::fs::read_to_string(dir.path().join("accuracy_dt.csv")).unwrap();
+    assert_eq!(dt.lines().count(), 6, "{dt}");
+    let rows: Vec<csv::StringRecord> = csv::Reader::from_path(dir.path().join("accuracy_cd.csv")).unwrap().records().map(Result::unwrap).collect();
+    for solver in ["gauss_seidel", "jacobi_nesterov"] {
+        let points: Vec<(f64, f64)> = rows.iter().filter(|r| &r[0] == solver).map(|r| (r[2].parse().unwrap(), r[6].parse().unwrap())).collect();
+        assert_eq!(points.len(), 2, "{rows:?}");
+        assert!(points.iter().all(|&(tolerance, error)| error < 20.0 * tolerance), "{solver}: {points:?}");
+        assert!(points[1].1 < points[0].1, "{solver}: {points:?}");
+    }
+    assert_plot(&dir.path().join("accuracy_dt.png"), 800, 560);
+    assert_plot(&dir.path().join("accuracy_cd.png"), 800, 560);
+}

@@ -294,11 +294,15 @@ pub fn tolerance_study(backends: &[crate::engine::Backend], tolerances: &[f64], 
 /// per solver and backend, one point per ε_f) into `dir`.
 pub fn write_tolerance_study(dir: &Path, rows: &[ToleranceRow]) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let mut csv = String::from("solver,backend,tolerance,iterations,capped,ms,error\n");
-    for r in rows {
-        csv += &format!("{},{},{},{},{},{},{}\n", r.solver, r.backend, r.tolerance, r.iterations, r.capped, r.ms, r.error);
-    }
-    crate::output::write_atomic(&dir.join("accuracy_cd.csv"), |w| w.write_all(csv.as_bytes()))?;
+    crate::output::write_atomic(&dir.join("accuracy_cd.csv"), |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(["solver", "backend", "tolerance", "iterations", "capped", "ms", "error"])?;
+        for r in rows {
+            let fields = [r.tolerance.to_string(), r.iterations.to_string(), r.capped.to_string(), r.ms.to_string(), r.error.to_string()];
+            c.write_record([r.solver, r.backend.as_str()].into_iter().chain(fields.iter().map(String::as_str)))?;
+        }
+        c.flush()
+    })?;
     let mut curves: Vec<(String, Vec<(f64, f64)>)> = vec![];
     for r in rows {
         let label = format!("{}, {}", r.solver.replace('_', " "), r.backend.split(' ').next().unwrap_or(""));
