@@ -156,10 +156,10 @@ pub fn main() -> ExitCode {
             }
             if accuracy {
                 let rows = crate::bench::accuracy::time_step_study(&backends);
-                println!("{:<5} {:>6} {:>10} {:>11} {:>11} {:>10}", "", "t_c/dt", "e_n", "e_n error", "t_c error", "seconds");
+                println!("{:<8} {:>6} {:>10} {:>11} {:>11} {:>10}", "", "t_c/dt", "e_n", "e_n error", "t_c error", "seconds");
                 for (b, r) in &rows {
                     println!(
-                        "{:<5} {:>6} {:>10.6} {:>11.2e} {:>11.2e} {:>10.4}",
+                        "{:<8} {:>6} {:>10.6} {:>11.2e} {:>11.2e} {:>10.4}",
                         b,
                         r.steps_per_contact,
                         r.restitution,
@@ -294,6 +294,9 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
             println!("contact time    t_c = {:.4e} s (lightest, stiffest pair)", s.contact_time);
             println!("time step       dt = {:.4e} s = t_c / {:.1}", m.dt, s.contact_time / m.dt);
             println!("stability limit {:.4e} s (dt is {:.3} of it)", s.stability_limit, m.dt / s.stability_limit);
+            if m.integrator == crate::model::Integrator::Gear {
+                println!("integrator      Gear's predictor-corrector (CPU only; not resumable)");
+            }
         }
         Some(cd) => {
             println!("method          CD (contact dynamics, rigid grains; normal_stiffness is not used)");

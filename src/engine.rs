@@ -131,6 +131,10 @@ pub fn make_engine<D: Dim>(
     match backend {
         Backend::Cpu => Ok(cpu(model, particles)),
         Backend::Gpu => Ok(Box::new(GpuEngine::with_history(model, particles, step, history)?)),
+        Backend::Auto if model.integrator == crate::model::Integrator::Gear => {
+            eprintln!("sable: time.integrator = \"gear\" runs on the CPU reference path");
+            Ok(cpu(model, particles))
+        }
         Backend::Auto => {
             // Unless told otherwise, a software adapter does not count: the CPU path is faster.
             let preference = std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "gpu".into());

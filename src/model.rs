@@ -21,6 +21,19 @@ pub struct Model<D: Dim> {
     /// Some pair has μ > 0: tangential springs are kept and rotations integrated.
     pub friction: bool,
     pub method: Method,
+    /// The MD time integrator.
+    pub integrator: Integrator,
+}
+
+/// How MD advances positions and velocities.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Leap-frog (seed: "Leap-frog (Verlet) scheme"), both backends.
+    #[default]
+    LeapFrog,
+    /// Gear's five-value predictor-corrector (`cpu::gear`), the CPU only.
+    Gear,
 }
 
 /// How contacts are resolved.
@@ -61,10 +74,10 @@ impl<D: Dim> Model<D> {
         self.friction || self.cd().is_some()
     }
     /// How far `velocity_half` lags behind the positions at step `step`: 0 at the start, δt/2 after
-    /// (CD: always 0, its velocities are those of the positions).
+    /// (CD and Gear: always 0, their velocities are those of the positions).
     #[inline]
     pub fn velocity_lag(&self, step: u64) -> f64 {
-        if step == 0 || self.cd().is_some() {
+        if step == 0 || self.cd().is_some() || self.integrator == Integrator::Gear {
             0.0
         } else {
             0.5 * self.dt

@@ -135,6 +135,13 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) 
     let Some(path) = resume else {
         return Ok(make_engine(backend, setup.model, setup.particles, 0, &setup.history)?);
     };
+    if setup.model.integrator == crate::model::Integrator::Gear {
+        return Err(RunError::Input(format!(
+            "{}: a time.integrator = \"gear\" run cannot be resumed: the checkpoint keeps no derivative history \
+             (run it again, or resume with leap-frog)",
+            path.display()
+        )));
+    }
     let c = Checkpoint::<D>::load(path)?;
     let where_ = path.display();
     if c.particles.len() != setup.particles.len() || c.particles.id != setup.particles.id {

@@ -285,6 +285,26 @@ fn a_runaway_energy_fails_loudly_and_keeps_the_last_good_state() {
     assert!(out.join("checkpoint.bin").exists(), "the last good state is kept");
 }
 
+/// `time.integrator = "gear"` runs on the CPU; the GPU and --resume refuse it with a message
+/// naming it, and contact dynamics refuses it at `sable check`.
+#[test]
+fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = BASE.replace("[time]\n", "[time]\nintegrator = \"gear\"\n");
+    let path = write(dir.path(), "gear.toml", &text);
+    let out = dir.path().join("out");
+    let run = |extra: &[&str]| sable(&[&["run", path.as_str(), "--out", out.to_str().unwrap(), "--frames", "none"], extra].concat());
+    let o = run(&["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&["--backend", "gpu"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("gear"));
+    let o = run(&["--backend", "cpu", "--resume", out.join("checkpoint.bin").to_str().unwrap()]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("cannot be resumed"));
+    let cd = text.replace("dimension = 2", "dimension = 2\nmethod = \"cd\"").replace("[time]\n", "[time]\ndt = 1e-5\n");
+    let o = sable(&["check", &write(dir.path(), "cd.toml", &cd)]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// SIGINT writes a checkpoint and exits; --resume finishes the run.
 #[test]
 fn sigint_checkpoints_and_resume_continues() {
@@ -472,7 +492,7 @@ fn bench_accuracy_writes_both_studies() {
     let o = sable(&["bench", "--accuracy", "--quick", "--backend", "cpu", "--out", dir.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let dt = std::fs::read_to_string(dir.path().join("accuracy_dt.csv")).unwrap();
-    assert_eq!(dt.lines().count(), 6, "{dt}");
+    assert_eq!(dt.lines().count(), 11, "leap-frog and Gear, 5 steps each: {dt}");
     let rows: Vec<csv::StringRecord> = csv::Reader::from_path(dir.path().join("accuracy_cd.csv")).unwrap().records().map(Result::unwrap).collect();
     for solver in ["gauss_seidel", "jacobi_nesterov"] {
         let points: Vec<(f64, f64)> = rows.iter().filter(|r| &r[0] == solver).map(|r| (r[2].parse().unwrap(), r[6].parse().unwrap())).collect();

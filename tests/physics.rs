@@ -34,7 +34,10 @@ fn on_backends(test: &str, f: impl Fn(Backend)) {
 
 /// The head-on collision of `sable::bench::accuracy` at t_c/n: ((e, t_c) measured, expected).
 fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, steps_per_contact: f64) -> ((f64, f64), (f64, f64)) {
-    let c = sable::bench::accuracy::binary_collision::<D>(backend, mapping, steps_per_contact).unwrap();
+    collision_with::<D>(backend, mapping, steps_per_contact, sable::model::Integrator::LeapFrog)
+}
+fn collision_with<D: Dim>(backend: Backend, mapping: RestitutionMapping, steps_per_contact: f64, integrator: sable::model::Integrator) -> ((f64, f64), (f64, f64)) {
+    let c = sable::bench::accuracy::binary_collision::<D>(backend, mapping, steps_per_contact, integrator).unwrap();
     ((c.restitution, c.contact_time), (c.expected_restitution, c.expected_contact_time))
 }
 
@@ -503,4 +506,39 @@ fn cd_jacobi_relaxation_rule_on_a_triangular_lattice() {
         iterations.push(ruled.iterations);
     }
     assert!(iterations[1] < iterations[0], "momentum takes fewer iterations: {iterations:?}");
+}
+
+/// A sphere pressed into the floor and released oscillates about its resting overlap mg/k_n
+/// (undamped, never leaving the floor: a smooth harmonic oscillator, ω = √(k_n/m)). Over ten
+/// periods at δt = T/50 leap-frog drifts by its phase error, (ωδt)²/24 per radian (4 % of A);
+/// Gear's predictor-corrector must stay ten times closer to x_eq − A cos ωt. (In a collision both are first order in e_n: the
+/// force switches on between steps, which no integrator's order resolves; see README.)
+#[test]
+fn gear_is_more_accurate_than_leap_frog_on_a_smooth_oscillation() {
+    use sable::model::Integrator;
+    let (r, k) = (1e-3, 1e4);
+    let mat = elastic(k);
+    let run = |integrator: Integrator| {
+        let mut p = Particles::<D3>::default();
+        p.push(D3::zero(), r, mat.density, D3::zero(), Default::default(), 0);
+        let (m, g) = (p.mass(0), 9.81);
+        let omega = (k / m).sqrt();
+        let (rest, amplitude) = (m * g / k, 0.5 * m * g / k);
+        p.position[0] = vec_of::<D3>(&[0.005, 0.005, r - rest - amplitude]);
+        let period = std::f64::consts::TAU / omega;
+        let mut model = model(&mat, cube::<D3>(0.0, 0.01, false), vec![floor::<D3>()], gravity::<D3>(), period / 50.0, 0.1 * r);
+        model.integrator = integrator;
+        let mut e = CpuEngine::new(model, p);
+        let mut worst = 0.0f64;
+        for _ in 0..500 {
+            e.step();
+            let exact = r - rest - amplitude * (omega * e.time()).cos();
+            worst = worst.max((e.particles.position[0][2] - exact).abs() / amplitude);
+        }
+        worst
+    };
+    let (leap_frog, gear) = (run(Integrator::LeapFrog), run(Integrator::Gear));
+    eprintln!("over 10 periods at T/50: max |x − x_exact| / A = {leap_frog:.3e} (leap-frog), {gear:.3e} (Gear)");
+    assert!(leap_frog < 0.1, "leap-frog's phase error is (ωδt)²/24 per radian: {leap_frog}");
+    assert!(gear < 0.1 * leap_frog, "Gear {gear} against leap-frog {leap_frog}");
 }

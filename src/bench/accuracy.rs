@@ -9,7 +9,7 @@ use crate::engine::{make_engine, Backend};
 use crate::gpu::context::GpuError;
 use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
 use crate::math::Dim;
-use crate::model::Model;
+use crate::model::{Integrator, Model};
 use crate::state::Particles;
 use serde::Serialize;
 
@@ -36,7 +36,12 @@ impl Collision {
 
 /// Runs the collision for 20 contact times, the contact's start and end interpolated between
 /// steps (start: ξ_n crosses 0; end: k ξ + γ ξ̇ does).
-pub fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, steps_per_contact: f64) -> Result<Collision, GpuError> {
+pub fn binary_collision<D: Dim>(
+    backend: Backend,
+    mapping: RestitutionMapping,
+    steps_per_contact: f64,
+    integrator: Integrator,
+) -> Result<Collision, GpuError> {
     let (r, k, e, v) = (1e-3, 1e3, 0.5, 0.1);
     let mat = Material {
         name: "glass".into(),
@@ -74,6 +79,7 @@ pub fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, s
         skin: 0.1 * r,
         friction: false,
         method: Default::default(),
+        integrator,
     };
     let clock = std::time::Instant::now();
     let mut eng = make_engine(backend, model, p, 0, &History::default())?;
@@ -114,14 +120,20 @@ pub fn binary_collision<D: Dim>(backend: Backend, mapping: RestitutionMapping, s
     })
 }
 
-/// The time-step study: the 3D collision at δt = t_c/n for n = 10 … 200 on each backend that
-/// runs; rows of (backend, result).
+/// The time-step study: the 3D collision at δt = t_c/n for n = 10 … 200 with leap-frog on each
+/// backend that runs, and with Gear's predictor-corrector on the CPU; rows of (backend and
+/// integrator, result).
 pub fn time_step_study(backends: &[Backend]) -> Vec<(String, Collision)> {
     let mut rows = vec![];
-    for &backend in backends {
+    let cases = backends.iter().map(|&b| (b, Integrator::LeapFrog)).chain(backends.contains(&Backend::Cpu).then_some((Backend::Cpu, Integrator::Gear)));
+    for (backend, integrator) in cases {
+        let label = match integrator {
+            Integrator::LeapFrog => format!("{backend:?}").to_lowercase(),
+            Integrator::Gear => "cpu gear".to_string(),
+        };
         for n in [10.0, 20.0, 50.0, 100.0, 200.0] {
-            match binary_collision::<crate::math::D3>(backend, RestitutionMapping::Seed, n) {
-                Ok(c) => rows.push((format!("{backend:?}").to_lowercase(), c)),
+            match binary_collision::<crate::math::D3>(backend, RestitutionMapping::Seed, n, integrator) {
+                Ok(c) => rows.push((label.clone(), c)),
                 Err(e) => {
                     eprintln!("sable bench --accuracy: {backend:?} skipped: {e}");
                     break;

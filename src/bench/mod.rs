@@ -82,7 +82,7 @@ pub fn standard_scene<D: Dim>(n: usize, friction: bool, gravity: bool) -> (Model
     let m_min = 2500.0 * D::volume(0.5 * d_min);
     let dt = pairs.get(0, 0).binary_collision(0.5 * m_min).1 / 50.0;
     let friction = pairs.has_friction();
-    (Model { domain, walls, gravity: g, pairs, dt, skin: 0.2e-3, friction, method: Default::default() }, p)
+    (Model { domain, walls, gravity: g, pairs, dt, skin: 0.2e-3, friction, method: Default::default(), integrator: Default::default() }, p)
 }
 
 /// One row of the table.

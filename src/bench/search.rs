@@ -85,7 +85,7 @@ pub fn packing<D: Dim>(n: usize, span: f64) -> Result<(Model<D>, Particles<D>), 
     if l <= 2.0 * (grow * d_max + skin) {
         return Err(format!("the periodic box ({l:.3e} m) is too small for the minimum image of d_max; use more grains"));
     }
-    Ok((Model { domain, walls: vec![], gravity: D::zero(), pairs, dt: 1e-5, skin, friction: false, method: Default::default() }, p))
+    Ok((Model { domain, walls: vec![], gravity: D::zero(), pairs, dt: 1e-5, skin, friction: false, method: Default::default(), integrator: Default::default() }, p))
 }
 
 /// `uniform`: one level sized to the largest grain (CPU only), the grid the hierarchy replaces.

@@ -4,6 +4,7 @@
 pub mod bin_cells;
 pub mod cd_jacobi;
 pub mod forces;
+pub mod gear;
 pub mod integrate;
 pub mod neighbors;
 pub mod prefix_sum;
@@ -11,7 +12,7 @@ pub mod reduce;
 pub mod walls;
 
 use crate::math::Dim;
-use crate::model::Model;
+use crate::model::{Integrator, Model};
 use crate::neighbor::Hierarchy;
 use crate::state::Particles;
 use neighbors::NeighborList;
@@ -95,6 +96,8 @@ pub struct CpuEngine<D: Dim> {
     lookahead: f64,
     /// Jacobi's convergence floor from the last check, N.
     cd_floor: f64,
+    /// Gear's derivative history (`model.integrator` = Gear).
+    gear: gear::GearState<D>,
     /// Contact dynamics: the solves so far.
     pub cd_totals: crate::cd::Totals,
 }
@@ -128,6 +131,7 @@ impl<D: Dim> CpuEngine<D> {
             built: false,
             lookahead: 0.0,
             cd_floor: history.cd_floor,
+            gear: Default::default(),
             cd_totals: Default::default(),
         }
     }
@@ -299,14 +303,10 @@ impl<D: Dim> CpuEngine<D> {
             return;
         }
         let m = &self.model;
-        integrate::integrate(
-            &mut self.particles,
-            &m.domain,
-            m.gravity,
-            m.dt,
-            m.velocity_lag(self.step),
-            m.friction,
-        );
+        match m.integrator {
+            Integrator::LeapFrog => integrate::integrate(&mut self.particles, &m.domain, m.gravity, m.dt, m.velocity_lag(self.step), m.friction),
+            Integrator::Gear => gear::correct_and_predict(&mut self.particles, &mut self.gear, &m.domain, m.gravity, m.dt, m.friction),
+        }
         self.step += 1;
     }
 

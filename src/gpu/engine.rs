@@ -184,6 +184,9 @@ impl<D: Dim> GpuEngine<D> {
 
     /// The same on a given device.
     pub fn on(ctx: GpuContext, model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
+        if model.integrator == crate::model::Integrator::Gear {
+            return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
+        }
         let n = p.len();
         let nw = model.walls.len();
         // A per-slot vector is kept: the spring (MD) or the contact force (CD's warm start).

@@ -527,6 +527,10 @@ impl Scene {
             }
         }
         let method = self.method(&pairs, &materials)?;
+        let integrator = s.time.integrator.unwrap_or_default();
+        if integrator == crate::model::Integrator::Gear && method != Method::Md {
+            return Err(self.err("time.integrator", "\"gear\" integrates MD; contact dynamics has its own scheme"));
+        }
         let dt = match (s.time.dt, s.time.steps_per_contact) {
             (Some(dt), None) => positive("time.dt", dt)?,
             (None, _) if method != Method::Md => {
@@ -621,7 +625,7 @@ impl Scene {
             gradings,
             warnings,
             history,
-            model: Model { domain, walls, gravity, pairs, dt, skin, friction, method },
+            model: Model { domain, walls, gravity, pairs, dt, skin, friction, method, integrator },
             particles,
             plan,
             materials,

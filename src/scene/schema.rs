@@ -223,6 +223,9 @@ pub struct TimeSpec {
     pub dt: Option<f64>,
     /// n in δt = t_c / n; default 50.
     pub steps_per_contact: Option<f64>,
+    /// MD integrator: "leap_frog" (default, CPU and GPU) or "gear" (Gear's five-value
+    /// predictor-corrector, the CPU only).
+    pub integrator: Option<crate::model::Integrator>,
     /// Simulated time, s.
     pub duration: f64,
     /// Time between rows of series.csv and frames, s.

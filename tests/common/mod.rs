@@ -52,7 +52,7 @@ pub fn floor<D: Dim>() -> Wall<D> {
 pub fn model<D: Dim>(m: &Material, domain: Domain<D>, walls: Vec<Wall<D>>, gravity: D::Vector, dt: f64, skin: f64) -> Model<D> {
     let pairs = PairTable::new(std::slice::from_ref(m)).unwrap();
     let friction = pairs.has_friction();
-    Model { domain, walls, gravity, pairs, dt, skin, friction, method: Default::default() }
+    Model { domain, walls, gravity, pairs, dt, skin, friction, method: Default::default(), integrator: Default::default() }
 }
 
 /// Gravity of 9.81 m/s² along −(last axis).
