@@ -178,6 +178,28 @@ pub fn main() -> ExitCode {
                 crate::bench::accuracy::write_csv(&path, &rows).map_err(io(&path))?;
                 let path = out.join("accuracy_dt.png");
                 crate::bench::accuracy::write_plot(&path, &rows).map_err(io(&path))?;
+                if !quick {
+                    let rows = crate::bench::accuracy::packing_study(&backends);
+                    // The reference: the smallest CPU step.
+                    if let Some(reference) = rows.iter().rfind(|r| r.backend.starts_with("cpu")).cloned() {
+                        println!("\n{:<8} {:>6} {:>4} {:>12} {:>11} {:>10} {:>11} {:>10}", "", "t_c/dt", "seed", "p, Pa", "p error", "φ", "φ error", "seconds");
+                        for r in &rows {
+                            println!(
+                                "{:<8} {:>6} {:>4} {:>12.4} {:>11.2e} {:>10.5} {:>11.2e} {:>10.2}",
+                                r.backend.split(' ').next().unwrap_or(""),
+                                r.steps_per_contact,
+                                r.seed,
+                                r.pressure,
+                                (r.pressure - reference.pressure).abs() / reference.pressure,
+                                r.packing_fraction,
+                                (r.packing_fraction - reference.packing_fraction).abs(),
+                                r.seconds
+                            );
+                        }
+                        println!("(examples/pour_2d.toml settled; p of the box, φ of a central region; errors against the CPU at t_c/δt = 200)");
+                        crate::bench::accuracy::write_packing(&out, &rows, &reference).map_err(io(&out))?;
+                    }
+                }
                 let tolerances: &[f64] = if quick { &[1e-2, 1e-4] } else { &[1e-2, 1e-3, 1e-4, 1e-5, 1e-6] };
                 let rows = crate::bench::cd::tolerance_study(&backends, tolerances, if quick { 5000 } else { 20_000 });
                 println!("\n{:<16} {:>7} {:>10} {:>10} {:>10}  backend", "CD solver", "ε_f", "iterations", "ms", "error");

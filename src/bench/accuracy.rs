@@ -194,3 +194,119 @@ pub fn write_plot(path: &std::path::Path, rows: &[(String, Collision)]) -> std::
         },
     )
 }
+
+/// A settled packing at one time step.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Packing {
+    pub backend: String,
+    pub steps_per_contact: f64,
+    /// The scene's seed (7 in the example): other seeds give other realisations of the pour.
+    pub seed: u64,
+    /// Mean stress of the box, Pa.
+    pub pressure: f64,
+    /// Packing fraction in a central region clear of the walls and the surface.
+    pub packing_fraction: f64,
+    pub seconds: f64,
+}
+
+/// The region whose packing fraction the study reads (m): 5 mm in from the side walls, 3–18 mm
+/// above the floor, inside the settled pile (about 26 mm high).
+const PACKING_REGION: ([f64; 2], [f64; 2]) = ([0.005, 0.003], [0.055, 0.018]);
+
+/// `examples/pour_2d.toml` (400 frictional disks poured onto a floor, 0.3 s) at δt = t_c/n with
+/// `seed`, settled: its mean stress and the packing fraction of a central region.
+pub fn settled_packing(backend: Backend, steps_per_contact: f64, seed: u64) -> Result<Packing, String> {
+    use crate::math::D2;
+    let text = include_str!("../../examples/pour_2d.toml")
+        .replace("[time]\n", &format!("[time]\nsteps_per_contact = {steps_per_contact}\n"))
+        .replace("seed = 7", &format!("seed = {seed}"));
+    let s = crate::scene::Scene::parse(&text, std::path::Path::new("pour_2d.toml")).and_then(|s| s.build::<D2>()).map_err(|e| e.to_string())?;
+    let clock = std::time::Instant::now();
+    let mut e = make_engine(backend, s.model, s.particles, 0, &History::default()).map_err(|e| e.to_string())?;
+    for _ in 0..s.plan.n_steps {
+        e.compute_forces().map_err(|e| e.to_string())?;
+        e.integrate().map_err(|e| e.to_string())?;
+    }
+    e.compute_forces().map_err(|e| e.to_string())?;
+    let seconds = clock.elapsed().as_secs_f64();
+    let (p, c) = (e.snapshot().map_err(|e| e.to_string())?, e.contact_state().map_err(|e| e.to_string())?);
+    let m = e.model();
+    let region = (D2::from_slice(&PACKING_REGION.0).expect("2D"), D2::from_slice(&PACKING_REGION.1).expect("2D"));
+    let measured = crate::measure::measure(&p, &m.domain, &m.walls, m.time(e.step_index()), &c, 0.0, Some(region));
+    Ok(Packing {
+        backend: e.backend(),
+        steps_per_contact,
+        seed,
+        pressure: measured.pressure,
+        packing_fraction: measured.region_packing_fraction.unwrap_or(f64::NAN),
+        seconds,
+    })
+}
+
+/// The packing study: n = 10 … 200 on the CPU (f64), the reference being n = 200; n = 10 … 50 on
+/// the GPU (f32; smaller steps take minutes on lavapipe); and on the CPU at n = 50 two other
+/// seeds, whose differences are the pour's realisation noise, the floor under any step's error.
+pub fn packing_study(backends: &[Backend]) -> Vec<Packing> {
+    let mut rows = vec![];
+    for &backend in backends {
+        let cases: &[(f64, u64)] = if backend == Backend::Gpu {
+            &[(10.0, 7), (20.0, 7), (50.0, 7)]
+        } else {
+            &[(50.0, 8), (50.0, 9), (10.0, 7), (20.0, 7), (50.0, 7), (100.0, 7), (200.0, 7)]
+        };
+        for &(n, seed) in cases {
+            match settled_packing(backend, n, seed) {
+                Ok(r) => rows.push(r),
+                Err(e) => {
+                    eprintln!("sable bench --accuracy: packing on {backend:?} skipped: {e}");
+                    break;
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// Writes `accuracy_packing.csv` and `.png`: per row the relative error of p and the absolute
+/// error of φ against `reference`, against the wall time.
+pub fn write_packing(dir: &std::path::Path, rows: &[Packing], reference: &Packing) -> std::io::Result<()> {
+    use crate::output::plot::{write, Figure, Series};
+    let dp = |r: &Packing| (r.pressure - reference.pressure).abs() / reference.pressure;
+    let dphi = |r: &Packing| (r.packing_fraction - reference.packing_fraction).abs();
+    crate::output::write_atomic(&dir.join("accuracy_packing.csv"), |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(["backend", "steps_per_contact", "seed", "pressure", "pressure_error", "packing_fraction", "packing_fraction_error", "seconds"])?;
+        for r in rows {
+            let fields = [r.steps_per_contact, r.seed as f64, r.pressure, dp(r), r.packing_fraction, dphi(r), r.seconds].map(|x| x.to_string());
+            c.write_record(std::iter::once(r.backend.as_str()).chain(fields.iter().map(String::as_str)))?;
+        }
+        c.flush()
+    })?;
+    let mut series = vec![];
+    let mut backends: Vec<&str> = rows.iter().map(|r| r.backend.as_str()).collect();
+    backends.dedup();
+    for b in backends {
+        let short = b.split(' ').next().unwrap_or(b);
+        let of = |error: &dyn Fn(&Packing) -> f64, seed: bool| {
+            rows.iter().filter(|r| r.backend == b && r != &reference && (r.seed != reference.seed) == seed).map(|r| (r.seconds, error(r))).collect::<Vec<_>>()
+        };
+        for (seed, what) in [(false, ""), (true, ", other seeds")] {
+            let (p, phi) = (of(&dp, seed), of(&dphi, seed));
+            if !p.is_empty() {
+                series.push(Series { label: format!("p, {short}{what}"), points: p, markers: true });
+                series.push(Series { label: format!("φ, {short}{what}"), points: phi, markers: true });
+            }
+        }
+    }
+    write(
+        &dir.join("accuracy_packing.png"),
+        &Figure {
+            title: "MD: time against error, pour of 400 disks settled, t_c/δt = 10 … 100 (ref. 200, f64)",
+            x_label: "wall time of the run, s",
+            y_label: "|Δp|/p, |Δφ|",
+            log_x: true,
+            log_y: true,
+            series,
+        },
+    )
+}
