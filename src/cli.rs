@@ -249,7 +249,7 @@ pub fn main() -> ExitCode {
             for r in &rows {
                 println!("{}", crate::bench::format_row(r));
             }
-            println!("(ms: median of {} repeats of {} steps after {} warm-up steps; forces include list rebuilds, integr. the rebuild check; GPU B/p: estimated GPU memory per particle)", opts.repeats, opts.steps, opts.warmup);
+            println!("(ms: median of {} repeats of {} steps after {} warm-up steps (CD: 3 steps after 2); forces include list rebuilds, integr. the rebuild check; GPU B/p: estimated GPU memory per particle)", opts.repeats, opts.steps, opts.warmup);
             if let Some(path) = json {
                 write_json(&path, &rows)?;
             }

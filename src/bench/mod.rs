@@ -21,11 +21,14 @@ use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use std::time::Instant;
 
-/// The standard scenes: name, dimension, friction, gravity (deposition onto a floor).
-pub const SCENES: &[(&str, u32, bool, bool)] = &[
-    ("deposition-3d-friction", 3, true, true),
-    ("deposition-3d-frictionless", 3, false, true),
-    ("packing-2d-friction", 2, true, false),
+/// The standard scenes: name, dimension, friction, gravity (deposition onto a floor), contact
+/// dynamics (the 2D packing of rigid grains at δt = 10⁻⁴ s, ε_f = 10⁻⁴: Gauss–Seidel on the CPU,
+/// Jacobi with momentum on the GPU).
+pub const SCENES: &[(&str, u32, bool, bool, bool)] = &[
+    ("deposition-3d-friction", 3, true, true, false),
+    ("deposition-3d-frictionless", 3, false, true, false),
+    ("packing-2d-friction", 2, true, false, false),
+    ("packing-2d-cd", 2, true, false, true),
 ];
 
 /// A polydisperse packing of `n` grains (h(d) linear, d = 1.6–2.4 mm, glass, e = 0.5, μ = 0.5
@@ -124,18 +127,28 @@ pub(crate) fn spread(v: &[f64]) -> (f64, f64, f64) {
     (m, sorted[0], sorted[sorted.len() - 1])
 }
 
-fn time_case<D: Dim>(scene: &str, friction: bool, gravity: bool, n: usize, backend: Backend, o: &BenchOptions) -> Result<BenchRow, String> {
-    let (model, p) = standard_scene::<D>(n, friction, gravity);
+fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n: usize, backend: Backend, o: &BenchOptions) -> Result<BenchRow, String> {
+    let (mut model, p) = standard_scene::<D>(n, friction, gravity);
+    let method = if cd {
+        let solver = if backend == Backend::Gpu { crate::cd::Solver::Jacobi } else { crate::cd::Solver::GaussSeidel };
+        model.method = crate::model::Method::Cd(crate::cd::CdParams { solver, ..Default::default() });
+        model.dt = 1e-4;
+        format!("cd {}", if solver == crate::cd::Solver::Jacobi { "jacobi" } else { "g-s" })
+    } else {
+        "md".to_string()
+    };
     let nw = model.walls.len();
+    // A CD step costs some hundred MD steps: fewer of them, as many repeats.
+    let (warmup, steps) = if cd { (o.warmup.min(2), o.steps.min(3)) } else { (o.warmup, o.steps) };
     let mut e: Box<dyn Engine<D>> = make_engine(backend, model, p, 0, &History::default()).map_err(|e| e.to_string())?;
-    for _ in 0..o.warmup {
+    for _ in 0..warmup {
         e.compute_forces().map_err(|e| e.to_string())?;
         e.integrate().map_err(|e| e.to_string())?;
     }
     let (mut per_step, mut forces, mut integrate) = (vec![], vec![], vec![]);
     for _ in 0..o.repeats {
         let (mut f, mut i) = (0.0, 0.0);
-        for _ in 0..o.steps {
+        for _ in 0..steps {
             let t0 = Instant::now();
             e.compute_forces().map_err(|e| e.to_string())?;
             e.sync().map_err(|e| e.to_string())?;
@@ -145,7 +158,7 @@ fn time_case<D: Dim>(scene: &str, friction: bool, gravity: bool, n: usize, backe
             f += (t1 - t0).as_secs_f64();
             i += (t2 - t1).as_secs_f64();
         }
-        let steps = o.steps as f64;
+        let steps = steps as f64;
         per_step.push(1e3 * (f + i) / steps);
         forces.push(1e3 * f / steps);
         integrate.push(1e3 * i / steps);
@@ -157,7 +170,7 @@ fn time_case<D: Dim>(scene: &str, friction: bool, gravity: bool, n: usize, backe
     Ok(BenchRow {
         scene: scene.into(),
         dimension: D::DIM as u32,
-        method: "md".into(),
+        method,
         n,
         backend: e.backend(),
         particle_steps_per_second: n as f64 / (ms * 1e-3),
@@ -176,13 +189,13 @@ fn time_case<D: Dim>(scene: &str, friction: bool, gravity: bool, n: usize, backe
 /// too large) is reported on stderr and skipped.
 pub fn run(o: &BenchOptions) -> Vec<BenchRow> {
     let mut rows = vec![];
-    for &(scene, dim, friction, gravity) in SCENES {
+    for &(scene, dim, friction, gravity, cd) in SCENES {
         for &n in &o.sizes {
             for &backend in &o.backends {
                 let r = if dim == 2 {
-                    time_case::<D2>(scene, friction, gravity, n, backend, o)
+                    time_case::<D2>(scene, (friction, gravity, cd), n, backend, o)
                 } else {
-                    time_case::<D3>(scene, friction, gravity, n, backend, o)
+                    time_case::<D3>(scene, (friction, gravity, cd), n, backend, o)
                 };
                 match r {
                     Ok(row) => {
