@@ -503,3 +503,110 @@ fn bench_accuracy_writes_both_studies() {
     assert_plot(&dir.path().join("accuracy_dt.png"), 800, 560);
     assert_plot(&dir.path().join("accuracy_cd.png"), 800, 560);
 }
+
+/// Fuzzing the scene parser: every example mutated 300 times (a line dropped or doubled, a number
+/// replaced by an extreme or malformed one, the text cut short, bytes inserted) parses and
+/// builds to a scene or to an error, never a panic; and no error message is empty.
+#[test]
+fn mutated_scenes_give_errors_not_panics() {
+    use rand::{seq::SliceRandom, Rng, SeedableRng};
+    let examples = [
+        include_str!("../examples/pour_2d.toml"),
+        include_str!("../examples/pour_3d.toml"),
+        include_str!("../examples/compression_2d.toml"),
+        include_str!("../examples/pile_cd_2d.toml"),
+        include_str!("../examples/hard/elastic_gas_coarse_2d.toml"),
+    ];
+    let numbers = ["0", "-1", "1e300", "-1e300", "nan", "inf", "1e-300", "4294967296", "0.5", "[]", "\"x\"", "[1.0, 2.0, 3.0, 4.0]"];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let (mut built, mut refused) = (0, 0);
+    for example in examples {
+        for _ in 0..300 {
+            let mut lines: Vec<String> = example.lines().map(str::to_string).collect();
+            for _ in 0..rng.gen_range(1..4) {
+                let k = rng.gen_range(0..lines.len());
+                match rng.gen_range(0..5) {
+                    0 => {
+                        lines.remove(k);
+                    }
+                    1 => lines.insert(k, lines[k].clone()),
+                    2 => {
+                        // A value of a `key = value` line replaced.
+                        if let Some((key, _)) = lines[k].split_once('=') {
+                            lines[k] = format!("{key}= {}", numbers.choose(&mut rng).unwrap());
+                        }
+                    }
+                    3 => lines.truncate(k.max(1)),
+                    _ => {
+                        let at = rng.gen_range(0..=lines[k].len());
+                        if lines[k].is_char_boundary(at) {
+                            lines[k].insert_str(at, ["]", "[", "\"", "=", "#", "\u{0}", "é"].choose(&mut rng).unwrap());
+                        }
+                    }
+                }
+            }
+            let text = lines.join("\n");
+            let outcome = std::panic::catch_unwind(|| {
+                let scene = sable::scene::Scene::parse(&text, Path::new("fuzz.toml"))?;
+                match scene.file.dimension {
+                    3 => scene.build::<sable::math::D3>().map(|_| ()),
+                    _ => scene.build::<sable::math::D2>().map(|_| ()),
+                }
+            });
+            match outcome {
+                Ok(Ok(())) => built += 1,
+                Ok(Err(e)) => {
+                    assert!(!e.to_string().trim().is_empty());
+                    refused += 1;
+                }
+                Err(_) => panic!("the scene parser panicked on:\n{text}"),
+            }
+        }
+    }
+    eprintln!("{built} mutated scenes built, {refused} refused with an error");
+    assert!(refused > 0 && built > 0);
+}
+
+/// A checkpoint cut short or with bytes flipped loads as an error (or, rarely, as a valid
+/// checkpoint), never a panic; `sable run --resume` of a corrupted one fails with the file's name
+/// and leaves the output as it was.
+#[test]
+fn corrupted_checkpoints_give_errors_not_panics() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "base.toml", BASE);
+    let out = dir.path().join("out");
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    assert!(o.status.success());
+    let good = std::fs::read(out.join("checkpoint.bin")).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let bad = dir.path().join("bad.bin");
+    let mut errors = 0;
+    for case in 0..400 {
+        let mut bytes = good.clone();
+        if case % 2 == 0 {
+            bytes.truncate(rng.gen_range(0..bytes.len()));
+        } else {
+            for _ in 0..rng.gen_range(1..8) {
+                let k = rng.gen_range(0..bytes.len());
+                bytes[k] ^= 1 << rng.gen_range(0..8);
+            }
+        }
+        std::fs::write(&bad, &bytes).unwrap();
+        match std::panic::catch_unwind(|| sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&bad)) {
+            Ok(Err(e)) => {
+                assert!(e.to_string().contains("bad.bin"), "{e}");
+                errors += 1;
+            }
+            Ok(Ok(_)) => {}
+            Err(_) => panic!("loading a corrupted checkpoint panicked (case {case})"),
+        }
+    }
+    assert!(errors > 200, "{errors} of 400 corrupted checkpoints refused");
+    let series = std::fs::read(out.join("series.csv")).unwrap();
+    std::fs::write(&bad, &good[..good.len() / 2]).unwrap();
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu", "--resume", bad.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("bad.bin") && !stderr.contains("panicked"), "{stderr}");
+    assert_eq!(std::fs::read(out.join("series.csv")).unwrap(), series, "a refused resume writes nothing");
+}
