@@ -31,6 +31,16 @@ pub trait Engine<D: Dim> {
     fn sync(&mut self) -> Result<(), GpuError> {
         Ok(())
     }
+    /// Switches GPU timestamps around every dispatch on or off; false where there are none (the
+    /// CPU, or an adapter without timestamps inside passes).
+    fn profile(&mut self, _on: bool) -> bool {
+        false
+    }
+    /// GPU time per kernel entry ("kernel/entry", ms) since profiling was switched on or last
+    /// read, and the dispatches left untimed (the window holds 2048).
+    fn kernel_times(&mut self) -> Result<(Vec<(String, f64)>, u64), GpuError> {
+        Ok((vec![], 0))
+    }
 }
 
 impl<D: Dim> Engine<D> for CpuEngine<D> {
@@ -107,6 +117,16 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
         GpuEngine::set_walls(self, walls)
+    }
+    fn profile(&mut self, on: bool) -> bool {
+        self.profiler().map(|p| p.set_enabled(on)).is_some()
+    }
+    fn kernel_times(&mut self) -> Result<(Vec<(String, f64)>, u64), GpuError> {
+        self.sync()?;
+        match self.profiler() {
+            Some(p) => p.take(self.context()),
+            None => Ok((vec![], 0)),
+        }
     }
 }
 

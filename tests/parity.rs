@@ -497,3 +497,32 @@ fn cd_pile_holds_on_both_backends() {
     let bound = 20.0 * 6.0 * 1e-5;
     assert!(worst < bound, "GPU and Gauss–Seidel resultants differ by {worst} weights (bound {bound})");
 }
+
+/// GPU timestamps per kernel: with profiling on, a few steps of a frictional packing report time
+/// in the force, wall and integration kernels, nothing negative, and nothing once it is off.
+#[test]
+fn kernel_timestamps_name_the_kernels() {
+    if !gpu_available("kernel_timestamps_name_the_kernels") {
+        return;
+    }
+    use sable::engine::Engine;
+    let (model, p, _) = packing::<D3>(false, 150, 11);
+    let mut gpu = GpuEngine::new(model, p).unwrap();
+    if !Engine::profile(&mut gpu, true) {
+        eprintln!("kernel_timestamps_name_the_kernels: this adapter has no timestamps inside passes");
+        return;
+    }
+    for _ in 0..3 {
+        gpu.step().unwrap();
+    }
+    let (times, untimed) = Engine::kernel_times(&mut gpu).unwrap();
+    eprintln!("{times:?}");
+    assert_eq!(untimed, 0);
+    for kernel in ["forces/forces", "walls/walls_main", "integrate/integrate"] {
+        assert!(times.iter().any(|(k, ms)| k == kernel && *ms > 0.0), "{kernel} in {times:?}");
+    }
+    assert!(times.iter().all(|(_, ms)| *ms >= 0.0));
+    Engine::profile(&mut gpu, false);
+    gpu.step().unwrap();
+    assert!(Engine::kernel_times(&mut gpu).unwrap().0.is_empty());
+}

@@ -105,6 +105,9 @@ pub struct BenchRow {
     pub ms_integrate: f64,
     pub contacts: usize,
     pub gpu_bytes_per_particle: f64,
+    /// GPU time per kernel entry, ms per step, from timestamps over extra steps (empty on the
+    /// CPU or without timestamps), largest first.
+    pub kernels: Vec<(String, f64)>,
 }
 
 pub struct BenchOptions {
@@ -163,6 +166,20 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
         forces.push(1e3 * f / steps);
         integrate.push(1e3 * i / steps);
     }
+    let mut kernels = vec![];
+    if e.profile(true) {
+        for _ in 0..steps {
+            e.compute_forces().map_err(|e| e.to_string())?;
+            e.integrate().map_err(|e| e.to_string())?;
+        }
+        let (times, untimed) = e.kernel_times().map_err(|e| e.to_string())?;
+        e.profile(false);
+        if untimed > 0 {
+            eprintln!("sable bench: {scene} N = {n}: {untimed} dispatches left untimed (the timestamp window is full)");
+        }
+        kernels = times.into_iter().map(|(k, ms)| (k, ms / steps as f64)).collect();
+        kernels.sort_by(|a, b| b.1.total_cmp(&a.1));
+    }
     e.compute_forces().map_err(|e| e.to_string())?;
     let contacts = e.observe().map_err(|e| e.to_string())?.n_contacts;
     let (ms, min, max) = spread(&per_step);
@@ -182,6 +199,7 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
         ms_integrate: median(&mut integrate),
         contacts,
         gpu_bytes_per_particle: gpu_bytes,
+        kernels,
     })
 }
 
@@ -218,8 +236,15 @@ pub fn header() -> String {
 }
 
 pub fn format_row(r: &BenchRow) -> String {
+    let kernels = if r.kernels.is_empty() {
+        String::new()
+    } else {
+        let total: f64 = r.kernels.iter().map(|k| k.1).sum();
+        let top: Vec<String> = r.kernels.iter().take(6).map(|(k, ms)| format!("{k} {ms:.3}")).collect();
+        format!("\n{:>30}GPU timestamps, ms/step: {total:.3} in kernels: {}", "", top.join(", "))
+    };
     format!(
-        "{:<28} {:>2} {:>8} {:<12} {:>12.3e} {:>12.3e} {:>9.3} {:>8.3}..{:<8.3} {:>9.3} {:>9.3} {:>8.0}  {}",
+        "{:<28} {:>2} {:>8} {:<12} {:>12.3e} {:>12.3e} {:>9.3} {:>8.3}..{:<8.3} {:>9.3} {:>9.3} {:>8.0}  {}{}",
         r.scene,
         r.dimension,
         r.n,
@@ -232,6 +257,7 @@ pub fn format_row(r: &BenchRow) -> String {
         r.ms_forces,
         r.ms_integrate,
         r.gpu_bytes_per_particle,
-        r.backend
+        r.backend,
+        kernels
     )
 }

@@ -27,6 +27,8 @@ pub struct GpuContext {
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
     pub features: wgpu::Features,
+    /// Timestamps around dispatches, where the adapter has them (off until switched on).
+    pub profiler: Option<std::sync::Arc<super::profiler::Profiler>>,
 }
 
 fn instance() -> Instance {
@@ -67,7 +69,7 @@ impl GpuContext {
             })
         })?;
         let limits = adapter.limits();
-        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let features = adapter.features() & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES);
         let desc = wgpu::DeviceDescriptor {
             label: Some("sable"),
             required_features: features,
@@ -76,7 +78,9 @@ impl GpuContext {
         };
         let (device, queue) =
             pollster::block_on(adapter.request_device(&desc)).map_err(|e| GpuError::Device(e.to_string()))?;
-        Ok(Self { device, queue, info: adapter.get_info(), limits, features })
+        let mut ctx = Self { device, queue, info: adapter.get_info(), limits, features, profiler: None };
+        ctx.profiler = super::profiler::Profiler::new(&ctx).map(std::sync::Arc::new);
+        Ok(ctx)
     }
 
     /// "name (type, backend)".

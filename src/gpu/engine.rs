@@ -831,6 +831,14 @@ impl<D: Dim> GpuEngine<D> {
         Ok((spring, wf.iter().map(from4::<D>).collect(), wf.iter().map(|v| v[3] as f64).collect()))
     }
 
+    pub fn profiler(&self) -> Option<&crate::gpu::profiler::Profiler> {
+        self.ctx.profiler.as_deref()
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
     pub fn history(&self) -> Result<History<D>, GpuError> {
         let (list, _, _) = self.list()?;
         let (wall_spring, _, _) = self.wall_slots()?;

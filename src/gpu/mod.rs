@@ -4,6 +4,7 @@
 pub mod context;
 pub mod kernels;
 pub mod layout;
+pub mod profiler;
 mod engine;
 
 pub use engine::{initial_slots, memory_estimate, GpuEngine};

@@ -70,6 +70,8 @@ pub fn module_source(spec: &KernelSpec) -> String {
 pub struct Kernel {
     layout: BindGroupLayout,
     pipelines: Vec<(&'static str, ComputePipeline)>,
+    name: &'static str,
+    profiler: Option<std::sync::Arc<crate::gpu::profiler::Profiler>>,
 }
 
 /// Workgroups for `invocations` at `size` per group, as (x, y) within the 65 535 limit per axis.
@@ -132,7 +134,7 @@ impl Kernel {
                 (entry, p)
             })
             .collect();
-        Self { layout, pipelines }
+        Self { layout, pipelines, name: spec.name, profiler: ctx.profiler.clone() }
     }
 
     /// A bind group of `buffers` in binding order.
@@ -152,6 +154,9 @@ impl Kernel {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind, &[]);
         let (x, y) = groups(invocations, size);
-        pass.dispatch_workgroups(x, y, 1);
+        match &self.profiler {
+            Some(p) => p.time(pass, || format!("{}/{entry}", self.name), |pass| pass.dispatch_workgroups(x, y, 1)),
+            None => pass.dispatch_workgroups(x, y, 1),
+        }
     }
 }
