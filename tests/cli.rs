@@ -340,8 +340,9 @@ fn bench_prints_a_table_and_json() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.contains("p-steps/s") && table.contains("deposition-3d-friction") && table.contains("packing-2d-friction"));
+    assert!(table.contains("packing-2d-cd") && table.contains("cd g-s"));
     let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(rows.len(), 3);
+    assert_eq!(rows.len(), 4);
     assert!(rows.iter().all(|r| r["particle_steps_per_second"].as_f64().unwrap() > 0.0 && r["n"] == 300));
     // Neighbour search against span: monodisperse, 0.9, 0.97, and the uniform grid for the wide two.
     let o = sable(&["bench", "--search", "--quick", "--backend", "cpu", "--sizes", "3000", "--json", json.to_str().unwrap()]);
