@@ -1,5 +1,6 @@
 //! Full step and stages, CPU vs GPU, 2D and 3D, N = 10³, 10⁴, 10⁵, on `sable bench`'s standard
-//! packing (frictional, polydisperse, periodic: `sable::bench::standard_scene`).
+//! packing (frictional, polydisperse, periodic: `sable::bench::standard_scene`); and the
+//! contact dynamics step on it in 2D.
 //! Throughput is reported as particle-steps per second (criterion's "elements").
 //! `cargo bench --bench step`; `SABLE_BENCH_N=1000,10000` picks sizes.
 
@@ -68,9 +69,45 @@ fn bench_dim<D: Dim>(c: &mut Criterion) {
     group.finish();
 }
 
+/// The contact dynamics step on the same packing of rigid grains (δt = 10⁻⁴ s, ε_f = 10⁻⁴):
+/// Gauss–Seidel and Jacobi with momentum on the CPU, Jacobi on the GPU; N ≤ 10⁴ (a step costs
+/// some hundred MD steps).
+fn bench_cd(c: &mut Criterion) {
+    use sable::cd::{CdParams, Solver};
+    let gpu_ok = sable::gpu::context::GpuContext::new().is_ok();
+    let mut group = c.benchmark_group("2d_cd");
+    group.sample_size(10);
+    group.measurement_time(std::time::Duration::from_secs(3));
+    group.warm_up_time(std::time::Duration::from_millis(500));
+    for n in sizes().into_iter().filter(|&n| n <= 10_000) {
+        let (mut model, p) = sable::bench::standard_scene::<D2>(n, true, false);
+        model.dt = 1e-4;
+        group.throughput(Throughput::Elements(n as u64));
+        for (solver, name) in [(Solver::GaussSeidel, "gauss_seidel"), (Solver::Jacobi, "jacobi")] {
+            let mut m = model.clone();
+            m.method = sable::model::Method::Cd(CdParams { solver, ..Default::default() });
+            let mut cpu = CpuEngine::new(m.clone(), p.clone());
+            cpu.step();
+            group.bench_with_input(BenchmarkId::new(format!("cpu/cd_{name}_step"), n), &n, |b, _| b.iter(|| cpu.step()));
+            if gpu_ok && solver == Solver::Jacobi {
+                let mut gpu = GpuEngine::new(m, p.clone()).unwrap();
+                gpu.step().unwrap();
+                group.bench_with_input(BenchmarkId::new("gpu/cd_jacobi_step", n), &n, |b, _| {
+                    b.iter(|| {
+                        gpu.step().unwrap();
+                        gpu.sync().unwrap()
+                    })
+                });
+            }
+        }
+    }
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
     bench_dim::<D2>(c);
     bench_dim::<D3>(c);
+    bench_cd(c);
 }
 
 criterion_group!(step, benches);
