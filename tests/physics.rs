@@ -542,3 +542,42 @@ fn gear_is_more_accurate_than_leap_frog_on_a_smooth_oscillation() {
     assert!(leap_frog < 0.1, "leap-frog's phase error is (ωδt)²/24 per radian: {leap_frog}");
     assert!(gear < 0.1 * leap_frog, "Gear {gear} against leap-frog {leap_frog}");
 }
+
+/// A hard case: a grain at 20 m/s moves four neighbour-list skins per step (δt = t_c/10, skin
+/// 0.5 % of d) into a row of resting grains. At every step the engine's touching contacts are
+/// exactly the overlapping pairs by brute force (no contact missed or late), on both backends:
+/// the displacement check at every step rebuilds the list whenever a grain has moved half a skin.
+#[test]
+fn a_grain_faster_than_the_skin_misses_no_contact() {
+    on_backends("a_grain_faster_than_the_skin_misses_no_contact", |backend| {
+        let (r, k, v) = (1e-3, 1e8, 20.0);
+        let mat = elastic(k);
+        let mut p = Particles::<D2>::default();
+        for c in 0..6 {
+            p.push(vec_of::<D2>(&[0.01 + 2.3 * r * c as f64, 0.01]), r, mat.density, D2::zero(), Default::default(), 0);
+        }
+        p.push(vec_of::<D2>(&[0.004, 0.01]), r, mat.density, vec_of::<D2>(&[v, 0.0]), Default::default(), 0);
+        let m_eff = 0.5 * p.mass(0);
+        let t_c = PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0).binary_collision(m_eff).1;
+        let (dt, skin) = (t_c / 10.0, 0.005 * 2.0 * r);
+        assert!(v * dt > 3.0 * skin, "the grain outruns the skin: {} m per step, skin {skin} m", v * dt);
+        let mut e = engine(backend, model(&mat, cube::<D2>(0.0, 0.04, true), vec![], D2::zero(), dt, skin), p);
+        let mut touched = 0;
+        for step in 0..400 {
+            e.compute_forces().unwrap();
+            let x = e.snapshot().unwrap().position;
+            let mut overlapping = 0;
+            for i in 0..x.len() {
+                for j in i + 1..x.len() {
+                    overlapping += (D2::norm(x[j] - x[i]) < 2.0 * r) as usize;
+                }
+            }
+            let contacts = e.observe().unwrap().n_contacts;
+            assert_eq!(contacts, overlapping, "{backend:?} step {step}: {contacts} contacts, {overlapping} overlapping pairs");
+            touched += overlapping;
+            e.integrate().unwrap();
+        }
+        eprintln!("{backend:?}: {touched} contact-steps over 400 steps, each found");
+        assert!(touched > 10, "the collisions happen");
+    });
+}
