@@ -31,6 +31,8 @@ pub enum RunError {
     Unstable { step: u64, what: String, cause: String, good: u64, checkpoint: String },
     #[error(transparent)]
     Gpu(#[from] GpuError),
+    #[error("step {step}: {source}. The last good state (step {good}) is in {checkpoint}: --resume continues from it (with --backend cpu if the GPU cannot)")]
+    GpuFailed { step: u64, source: GpuError, good: u64, checkpoint: String },
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -207,108 +209,124 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let clock = Instant::now();
     let mut last_good: Option<Checkpoint<D>> = None;
     let mut budget: Option<EnergyBudget<D>> = None;
-    loop {
-        let step = e.step_index();
-        let interval = step / plan.output_every;
-        let on_output = step % plan.output_every == 0;
-        let on_checkpoint = step == plan.n_steps
-            || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
-        if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
-            Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()).save(&checkpoint_path)?;
-            return Err(RunError::Interrupted { step, checkpoint: checkpoint_path.display().to_string() });
-        }
-        // Each output step keeps the state it starts from: to end there (stop criterion), or to
-        // fall back to if the next output finds the state broken.
-        let stop_check = plan.stop_kinetic_energy.is_some() && on_output && step != start;
-        let start_of_step = if on_checkpoint || on_output {
-            Some(Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()))
-        } else {
-            None
-        };
-        if on_checkpoint {
-            start_of_step.as_ref().expect("taken above").save(&checkpoint_path)?;
-        }
-        e.compute_forces()?;
-        let mut at_rest = false;
-        let servo_due = servo.as_ref().is_some_and(|sv| step % sv.interval == 0);
-        let observed = if servo_due || on_output { Some(e.observe()?) } else { None };
-        // Servo walls: new velocities from the forces on them, every `interval` steps.
-        let mut stress_reached = servo.is_none();
-        if let (Some(sv), Some(o)) = (&servo, &observed) {
-            let mut walls = e.model().walls.clone();
-            stress_reached = sv.update(&e.model().domain, &mut walls, &o.wall_force, o.time) < sv.tolerance;
-            if servo_due {
-                e.set_walls(walls);
+    // The loop; a GPU failure inside it (device lost, out of memory) falls back to the last good
+    // state below.
+    let outcome = (|| -> Result<(), RunError> {
+        loop {
+            let step = e.step_index();
+            let interval = step / plan.output_every;
+            let on_output = step % plan.output_every == 0;
+            let on_checkpoint = step == plan.n_steps
+                || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
+            if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
+                Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()).save(&checkpoint_path)?;
+                return Err(RunError::Interrupted { step, checkpoint: checkpoint_path.display().to_string() });
             }
-        }
-        // A resumed run's first step was written by the run that made the checkpoint.
-        if let Some(o) = observed.filter(|_| on_output && !(step == start && opts.resume.is_some())) {
-            let p = e.snapshot()?;
-            let closed = servo.is_none() && e.model().walls.iter().all(|w| w.velocity == D::zero());
-            if closed && budget.is_none() {
-                budget = Some(EnergyBudget::new(step, &o, &p, gravity, &e.model().domain));
-            }
-            if let Some((what, cause)) = breakdown(&o, &p, plan.max_overlap_ratio, budget.as_ref()) {
-                let (good, checkpoint) = match &last_good {
-                    Some(c) => {
-                        c.save(&checkpoint_path)?;
-                        (c.step, checkpoint_path.display().to_string())
-                    }
-                    None => (start, "the scene itself (no output interval had passed)".to_string()),
-                };
-                return Err(RunError::Unstable { step, what, cause, good, checkpoint });
-            }
-            let contacts = e.contact_state()?;
-            let m = e.model();
-            let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin, region);
-            series.write(&o, &measured).map_err(io(&series_path))?;
-            let still = plan.stop_kinetic_energy.is_none_or(|ke| o.ke_trans + o.ke_rot < ke);
-            at_rest = step != start && (stop_check || servo.is_some()) && still && stress_reached;
-            let (v, w) = velocities_at(&p, gravity, e.model().velocity_lag(step));
-            let frame = Frame::<D> {
-                id: &p.id,
-                position: &p.position,
-                radius: &p.radius,
-                velocity: &v,
-                angular_velocity: &w,
-                force: &p.force,
+            // Each output step keeps the state it starts from: to end there (stop criterion), or to
+            // fall back to if the next output finds the state broken.
+            let stop_check = plan.stop_kinetic_energy.is_some() && on_output && step != start;
+            let start_of_step = if on_checkpoint || on_output {
+                Some(Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()))
+            } else {
+                None
             };
-            let stem = frames_dir.join(format!("{interval:06}"));
-            frame.write(opts.frames, &stem).map_err(io(&stem))?;
-            if opts.frames == FrameFormat::Vtu {
-                let path = frames_dir.join(format!("{interval:06}_contacts.vtu"));
-                crate::output::frames::write_network_vtu(&path, &p, &e.model().domain, &contacts).map_err(io(&path))?;
+            if on_checkpoint {
+                start_of_step.as_ref().expect("taken above").save(&checkpoint_path)?;
             }
-            if step == plan.n_steps || at_rest {
-                let path = opts.out.join("forces.csv");
-                let distribution = crate::measure::forces::normal_force_distribution(&p, &e.model().domain, &contacts, 0.1, 5.0);
-                crate::output::forces::write(&path, &distribution).map_err(io(&path))?;
-            }
-            let msg = format!(
-                "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}, p = {:.3e} Pa",
-                o.time, o.n_contacts, o.ke_trans + o.ke_rot, o.max_overlap_ratio, measured.pressure
-            );
-            match &bar {
-                Some(b) => {
-                    b.set_position(step);
-                    b.set_message(msg);
+            e.compute_forces()?;
+            let mut at_rest = false;
+            let servo_due = servo.as_ref().is_some_and(|sv| step % sv.interval == 0);
+            let observed = if servo_due || on_output { Some(e.observe()?) } else { None };
+            // Servo walls: new velocities from the forces on them, every `interval` steps.
+            let mut stress_reached = servo.is_none();
+            if let (Some(sv), Some(o)) = (&servo, &observed) {
+                let mut walls = e.model().walls.clone();
+                stress_reached = sv.update(&e.model().domain, &mut walls, &o.wall_force, o.time) < sv.tolerance;
+                if servo_due {
+                    e.set_walls(walls);
                 }
-                None => eprintln!("step {step}/{}: {msg}", plan.n_steps),
             }
+            // A resumed run's first step was written by the run that made the checkpoint.
+            if let Some(o) = observed.filter(|_| on_output && !(step == start && opts.resume.is_some())) {
+                let p = e.snapshot()?;
+                let closed = servo.is_none() && e.model().walls.iter().all(|w| w.velocity == D::zero());
+                if closed && budget.is_none() {
+                    budget = Some(EnergyBudget::new(step, &o, &p, gravity, &e.model().domain));
+                }
+                if let Some((what, cause)) = breakdown(&o, &p, plan.max_overlap_ratio, budget.as_ref()) {
+                    let (good, checkpoint) = match &last_good {
+                        Some(c) => {
+                            c.save(&checkpoint_path)?;
+                            (c.step, checkpoint_path.display().to_string())
+                        }
+                        None => (start, "the scene itself (no output interval had passed)".to_string()),
+                    };
+                    return Err(RunError::Unstable { step, what, cause, good, checkpoint });
+                }
+                let contacts = e.contact_state()?;
+                let m = e.model();
+                let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin, region);
+                series.write(&o, &measured).map_err(io(&series_path))?;
+                let still = plan.stop_kinetic_energy.is_none_or(|ke| o.ke_trans + o.ke_rot < ke);
+                at_rest = step != start && (stop_check || servo.is_some()) && still && stress_reached;
+                let (v, w) = velocities_at(&p, gravity, e.model().velocity_lag(step));
+                let frame = Frame::<D> {
+                    id: &p.id,
+                    position: &p.position,
+                    radius: &p.radius,
+                    velocity: &v,
+                    angular_velocity: &w,
+                    force: &p.force,
+                };
+                let stem = frames_dir.join(format!("{interval:06}"));
+                frame.write(opts.frames, &stem).map_err(io(&stem))?;
+                if opts.frames == FrameFormat::Vtu {
+                    let path = frames_dir.join(format!("{interval:06}_contacts.vtu"));
+                    crate::output::frames::write_network_vtu(&path, &p, &e.model().domain, &contacts).map_err(io(&path))?;
+                }
+                if step == plan.n_steps || at_rest {
+                    let path = opts.out.join("forces.csv");
+                    let distribution = crate::measure::forces::normal_force_distribution(&p, &e.model().domain, &contacts, 0.1, 5.0);
+                    crate::output::forces::write(&path, &distribution).map_err(io(&path))?;
+                }
+                let msg = format!(
+                    "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}, p = {:.3e} Pa",
+                    o.time, o.n_contacts, o.ke_trans + o.ke_rot, o.max_overlap_ratio, measured.pressure
+                );
+                match &bar {
+                    Some(b) => {
+                        b.set_position(step);
+                        b.set_message(msg);
+                    }
+                    None => eprintln!("step {step}/{}: {msg}", plan.n_steps),
+                }
+            }
+            if on_output {
+                last_good = start_of_step.clone();
+            }
+            if at_rest {
+                start_of_step.expect("taken above").save(&checkpoint_path)?;
+                eprintln!("sable: at rest{} at step {step}: stopped", if servo.is_some() { " at the imposed stress" } else { "" });
+                break;
+            }
+            if step == plan.n_steps {
+                break;
+            }
+            e.integrate()?;
         }
-        if on_output {
-            last_good = start_of_step.clone();
-        }
-        if at_rest {
-            start_of_step.expect("taken above").save(&checkpoint_path)?;
-            eprintln!("sable: at rest{} at step {step}: stopped", if servo.is_some() { " at the imposed stress" } else { "" });
-            break;
-        }
-        if step == plan.n_steps {
-            break;
-        }
-        e.integrate()?;
+        Ok(())
+    })();
+    if let Err(RunError::Gpu(source)) = outcome {
+        let step = e.step_index();
+        return Err(match &last_good {
+            Some(c) => {
+                c.save(&checkpoint_path)?;
+                RunError::GpuFailed { step, source, good: c.step, checkpoint: checkpoint_path.display().to_string() }
+            }
+            None => RunError::Gpu(source),
+        });
     }
+    outcome?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

@@ -526,3 +526,24 @@ fn kernel_timestamps_name_the_kernels() {
     gpu.step().unwrap();
     assert!(Engine::kernel_times(&mut gpu).unwrap().0.is_empty());
 }
+
+/// A device error (here a buffer beyond the adapter's limit, as an allocation that cannot be
+/// met) is kept by the context and returned by its next check as an error, not a panic; a GPU
+/// run checks at every readback, and stops with the last good state on disk.
+#[test]
+fn a_device_error_is_an_error_not_a_panic() {
+    if !gpu_available("a_device_error_is_an_error_not_a_panic") {
+        return;
+    }
+    let ctx = sable::gpu::context::GpuContext::new().unwrap();
+    assert!(ctx.check().is_ok());
+    let _too_big = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("too big"),
+        size: ctx.limits.max_buffer_size + 256,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let err = ctx.check().unwrap_err().to_string();
+    eprintln!("{err}");
+    assert!(err.starts_with("the GPU failed"), "{err}");
+}

@@ -3,6 +3,7 @@
 //! device gets the adapter's real limits, so large packings fit. (`--backend auto` with
 //! `SABLE_ADAPTER` unset asks for hardware only: a software adapter is slower than the CPU path.)
 
+use std::sync::{Arc, Mutex};
 use wgpu::{Adapter, Backends, Device, DeviceType, Instance, InstanceDescriptor, Queue};
 
 #[derive(Debug, thiserror::Error)]
@@ -19,6 +20,9 @@ pub enum GpuError {
     Unsupported(String),
     #[error("GPU error: {0}")]
     Runtime(String),
+    /// The device reported an error (out of memory, validation) or was lost.
+    #[error("the GPU failed: {0}")]
+    Failed(String),
 }
 
 pub struct GpuContext {
@@ -29,6 +33,9 @@ pub struct GpuContext {
     pub features: wgpu::Features,
     /// Timestamps around dispatches, where the adapter has them (off until switched on).
     pub profiler: Option<std::sync::Arc<super::profiler::Profiler>>,
+    /// The first error the device reported or its loss, kept for [`GpuContext::check`] (wgpu
+    /// would panic on it otherwise).
+    fault: Arc<Mutex<Option<String>>>,
 }
 
 fn instance() -> Instance {
@@ -47,6 +54,14 @@ pub fn adapters() -> Vec<wgpu::AdapterInfo> {
 }
 
 impl GpuContext {
+    /// An error if the device has reported one or was lost since it was made.
+    pub fn check(&self) -> Result<(), GpuError> {
+        match self.fault.lock().ok().and_then(|f| f.clone()) {
+            Some(what) => Err(GpuError::Failed(what)),
+            None => Ok(()),
+        }
+    }
+
     /// An adapter chosen by `SABLE_ADAPTER` and its device.
     pub fn new() -> Result<Self, GpuError> {
         Self::with_preference(&std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "auto".into()))
@@ -78,7 +93,23 @@ impl GpuContext {
         };
         let (device, queue) =
             pollster::block_on(adapter.request_device(&desc)).map_err(|e| GpuError::Device(e.to_string()))?;
-        let mut ctx = Self { device, queue, info: adapter.get_info(), limits, features, profiler: None };
+        let fault = Arc::new(Mutex::new(None::<String>));
+        let keep = |fault: &Arc<Mutex<Option<String>>>, what: String| {
+            if let Ok(mut f) = fault.lock() {
+                f.get_or_insert(what);
+            }
+        };
+        let f = fault.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let what = match &e {
+                wgpu::Error::OutOfMemory { .. } => format!("out of GPU memory ({e})"),
+                _ => e.to_string(),
+            };
+            keep(&f, what)
+        }));
+        let f = fault.clone();
+        device.set_device_lost_callback(move |reason, message| keep(&f, format!("device lost ({reason:?}): {message}")));
+        let mut ctx = Self { device, queue, info: adapter.get_info(), limits, features, profiler: None, fault };
         ctx.profiler = super::profiler::Profiler::new(&ctx).map(std::sync::Arc::new);
         Ok(ctx)
     }

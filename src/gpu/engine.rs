@@ -444,6 +444,7 @@ impl<D: Dim> GpuEngine<D> {
             let _ = tx.send(r);
         });
         self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Runtime(e.to_string()))?;
+        self.ctx.check()?;
         rx.recv()
             .map_err(|e| GpuError::Runtime(e.to_string()))?
             .map_err(|e| GpuError::Runtime(e.to_string()))?;
