@@ -361,7 +361,16 @@ fn check_cd_column<D: Dim>(solver: sable::cd::Solver, backend: Backend) {
 }
 
 fn check_cd_column_in<D: Dim>(solver: sable::cd::Solver, order: sable::cd::Order, backend: Backend) {
-    let (r, n) = (1e-3, 10usize);
+    // Unresolved, gravity would sink each grain by about g δt² = 10⁻⁵ m per step; f32 positions
+    // (about 2·10⁻⁹ m here) and f32 force changes below the criterion allow more on the GPU.
+    let drift = if backend == Backend::Gpu { 1e-4 } else { 1e-5 };
+    check_cd_column_of::<D>(solver, order, backend, 10, 1e-6, (1e-4, drift));
+}
+
+/// A column of `n` grains held by CD at ε_f = `tolerance` for 50 steps: each contact carries the
+/// weight above it to `bounds.0` (relative), and no grain moves more than `bounds.1` radii.
+fn check_cd_column_of<D: Dim>(solver: sable::cd::Solver, order: sable::cd::Order, backend: Backend, n: usize, tolerance: f64, bounds: (f64, f64)) {
+    let r = 1e-3;
     let mat = material(1e6, 0.3, 0.0, RestitutionMapping::Seed);
     let mut p = Particles::<D>::default();
     for i in 0..n {
@@ -371,7 +380,7 @@ fn check_cd_column_in<D: Dim>(solver: sable::cd::Solver, order: sable::cd::Order
     let weight = p.mass(0) * 9.81;
     let mut domain = cube::<D>(-0.01, 0.05, false);
     domain.lo[D::DIM - 1] = 0.0;
-    let tolerance = 1e-6;
+    domain.hi[D::DIM - 1] = 2.0 * r * n as f64 + 0.01;
     let mut m = cd_model(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-3, 0.1 * r), solver, tolerance);
     if let sable::model::Method::Cd(c) = &mut m.method {
         c.order = order;
@@ -386,20 +395,28 @@ fn check_cd_column_in<D: Dim>(solver: sable::cd::Solver, order: sable::cd::Order
     let contacts = eng.contacts().unwrap();
     let q = eng.snapshot().unwrap();
     assert_eq!(contacts.len(), n);
-    let mut worst = 0.0f64;
+    let (mut worst, mut base) = (0.0f64, 0.0);
     for c in &contacts {
         let above = if c.wall { n } else { n - 1 - c.first.min(c.second) as usize };
-        worst = worst.max((c.normal_force - above as f64 * weight).abs() / (above as f64 * weight));
+        let error = (c.normal_force - above as f64 * weight).abs() / (above as f64 * weight);
+        worst = worst.max(error);
+        if c.wall {
+            base = error;
+        }
     }
     // Positions at r_m of the last step, U⁺ ≈ 0 there.
     let drift = (0..n).map(|i| (q.position[i][D::DIM - 1] - (r + 2.0 * r * i as f64)).abs()).fold(0.0, f64::max);
-    eprintln!("{solver:?} {order:?} {backend:?} {}D column: {} iterations, worst force error {worst:.2e}, drift {drift:.2e} m", D::DIM, report.iterations);
+    let totals = eng.observe().unwrap().cd.unwrap();
+    eprintln!(
+        "{solver:?} {order:?} {backend:?} {}D column of {n}: {} iterations in the last step, {:.0} a step on average ({} capped), worst force error {worst:.2e} (base {base:.2e}), drift {drift:.2e} m",
+        D::DIM,
+        report.iterations,
+        totals.iterations as f64 / totals.steps as f64,
+        totals.capped
+    );
     assert!(!report.capped);
-    assert!(worst < 100.0 * tolerance, "worst relative force error {worst}");
-    // Unresolved, gravity would sink each grain by about g δt² = 10⁻⁵ m per step; f32 positions
-    // (about 2·10⁻⁹ m here) and f32 force changes below the criterion allow more on the GPU.
-    let bound = if backend == Backend::Gpu { 1e-4 * r } else { 1e-5 * r };
-    assert!(drift < bound, "the column stays put: {drift} m");
+    assert!(worst < bounds.0, "worst relative force error {worst}");
+    assert!(drift < bounds.1 * r, "the column stays put: {drift} m");
 }
 
 #[test]
@@ -408,6 +425,19 @@ fn cd_resting_column_2d() {
     check_cd_column_in::<D2>(sable::cd::Solver::GaussSeidel, sable::cd::Order::Shuffled, Backend::Cpu);
     on_backends("cd_resting_column_2d", |b| check_cd_column::<D2>(sable::cd::Solver::Jacobi, b));
 }
+/// A hard case: a column 200 grains high, held by contact dynamics at ε_f = 10⁻⁵ for 50 steps
+/// from zero forces (Gauss–Seidel; Jacobi with momentum on the CPU and the GPU): every contact
+/// carries the weight above it to 5 % and no grain sinks by 2 % of a radius. The seed's criterion
+/// bounds the change per iteration, not the error: on so slow a problem the error is 10³ ε_f
+/// (measured 3 %, at the top). At ε_f = 10⁻⁴ the column sinks 0.3 d in 50 steps under
+/// Gauss–Seidel: CD corrects velocities, not overlaps, so unconverged impulses add up.
+#[test]
+fn cd_tall_column_of_200() {
+    use sable::cd::{Order, Solver};
+    check_cd_column_of::<D2>(Solver::GaussSeidel, Order::Sequential, Backend::Cpu, 200, 1e-5, (0.05, 0.02));
+    on_backends("cd_tall_column_of_200", |b| check_cd_column_of::<D2>(Solver::Jacobi, Order::Sequential, b, 200, 1e-5, (0.05, 0.02)));
+}
+
 #[test]
 fn cd_resting_column_3d() {
     check_cd_column::<D3>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
