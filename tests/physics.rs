@@ -611,3 +611,59 @@ fn a_grain_faster_than_the_skin_misses_no_contact() {
         assert!(touched > 10, "the collisions happen");
     });
 }
+
+/// A hard case: an MD column 200 grains high with stiff contacts (the base overlap 1 % of r, the
+/// top one 5·10⁻⁸ m, under two f32 ulps at 0.4 m), built at its static overlaps and run for 10⁴
+/// steps: it stays at rest, overlaps stay within 10 % of the static ones, and each contact carries
+/// the weight above it to 10⁻³ (measured: 4·10⁻¹³ on the CPU; on the GPU 1.9·10⁻⁵ in the lower
+/// half, 1.2·10⁻⁴ in the upper, where f32 bites).
+#[test]
+fn md_tall_column_of_200() {
+    on_backends("md_tall_column_of_200", |backend| {
+        let (r, n) = (1e-3, 200usize);
+        let m = 2500.0 * D2::volume(r);
+        let weight = m * 9.81;
+        let k = n as f64 * weight / (0.01 * r);
+        let mat = material(k, 0.3, 0.0, RestitutionMapping::Seed);
+        let mut p = Particles::<D2>::default();
+        let mut y = r - n as f64 * weight / k;
+        for i in 0..n {
+            if i > 0 {
+                y += 2.0 * r - (n - i) as f64 * weight / k;
+            }
+            p.push(vec_of::<D2>(&[0.0, y]), r, mat.density, D2::zero(), Default::default(), 0);
+        }
+        let dt = PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0).binary_collision(0.5 * m).1 / 50.0;
+        let mut domain = cube::<D2>(-0.01, 0.5, false);
+        domain.lo[1] = 0.0;
+        let mut e = engine(backend, model(&mat, domain, vec![floor::<D2>()], gravity::<D2>(), dt, 0.1 * r), p);
+        let mut max_overlap = 0.0f64;
+        for _ in 0..10_000 {
+            e.compute_forces().unwrap();
+            max_overlap = max_overlap.max(e.observe().unwrap().max_overlap_ratio);
+            e.integrate().unwrap();
+        }
+        e.compute_forces().unwrap();
+        let contacts = e.contacts().unwrap();
+        let (mut lower, mut upper) = (0.0f64, 0.0f64);
+        for c in &contacts {
+            let above = if c.wall { n } else { n - 1 - c.first.min(c.second) as usize };
+            let error = (c.normal_force - above as f64 * weight).abs() / (above as f64 * weight);
+            if above > n / 2 {
+                lower = lower.max(error);
+            } else {
+                upper = upper.max(error);
+            }
+        }
+        let o = e.observe().unwrap();
+        let static_base = n as f64 * weight / k / (2.0 * r);
+        eprintln!(
+            "{backend:?} MD column of {n}: force error lower half {lower:.2e}, upper half {upper:.2e}; max overlap {max_overlap:.4e} d (static {static_base:.4e}); ke {:.2e} J",
+            o.ke_trans + o.ke_rot
+        );
+        assert_eq!(contacts.len(), n);
+        assert!(max_overlap < 1.1 * static_base, "overlaps stay bounded: {max_overlap}");
+        assert!(lower < 1e-3 && upper < 1e-3, "each contact carries the weight above it: {lower}, {upper}");
+        assert!(o.ke_trans + o.ke_rot < 1e-3 * n as f64 * weight * r, "the column stays at rest");
+    });
+}
