@@ -337,6 +337,11 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         s.plan.n_steps / s.plan.output_every + 1
     );
     println!("skin            {:.4e} m", m.skin);
+    let resolution = crate::gpu::position_resolution(&m.domain);
+    println!(
+        "f32 positions   the GPU resolves {resolution:.2e} m at the domain's farthest point ({:.2e} of the smallest radius; warned above 10⁻³)",
+        resolution / r_min
+    );
     for g in &s.gradings {
         for (of, d) in [("target", &g.target), ("sample", &g.sample)] {
             println!(

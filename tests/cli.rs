@@ -305,6 +305,20 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// `sable check` states the f32 position resolution of the domain, and warns where it exceeds
+/// 10⁻³ of the smallest radius (a domain reaching 20 m with millimetre grains).
+#[test]
+fn check_states_the_f32_position_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = sable(&["check", &write(dir.path(), "base.toml", BASE)]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("f32 positions") && !out.contains("resolve only"), "{out}");
+    let far = BASE.replace("hi = [0.02, 0.04]", "hi = [20.0, 0.04]").replace("point = [0.02, 0.0]", "point = [20.0, 0.0]");
+    let o = sable(&["check", &write(dir.path(), "far.toml", &far)]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("resolve only"), "{out}");
+}
+
 /// SIGINT writes a checkpoint and exits; --resume finishes the run.
 #[test]
 fn sigint_checkpoints_and_resume_continues() {

@@ -667,3 +667,33 @@ fn md_tall_column_of_200() {
         assert!(o.ke_trans + o.ke_rot < 1e-3 * n as f64 * weight * r, "the column stays at rest");
     });
 }
+
+/// A hard case: the binary collision at t_c/50 (0.1 m/s, a step of 4.5·10⁻⁷ m) far from the
+/// origin: 0.2, 2, 20 and 200 m (10² … 10⁵ diameters). The CPU (f64) hardly sees the offset
+/// (10⁻⁹ at 200 m). The GPU holds positions in f32: 100 diameters out e_n is off by 0.85 %, at
+/// 10³ by 6 % (an ulp is half a step there), and from 10⁴ on the grains move in hops of an ulp
+/// or not at all and the collision is not resolved. Asserted: under 2 % at 100 diameters, and
+/// the worse errors further out (`sable check` warns where ε|x| exceeds 10⁻³ of a radius).
+#[test]
+fn collision_far_from_the_origin() {
+    use sable::model::Integrator;
+    on_backends("collision_far_from_the_origin", |backend| {
+        let at = |offset: f64| sable::bench::accuracy::collision_at::<D3>(backend, RestitutionMapping::Seed, 50.0, Integrator::LeapFrog, offset).unwrap();
+        let base = at(0.0);
+        for offset in [0.2, 2.0, 20.0, 200.0] {
+            let Ok(c) = sable::bench::accuracy::collision_at::<D3>(backend, RestitutionMapping::Seed, 50.0, Integrator::LeapFrog, offset) else {
+                eprintln!("{backend:?} collision at {offset} m: not resolved");
+                continue;
+            };
+            let (de, dt) = ((c.restitution - base.restitution).abs() / base.restitution, (c.contact_time - base.contact_time).abs() / base.contact_time);
+            eprintln!("{backend:?} collision at {offset} m: e_n {:.6} against {:.6} at the origin ({de:.2e}), t_c off by {dt:.2e}", c.restitution, base.restitution);
+            if backend == Backend::Cpu {
+                assert!(de < 1e-7 && dt < 1e-7, "f64 hardly sees the offset: {de}, {dt}");
+            } else if offset == 0.2 {
+                assert!(de < 0.02, "f32 at 100 diameters: {de}");
+            } else if offset == 2.0 {
+                assert!(de > 0.02, "f32 at 10³ diameters is worse: {de}");
+            }
+        }
+    });
+}

@@ -42,6 +42,18 @@ pub fn binary_collision<D: Dim>(
     steps_per_contact: f64,
     integrator: Integrator,
 ) -> Result<Collision, GpuError> {
+    collision_at::<D>(backend, mapping, steps_per_contact, integrator, 0.0)
+}
+
+/// The same collision `offset` metres from the origin along x (the domain moved with it): where
+/// f32 positions (the GPU) resolve the overlap to ε·offset.
+pub fn collision_at<D: Dim>(
+    backend: Backend,
+    mapping: RestitutionMapping,
+    steps_per_contact: f64,
+    integrator: Integrator,
+    offset: f64,
+) -> Result<Collision, GpuError> {
     let (r, k, e, v) = (1e-3, 1e3, 0.5, 0.1);
     let mat = Material {
         name: "glass".into(),
@@ -58,18 +70,20 @@ pub fn binary_collision<D: Dim>(
         a
     };
     let mut p = Particles::<D>::default();
-    p.push(along_x(0.0), r, mat.density, along_x(v), Default::default(), 0);
+    p.push(along_x(offset), r, mat.density, along_x(v), Default::default(), 0);
     let m_eff = 0.5 * p.mass(0);
     let pairs = PairTable::new(std::slice::from_ref(&mat)).expect("one material");
     let params = *pairs.get(0, 0);
     let (expected_restitution, expected_contact_time) = params.binary_collision(m_eff);
     let dt = expected_contact_time / steps_per_contact;
-    p.push(along_x(2.0 * r + 2.0 * v * 7.3 * dt), r, mat.density, along_x(-v), Default::default(), 0);
+    p.push(along_x(offset + 2.0 * r + 2.0 * v * 7.3 * dt), r, mat.density, along_x(-v), Default::default(), 0);
     let (mut lo, mut hi) = (D::zero(), D::zero());
     for a in 0..D::DIM {
         lo[a] = -0.01;
         hi[a] = 0.01;
     }
+    lo[0] += offset;
+    hi[0] += offset;
     let model = Model {
         domain: crate::boundary::Domain { lo, hi, periodic: [false; 3] },
         walls: vec![],
