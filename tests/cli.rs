@@ -319,6 +319,44 @@ fn check_states_the_f32_position_limit() {
     assert!(o.status.success() && out.contains("resolve only"), "{out}");
 }
 
+/// The heavy impact (`examples/hard/heavy_impact_2d.toml`): on the CPU the whole 30 ms (through
+/// the bed, onto the floor, the rebound), on the GPU the first 4 ms (the impact on the bed). The
+/// runs pass their own overlap and energy checks; in every frame every grain is inside the box
+/// and above the floor by r less 5 % of a diameter; the heavy grain's kinetic energy never
+/// exceeds what it had plus what its fall released.
+#[test]
+fn a_heavy_grain_strikes_a_bed_without_tunnelling() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = include_str!("../examples/hard/heavy_impact_2d.toml");
+    for (backend, text) in [("cpu", scene.to_string()), ("gpu", scene.replace("duration = 0.03", "duration = 0.004"))] {
+        let path = write(dir.path(), &format!("impact_{backend}.toml"), &text);
+        let out = dir.path().join(backend);
+        let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "csv", "--backend", backend]);
+        assert!(o.status.success(), "{backend}: {}", String::from_utf8_lossy(&o.stderr));
+        let (r, m) = (1e-3, 2.5e6 * std::f64::consts::PI * 1e-6);
+        let mut frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().map(|e| e.unwrap().path()).collect();
+        frames.sort();
+        let mut lowest = f64::INFINITY;
+        for f in &frames {
+            for line in std::fs::read_to_string(f).unwrap().lines().skip(1) {
+                let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+                let (id, x, y, vx, vy) = (v[0], v[1], v[2], v[5], v[6]);
+                assert!((0.0..=0.04).contains(&x) && y <= 0.3 && y >= r - 0.1 * r, "{backend}: grain {id} at ({x}, {y}) in {f:?}");
+                if id == 0.0 {
+                    lowest = lowest.min(y);
+                    let ke = 0.5 * m * (vx * vx + vy * vy);
+                    let budget = 0.5 * m * 1.0 + m * 9.81 * (0.019 - y);
+                    assert!(ke <= budget * 1.001, "{backend}: the heavy grain gained energy: {ke} J of {budget} J in {f:?}");
+                }
+            }
+        }
+        eprintln!("{backend}: {} frames, the heavy grain down to y = {lowest:.4e} m", frames.len());
+        if backend == "cpu" {
+            assert!(lowest < 0.005, "the heavy grain ploughs through the bed to the floor: {lowest}");
+        }
+    }
+}
+
 /// SIGINT writes a checkpoint and exits; --resume finishes the run.
 #[test]
 fn sigint_checkpoints_and_resume_continues() {
