@@ -253,7 +253,9 @@ pub fn tolerance_study(backends: &[crate::engine::Backend], tolerances: &[f64], 
     let (mut model, p) = pile();
     model.pairs.entries.iter_mut().for_each(|e| e.friction = 0.0);
     model.friction = false;
-    let solve_on = |backend: Backend, params: CdParams| -> Result<(Vec<<D2 as Dim>::Vector>, crate::cd::Report, f64, String), crate::gpu::context::GpuError> {
+    // The grains' resultants, the report, ms, the backend's name.
+    type Solved = (Vec<<D2 as Dim>::Vector>, crate::cd::Report, f64, String);
+    let solve_on = |backend: Backend, params: CdParams| -> Result<Solved, crate::gpu::context::GpuError> {
         let mut m = model.clone();
         m.method = Method::Cd(params);
         let mut e = make_engine(backend, m, p.clone(), 0, &Default::default())?;
