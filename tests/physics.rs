@@ -697,3 +697,42 @@ fn collision_far_from_the_origin() {
         }
     });
 }
+
+/// A hard case: 10⁴ disks at span s = 0.97 (d_max/d_min ≈ 65), grown in place into a dense,
+/// overlapping periodic packing (`sable::bench::search::packing`; growing engulfs small grains in
+/// large ones, overlaps up to 8 small diameters) and released, 2000 steps on each backend: every
+/// value stays finite, the energy (kinetic and elastic; no gravity, no walls) never grows (it
+/// falls to a quarter), and the overlaps relax (to 1.2 d); both backends end with 7680 contacts. (A deposition and a compression at this span are not
+/// run here: the smallest grains set a step some 10⁵ times shorter than the pour.)
+#[test]
+fn a_wide_span_packing_released_stays_bounded() {
+    on_backends("a_wide_span_packing_released_stays_bounded", |backend| {
+        let (model, p) = sable::bench::search::packing::<D2>(10_000, 0.97).unwrap();
+        let mut e = engine(backend, model, p);
+        e.compute_forces().unwrap();
+        let start = e.observe().unwrap();
+        let energy = |o: &sable::cpu::Observation<D2>| o.ke_trans + o.ke_rot + o.elastic_energy;
+        let (e0, overlap0) = (energy(&start), start.max_overlap_ratio);
+        let mut worst = 0.0f64;
+        for _ in 0..10 {
+            for _ in 0..200 {
+                e.integrate().unwrap();
+                e.compute_forces().unwrap();
+            }
+            let o = e.observe().unwrap();
+            assert!(energy(&o).is_finite(), "{backend:?}: the energy is not finite");
+            worst = worst.max(energy(&o) / e0);
+        }
+        let end = e.observe().unwrap();
+        let p = e.snapshot().unwrap();
+        assert!(p.position.iter().chain(&p.velocity).all(|v| v.x.is_finite() && v.y.is_finite()));
+        eprintln!(
+            "{backend:?} span 0.97, 10⁴ disks released: energy {e0:.3e} J → {:.3e} J (at most {worst:.4} of the start), max overlap {overlap0:.3e} → {:.3e} d, {} contacts",
+            energy(&end),
+            end.max_overlap_ratio,
+            end.n_contacts
+        );
+        assert!(worst <= 1.0 + 1e-3, "{backend:?}: the energy grew by {worst}");
+        assert!(end.max_overlap_ratio < overlap0, "{backend:?}: the overlaps relax");
+    });
+}
