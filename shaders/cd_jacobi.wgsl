@@ -204,6 +204,30 @@ fn resolution(speed: f32, w_n: f32) -> f32 {
     return 4.0 * 1.1920929e-7 * speed / (params.dt * w_n);
 }
 
+// One slot's update from the previous iterate y: the relaxed local solution x (force on j), the
+// next iterate x + β (x − x_prev) (Nesterov's momentum; β = 0 without), and the slot's stats
+// (|Δf|, |f|, loaded, (|Δf| − resolution)₊ / max(|f|, floor)), Δf the local correction before
+// relaxation (src/cpu/cd_jacobi.rs).
+struct SlotUpdate {
+    x: vec3<f32>,
+    y: vec3<f32>,
+    stats: vec4<f32>,
+}
+
+fn update_slot(c: Contact, u: vec3<f32>, f_old: vec3<f32>, omega_a: f32, x_prev: vec3<f32>, beta: f32, res: f32) -> SlotUpdate {
+    let correction = local_solve(c, u, f_old) - f_old;
+    let x = f_old + correction * omega_a;
+    let df = length(correction);
+    let f = length(x);
+    let stats = vec4<f32>(df, f, select(0.0, 1.0, f > 0.0), max(df - res, 0.0) / max(max(f, cd.floor), 1e-30));
+    return SlotUpdate(x, x + (x - x_prev) * beta, stats);
+}
+
+// Stats of two slots or blocks: sums of x, y, z and the max of w.
+fn merge_stats(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(a.xyz + b.xyz, max(a.w, b.w));
+}
+
 fn relaxation(zi: u32, zj: u32) -> f32 {
     if (cd.relaxation > 0.0) {
         return cd.relaxation;
@@ -223,26 +247,23 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     let accelerated = cd.acceleration == 1u;
     let m = f32(atomicLoad(&flags[2]));
     let beta = select(0.0, (m - 1.0) / (m + 2.0), accelerated);
-    // Σ|Δf|, Σ|f|, loaded slots, the largest |Δf| / max(|f|, floor); Δf the local correction
-    // before relaxation (src/cpu/cd_jacobi.rs).
+    // Σ|Δf|, Σ|f|, loaded slots, the largest relative change.
     var s = vec4<f32>(0.0);
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
         let c = pair_contact(i, j);
-        let f_old = -force_in[k].xyz;
         let u = relative(vi, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
-        let correction = local_solve(c, u, f_old) - f_old;
-        let f_new = f_old + correction * relaxation(z[i], z[j]);
-        if (accelerated) {
-            force_out[k] = vec4<f32>(-(f_new + (f_new + previous[k].xyz) * beta), 0.0);
-            previous[k] = vec4<f32>(-f_new, 0.0);
-        } else {
-            force_out[k] = vec4<f32>(-f_new, 0.0);
-        }
-        let df = length(correction);
-        let f = length(f_new);
         let res = resolution(speed_i + length(vel[j].xyz) + length(omega[j].xyz) * pos[j].w, c.w_n);
-        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, max(df - res, 0.0) / max(max(f, cd.floor), 1e-30)));
+        var x_prev = vec3<f32>(0.0);
+        if (accelerated) {
+            x_prev = -previous[k].xyz;
+        }
+        let up = update_slot(c, u, -force_in[k].xyz, relaxation(z[i], z[j]), x_prev, beta, res);
+        force_out[k] = vec4<f32>(-up.y, 0.0);
+        if (accelerated) {
+            previous[k] = vec4<f32>(-up.x, 0.0);
+        }
+        s = merge_stats(s, up.stats);
     }
     for (var w = 0u; w < params.n_walls; w++) {
         let slot = i * params.n_walls + w;
@@ -254,20 +275,18 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
             }
             continue;
         }
-        let f_old = -wall_in[slot].xyz;
         let u = relative(vi, spin_i, walls[w].velocity.xyz, c.normal);
-        let correction = local_solve(c, u, f_old) - f_old;
-        let f_new = f_old + correction * relaxation(z[i], 1u);
-        if (accelerated) {
-            wall_out[slot] = vec4<f32>(-(f_new + (f_new + wall_previous[slot].xyz) * beta), 0.0);
-            wall_previous[slot] = vec4<f32>(-f_new, 0.0);
-        } else {
-            wall_out[slot] = vec4<f32>(-f_new, 0.0);
-        }
-        let df = length(correction);
-        let f = length(f_new);
         let res = resolution(speed_i + length(walls[w].velocity.xyz), c.w_n);
-        s = vec4<f32>(s.x + df, s.y + f, s.z + select(0.0, 1.0, f > 0.0), max(s.w, max(df - res, 0.0) / max(max(f, cd.floor), 1e-30)));
+        var x_prev = vec3<f32>(0.0);
+        if (accelerated) {
+            x_prev = -wall_previous[slot].xyz;
+        }
+        let up = update_slot(c, u, -wall_in[slot].xyz, relaxation(z[i], 1u), x_prev, beta, res);
+        wall_out[slot] = vec4<f32>(-up.y, 0.0);
+        if (accelerated) {
+            wall_previous[slot] = vec4<f32>(-up.x, 0.0);
+        }
+        s = merge_stats(s, up.stats);
     }
     stats[i] = s;
 }
@@ -326,9 +345,7 @@ fn reduce_stats(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup
     workgroupBarrier();
     for (var half = 128u; half > 0u; half = half / 2u) {
         if (lid.x < half) {
-            let a = tile[lid.x];
-            let b = tile[lid.x + half];
-            tile[lid.x] = vec4<f32>(a.xyz + b.xyz, max(a.w, b.w));
+            tile[lid.x] = merge_stats(tile[lid.x], tile[lid.x + half]);
         }
         workgroupBarrier();
     }

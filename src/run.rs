@@ -42,6 +42,18 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
 /// Set by the SIGINT/SIGTERM handler; the run loop checkpoints and stops at the next step.
 pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// Where a failed run falls back to: the last good state written to `path`, or the scene itself
+/// when no output interval had passed; (its step, where it is).
+fn fall_back<D: Dim>(last_good: &Option<Checkpoint<D>>, path: &Path, start: u64) -> Result<(u64, String), RunError> {
+    match last_good {
+        Some(c) => {
+            c.save(path)?;
+            Ok((c.step, path.display().to_string()))
+        }
+        None => Ok((start, "the scene itself (no output interval had passed)".to_string())),
+    }
+}
+
 /// The mechanical energy of a state, J: kinetic, elastic and gravitational (−Σ m g·x).
 fn mechanical_energy<D: Dim>(o: &crate::cpu::Observation<D>, p: &crate::state::Particles<D>, gravity: D::Vector) -> f64 {
     let potential: f64 = (0..p.len()).map(|i| -p.mass(i) * D::dot(gravity, p.position[i])).sum();
@@ -254,13 +266,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     budget = Some(EnergyBudget::new(step, &o, &p, gravity, &e.model().domain));
                 }
                 if let Some((what, cause)) = breakdown(&o, &p, plan.max_overlap_ratio, budget.as_ref()) {
-                    let (good, checkpoint) = match &last_good {
-                        Some(c) => {
-                            c.save(&checkpoint_path)?;
-                            (c.step, checkpoint_path.display().to_string())
-                        }
-                        None => (start, "the scene itself (no output interval had passed)".to_string()),
-                    };
+                    let (good, checkpoint) = fall_back(&last_good, &checkpoint_path, start)?;
                     return Err(RunError::Unstable { step, what, cause, good, checkpoint });
                 }
                 let contacts = e.contact_state()?;
@@ -317,14 +323,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         Ok(())
     })();
     if let Err(RunError::Gpu(source)) = outcome {
-        let step = e.step_index();
-        return Err(match &last_good {
-            Some(c) => {
-                c.save(&checkpoint_path)?;
-                RunError::GpuFailed { step, source, good: c.step, checkpoint: checkpoint_path.display().to_string() }
-            }
-            None => RunError::Gpu(source),
-        });
+        let (good, checkpoint) = fall_back(&last_good, &checkpoint_path, start)?;
+        return Err(RunError::GpuFailed { step: e.step_index(), source, good, checkpoint });
     }
     outcome?;
     if let Some(b) = bar {

@@ -493,7 +493,7 @@ fn cd_pile_holds_on_both_backends() {
     );
     // An estimate, not a theorem: each contact force is settled to ε_f of itself, forces at the
     // base of this pile (20 grains high) are some 20 weights, and a grain sums up to 6 contacts:
-    // 20 · 6 · ε_f = 1.2·10⁻³ weights (measured 4.7·10⁻⁴).
+    // 20 · 6 · ε_f = 1.2·10⁻³ weights (measured 4.5·10⁻⁴).
     let bound = 20.0 * 6.0 * 1e-5;
     assert!(worst < bound, "GPU and Gauss–Seidel resultants differ by {worst} weights (bound {bound})");
 }
