@@ -8,6 +8,7 @@
 
 pub mod bench;
 pub mod boundary;
+pub mod breakdown;
 pub mod cd;
 pub mod cli;
 pub mod contact;

@@ -1,5 +1,6 @@
 //! The headless run loop: steps, series rows, frames, checkpoints and progress.
 
+use crate::breakdown::{breakdown, Checked, EnergyBudget};
 use crate::cpu::reduce::velocities_at;
 use crate::engine::{make_engine, Backend, Engine};
 use crate::gpu::context::GpuError;
@@ -52,74 +53,6 @@ fn fall_back<D: Dim>(last_good: &Option<Checkpoint<D>>, path: &Path, start: u64)
         }
         None => Ok((start, "the scene itself (no output interval had passed)".to_string())),
     }
-}
-
-/// The mechanical energy of a state, J: kinetic, elastic and gravitational (−Σ m g·x).
-fn mechanical_energy<D: Dim>(o: &crate::cpu::Observation<D>, p: &crate::state::Particles<D>, gravity: D::Vector) -> f64 {
-    let potential: f64 = (0..p.len()).map(|i| -p.mass(i) * D::dot(gravity, p.position[i])).sum();
-    o.ke_trans + o.ke_rot + o.elastic_energy + potential
-}
-
-/// The energy a run starts with, where nothing can add to it (no moving or servo-controlled
-/// wall): contacts keep or dissipate it, so a gain beyond half the kinetic and elastic energy
-/// (plus 10⁻³ of `scale`, the start's kinetic and elastic energy and Σ m|g| times the domain's
-/// height, for rounding) is a runaway.
-struct EnergyBudget<D: Dim> {
-    step: u64,
-    start: f64,
-    scale: f64,
-    gravity: D::Vector,
-}
-
-impl<D: Dim> EnergyBudget<D> {
-    fn new(step: u64, o: &crate::cpu::Observation<D>, p: &crate::state::Particles<D>, gravity: D::Vector, domain: &crate::boundary::Domain<D>) -> Self {
-        let g = D::norm(gravity);
-        let height = if g > 0.0 { D::dot(domain.hi - domain.lo, gravity).abs() / g } else { 0.0 };
-        let weight: f64 = (0..p.len()).map(|i| p.mass(i) * g).sum();
-        Self { step, start: mechanical_energy(o, p, gravity), scale: o.ke_trans + o.ke_rot + o.elastic_energy + weight * height, gravity }
-    }
-}
-
-/// What went wrong in a state, if anything: (what, likely cause).
-fn breakdown<D: Dim>(
-    o: &crate::cpu::Observation<D>,
-    p: &crate::state::Particles<D>,
-    max_overlap: f64,
-    energy: Option<&EnergyBudget<D>>,
-) -> Option<(String, String)> {
-    let finite = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
-    if let Some(i) = (0..p.len()).find(|&i| !finite(D::to_xyz(p.position[i])) || !finite(D::to_xyz(p.velocity_half[i])) || !finite(D::to_xyz(p.force[i]))) {
-        return Some((
-            format!("particle {} has a non-finite position, velocity or force", p.id[i]),
-            "a time step too large for the stiffness (see `sable check`), or coincident particles".into(),
-        ));
-    }
-    if !(o.ke_trans + o.ke_rot).is_finite() || !o.elastic_energy.is_finite() {
-        return Some(("the energy is not finite".into(), "a time step too large for the stiffness".into()));
-    }
-    if let Some(budget) = energy {
-        let gained = mechanical_energy(o, p, budget.gravity) - budget.start;
-        if gained > 0.5 * (o.ke_trans + o.ke_rot + o.elastic_energy) + 1e-3 * budget.scale {
-            return Some((
-                format!(
-                    "the mechanical energy grew by {gained:.3e} J since step {} (kinetic energy now {:.3e} J), which nothing in \
-                     this scene can supply",
-                    budget.step,
-                    o.ke_trans + o.ke_rot
-                ),
-                "a time step too coarse for the contacts, which gains energy at impacts (raise time.steps_per_contact; \
-                 see `sable check`)"
-                    .into(),
-            ));
-        }
-    }
-    if o.max_overlap_ratio > max_overlap {
-        return Some((
-            format!("an overlap reached {:.1} % of the smaller diameter (check.max_overlap_ratio = {} %)", 100.0 * o.max_overlap_ratio, 100.0 * max_overlap),
-            "contacts too soft for the load or the impact speeds (raise normal_stiffness), or a time step too large".into(),
-        ));
-    }
-    None
 }
 
 pub struct RunOptions {
@@ -265,12 +198,21 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 if closed && budget.is_none() {
                     budget = Some(EnergyBudget::new(step, &o, &p, gravity, &e.model().domain));
                 }
-                if let Some((what, cause)) = breakdown(&o, &p, plan.max_overlap_ratio, budget.as_ref()) {
+                let contacts = e.contact_state()?;
+                let m = e.model();
+                let checked = Checked {
+                    observation: &o,
+                    particles: &p,
+                    contacts: &contacts,
+                    domain: &m.domain,
+                    walls: &m.walls,
+                    max_overlap: plan.max_overlap_ratio,
+                    energy: budget.as_ref(),
+                };
+                if let Some((what, cause)) = breakdown(&checked) {
                     let (good, checkpoint) = fall_back(&last_good, &checkpoint_path, start)?;
                     return Err(RunError::Unstable { step, what, cause, good, checkpoint });
                 }
-                let contacts = e.contact_state()?;
-                let m = e.model();
                 let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin, region);
                 series.write(&o, &measured).map_err(io(&series_path))?;
                 let still = plan.stop_kinetic_energy.is_none_or(|ke| o.ke_trans + o.ke_rot < ke);
@@ -336,46 +278,4 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         steps: e.step_index() - start,
         wall_seconds: clock.elapsed().as_secs_f64(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::math::{Dim, D2};
-
-    fn grain_at(height: f64, speed: f64) -> (crate::cpu::Observation<D2>, crate::state::Particles<D2>) {
-        let mut p = crate::state::Particles::<D2>::default();
-        p.push(D2::from_slice(&[0.01, height]).unwrap(), 1e-3, 2500.0, D2::from_slice(&[0.0, -speed]).unwrap(), 0.0, 0);
-        let o = crate::cpu::Observation {
-            step: 0,
-            time: 0.0,
-            n_particles: 1,
-            n_contacts: 0,
-            ke_trans: 0.5 * p.mass(0) * speed * speed,
-            ke_rot: 0.0,
-            elastic_energy: 0.0,
-            max_overlap_ratio: 0.0,
-            wall_force: vec![],
-            cd: None,
-        };
-        (o, p)
-    }
-
-    /// A grain falling 2 cm turns potential into kinetic energy: no runaway. The same grain
-    /// twice as fast has three times the energy its fall can give: a runaway, named as such.
-    #[test]
-    fn a_runaway_kinetic_energy_is_detected() {
-        let g = D2::from_slice(&[0.0, -9.81]).unwrap();
-        let domain = crate::boundary::Domain::<D2> { lo: D2::zero(), hi: D2::from_slice(&[0.02, 0.04]).unwrap(), periodic: [false; 3] };
-        let (o, p) = grain_at(0.03, 0.0);
-        let budget = EnergyBudget::new(0, &o, &p, g, &domain);
-        let fall = (2.0 * 9.81 * 0.02f64).sqrt();
-        let (o, p) = grain_at(0.01, fall);
-        assert_eq!(breakdown(&o, &p, 0.2, Some(&budget)), None);
-        let (o, p) = grain_at(0.01, 2.0 * fall);
-        let (what, cause) = breakdown(&o, &p, 0.2, Some(&budget)).expect("a runaway");
-        assert!(what.contains("mechanical energy grew") && cause.contains("time step"), "{what}: {cause}");
-        // Without a budget (a moving or servo-controlled wall can supply energy) it is not judged.
-        assert_eq!(breakdown(&o, &p, 0.2, None), None);
-    }
 }

@@ -285,6 +285,41 @@ fn a_runaway_energy_fails_loudly_and_keeps_the_last_good_state() {
     assert!(out.join("checkpoint.bin").exists(), "the last good state is kept");
 }
 
+/// The elastic gas (`examples/hard/elastic_gas_2d.toml`, e = 1, no friction, no gravity, closed
+/// box, t_c/50): nothing can change its energy E = kinetic + elastic, and leap-frog does not
+/// drift. Over 10⁶ steps on the CPU, and the first 10⁵ on the GPU, max |E − E₀|/E₀ stays below
+/// 10⁻² (the fluctuation (ωδt)² ≈ 4·10⁻³ of the energy held in contacts), and the first and last
+/// thirds agree (no drift).
+#[test]
+fn an_elastic_gas_keeps_its_energy_over_a_million_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = include_str!("../examples/hard/elastic_gas_2d.toml");
+    for (backend, text) in [("cpu", scene.to_string()), ("gpu", scene.replace("duration = 4.1905", "duration = 0.41905"))] {
+        let path = write(dir.path(), &format!("gas_{backend}.toml"), &text);
+        let out = dir.path().join(backend);
+        let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
+        assert!(o.status.success(), "{backend}: {}", String::from_utf8_lossy(&o.stderr));
+        let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+        let rows: Vec<(f64, f64)> = series
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+                (v[0], v[4] + v[5] + v[6])
+            })
+            .collect();
+        let e0 = rows[0].1;
+        let worst = rows.iter().map(|r| (r.1 - e0).abs() / e0).fold(0.0, f64::max);
+        let mean = |part: &[(f64, f64)]| part.iter().map(|r| r.1).sum::<f64>() / part.len() as f64 / e0 - 1.0;
+        let third = rows.len() / 3;
+        let (early, late) = (mean(&rows[..third]), mean(&rows[2 * third..]));
+        let steps = rows.last().unwrap().0;
+        eprintln!("{backend}: elastic gas over {steps} steps: max |E − E₀|/E₀ = {worst:.2e}; mean E/E₀ − 1 in the first third {early:.2e}, the last {late:.2e}");
+        assert!(worst < 1e-2, "{backend}: the energy moved by {worst}");
+        assert!((late - early).abs() < 2e-3, "{backend}: the energy drifts: {early} → {late}");
+    }
+}
+
 /// `time.integrator = "gear"` runs on the CPU; the GPU and --resume refuse it with a message
 /// naming it, and contact dynamics refuses it at `sable check`.
 #[test]

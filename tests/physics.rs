@@ -24,6 +24,12 @@ fn state<D: Dim>(e: &mut Box<dyn Engine<D>>) -> (Vec<D::Vector>, Vec<D::Vector>)
     (p.position.clone(), velocities_at(&p, e.model().gravity, lag).0)
 }
 
+/// A scene of `examples/hard/`, built.
+fn hard_scene<D: Dim>(name: &str) -> sable::scene::Setup<D> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/hard").join(name);
+    sable::scene::Scene::load(&path).and_then(|s| s.build::<D>()).unwrap()
+}
+
 /// Runs `f` for the CPU, and for the GPU when there is one.
 fn on_backends(test: &str, f: impl Fn(Backend)) {
     f(Backend::Cpu);
@@ -377,16 +383,28 @@ fn check_cd_column_of<D: Dim>(solver: sable::cd::Solver, order: sable::cd::Order
         p.push(D::zero(), r, 2500.0, D::zero(), Default::default(), 0);
         p.position[i][D::DIM - 1] = r + 2.0 * r * i as f64;
     }
-    let weight = p.mass(0) * 9.81;
     let mut domain = cube::<D>(-0.01, 0.05, false);
     domain.lo[D::DIM - 1] = 0.0;
     domain.hi[D::DIM - 1] = 2.0 * r * n as f64 + 0.01;
-    let mut m = cd_model(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-3, 0.1 * r), solver, tolerance);
-    if let sable::model::Method::Cd(c) = &mut m.method {
-        c.order = order;
-    }
+    let m = cd_model(model(&mat, domain, vec![floor::<D>()], gravity::<D>(), 1e-3, 0.1 * r), solver, tolerance);
+    check_cd_column_on(m, p, order, backend, 50, bounds);
+}
+
+/// A CD column (grains of one radius, bottom up from the floor) run for `steps`: each contact
+/// carries the weight above it to `bounds.0` (relative), and no grain moves more than
+/// `bounds.1` radii.
+fn check_cd_column_on<D: Dim>(mut m: Model<D>, p: Particles<D>, order: sable::cd::Order, backend: Backend, steps: u64, bounds: (f64, f64)) {
+    let (n, r) = (p.len(), p.radius[0]);
+    let weight = p.mass(0) * D::norm(m.gravity);
+    let solver = match &mut m.method {
+        sable::model::Method::Cd(c) => {
+            c.order = order;
+            c.solver
+        }
+        sable::model::Method::Md => panic!("a CD column"),
+    };
     let mut eng = engine(backend, m, p);
-    for _ in 0..50 {
+    for _ in 0..steps {
         eng.compute_forces().unwrap();
         eng.integrate().unwrap();
     }
@@ -425,7 +443,7 @@ fn cd_resting_column_2d() {
     check_cd_column_in::<D2>(sable::cd::Solver::GaussSeidel, sable::cd::Order::Shuffled, Backend::Cpu);
     on_backends("cd_resting_column_2d", |b| check_cd_column::<D2>(sable::cd::Solver::Jacobi, b));
 }
-/// A hard case: a column 200 grains high, held by contact dynamics at ε_f = 10⁻⁵ for 50 steps
+/// A hard case (`examples/hard/column_cd_2d.toml`): a column 200 grains high, held by contact dynamics at ε_f = 10⁻⁵ for 50 steps
 /// from zero forces (Gauss–Seidel; Jacobi with momentum on the CPU and the GPU): every contact
 /// carries the weight above it to 5 % and no grain sinks by 2 % of a radius. The seed's criterion
 /// bounds the change per iteration, not the error: on so slow a problem the error is 10³ ε_f
@@ -434,8 +452,15 @@ fn cd_resting_column_2d() {
 #[test]
 fn cd_tall_column_of_200() {
     use sable::cd::{Order, Solver};
-    check_cd_column_of::<D2>(Solver::GaussSeidel, Order::Sequential, Backend::Cpu, 200, 1e-5, (0.05, 0.02));
-    on_backends("cd_tall_column_of_200", |b| check_cd_column_of::<D2>(Solver::Jacobi, Order::Sequential, b, 200, 1e-5, (0.05, 0.02)));
+    let column = |solver: Solver, backend: Backend| {
+        let mut s = hard_scene::<D2>("column_cd_2d.toml");
+        if let sable::model::Method::Cd(c) = &mut s.model.method {
+            c.solver = solver;
+        }
+        check_cd_column_on(s.model, s.particles, Order::Sequential, backend, s.plan.n_steps, (0.05, 0.02));
+    };
+    column(Solver::GaussSeidel, Backend::Cpu);
+    on_backends("cd_tall_column_of_200", |b| column(Solver::Jacobi, b));
 }
 
 #[test]
@@ -573,27 +598,20 @@ fn gear_is_more_accurate_than_leap_frog_on_a_smooth_oscillation() {
     assert!(gear < 0.1 * leap_frog, "Gear {gear} against leap-frog {leap_frog}");
 }
 
-/// A hard case: a grain at 20 m/s moves four neighbour-list skins per step (δt = t_c/10, skin
-/// 0.5 % of d) into a row of resting grains. At every step the engine's touching contacts are
-/// exactly the overlapping pairs by brute force (no contact missed or late), on both backends:
-/// the displacement check at every step rebuilds the list whenever a grain has moved half a skin.
+/// A hard case (`examples/hard/fast_grain_2d.toml`): a grain at 20 m/s moves four neighbour-list
+/// skins per step (δt = t_c/10, skin 0.5 % of d) into a row of resting grains. At every step the
+/// engine's touching contacts are exactly the overlapping pairs by brute force (no contact missed
+/// or late), on both backends: the displacement check at every step rebuilds the list whenever a
+/// grain has moved half a skin.
 #[test]
 fn a_grain_faster_than_the_skin_misses_no_contact() {
     on_backends("a_grain_faster_than_the_skin_misses_no_contact", |backend| {
-        let (r, k, v) = (1e-3, 1e8, 20.0);
-        let mat = elastic(k);
-        let mut p = Particles::<D2>::default();
-        for c in 0..6 {
-            p.push(vec_of::<D2>(&[0.01 + 2.3 * r * c as f64, 0.01]), r, mat.density, D2::zero(), Default::default(), 0);
-        }
-        p.push(vec_of::<D2>(&[0.004, 0.01]), r, mat.density, vec_of::<D2>(&[v, 0.0]), Default::default(), 0);
-        let m_eff = 0.5 * p.mass(0);
-        let t_c = PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0).binary_collision(m_eff).1;
-        let (dt, skin) = (t_c / 10.0, 0.005 * 2.0 * r);
+        let s = hard_scene::<D2>("fast_grain_2d.toml");
+        let (r, v, dt, skin, steps) = (s.particles.radius[0], D2::norm(s.particles.velocity[0]), s.model.dt, s.model.skin, s.plan.n_steps);
         assert!(v * dt > 3.0 * skin, "the grain outruns the skin: {} m per step, skin {skin} m", v * dt);
-        let mut e = engine(backend, model(&mat, cube::<D2>(0.0, 0.04, true), vec![], D2::zero(), dt, skin), p);
+        let mut e = engine(backend, s.model, s.particles);
         let mut touched = 0;
-        for step in 0..400 {
+        for step in 0..steps {
             e.compute_forces().unwrap();
             let x = e.snapshot().unwrap().position;
             let mut overlapping = 0;
@@ -607,38 +625,28 @@ fn a_grain_faster_than_the_skin_misses_no_contact() {
             touched += overlapping;
             e.integrate().unwrap();
         }
-        eprintln!("{backend:?}: {touched} contact-steps over 400 steps, each found");
+        eprintln!("{backend:?}: {touched} contact-steps over {steps} steps, each found");
         assert!(touched > 10, "the collisions happen");
     });
 }
 
-/// A hard case: an MD column 200 grains high with stiff contacts (the base overlap 1 % of r, the
-/// top one 5·10⁻⁸ m, under two f32 ulps at 0.4 m), built at its static overlaps and run for 10⁴
-/// steps: it stays at rest, overlaps stay within 10 % of the static ones, and each contact carries
-/// the weight above it to 10⁻³ (measured: 4·10⁻¹³ on the CPU; on the GPU 1.9·10⁻⁵ in the lower
-/// half, 1.2·10⁻⁴ in the upper, where f32 bites).
+/// A hard case (`examples/hard/column_md_2d.toml`): an MD column 200 grains high with stiff
+/// contacts (the base overlap 1 % of r, the top one 5·10⁻⁸ m, under two f32 ulps at 0.4 m),
+/// built at its static overlaps and run for 10⁴ steps: it stays at rest, overlaps stay within
+/// 10 % of the static ones, and each contact carries the weight above it to 10⁻³ (measured:
+/// 2·10⁻¹² on the CPU; on the GPU 1.5·10⁻⁵ in the lower half, 6.5·10⁻⁵ in the upper, where f32
+/// bites).
 #[test]
 fn md_tall_column_of_200() {
     on_backends("md_tall_column_of_200", |backend| {
-        let (r, n) = (1e-3, 200usize);
-        let m = 2500.0 * D2::volume(r);
-        let weight = m * 9.81;
-        let k = n as f64 * weight / (0.01 * r);
-        let mat = material(k, 0.3, 0.0, RestitutionMapping::Seed);
-        let mut p = Particles::<D2>::default();
-        let mut y = r - n as f64 * weight / k;
-        for i in 0..n {
-            if i > 0 {
-                y += 2.0 * r - (n - i) as f64 * weight / k;
-            }
-            p.push(vec_of::<D2>(&[0.0, y]), r, mat.density, D2::zero(), Default::default(), 0);
-        }
-        let dt = PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0).binary_collision(0.5 * m).1 / 50.0;
-        let mut domain = cube::<D2>(-0.01, 0.5, false);
-        domain.lo[1] = 0.0;
-        let mut e = engine(backend, model(&mat, domain, vec![floor::<D2>()], gravity::<D2>(), dt, 0.1 * r), p);
+        let s = hard_scene::<D2>("column_md_2d.toml");
+        let (n, r) = (s.particles.len(), s.particles.radius[0]);
+        let weight = s.particles.mass(0) * 9.81;
+        let k = s.materials[0].normal_stiffness;
+        let steps = s.plan.n_steps;
+        let mut e = engine(backend, s.model, s.particles);
         let mut max_overlap = 0.0f64;
-        for _ in 0..10_000 {
+        for _ in 0..steps {
             e.compute_forces().unwrap();
             max_overlap = max_overlap.max(e.observe().unwrap().max_overlap_ratio);
             e.integrate().unwrap();
