@@ -320,6 +320,75 @@ fn an_elastic_gas_keeps_its_energy_over_a_million_steps() {
     }
 }
 
+/// Very stiff contacts against a coarse step (`examples/hard/stiff_coarse_step_2d.toml`): both
+/// backends refuse the scene before writing anything, naming the stability limit; without the
+/// coarse `dt` (δt = t_c/50) the drop onto the row runs on both, within its overlap check.
+#[test]
+fn a_step_too_coarse_for_stiff_contacts_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = include_str!("../examples/hard/stiff_coarse_step_2d.toml");
+    let coarse = write(dir.path(), "coarse.toml", scene);
+    let fine = write(dir.path(), "fine.toml", &scene.replace("dt = 1.0e-5", "# dt").replace("duration = 0.01 ", "duration = 0.002"));
+    for backend in ["cpu", "gpu"] {
+        let out = dir.path().join(format!("coarse_{backend}"));
+        let o = sable(&["run", &coarse, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && stderr.contains("time.dt") && stderr.contains("above the stability limit 2.8580e-6 s"), "{backend}: {stderr}");
+        assert!(!out.exists(), "{backend}: nothing is written");
+        let out = dir.path().join(format!("fine_{backend}"));
+        let o = sable(&["run", &fine, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
+        assert!(o.status.success(), "{backend}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
+
+/// The hard cases at span s = 0.97, 10⁴ grains, masses 1 : 4300
+/// (`examples/hard/wide_span_deposition_2d.toml`, `wide_span_compression_2d.toml`). Their whole
+/// runs take 10⁵ steps and more (figures in the files and the README); here the first 10 ms of
+/// each (8000 and 2550 steps) on both backends: each run passes its own checks (finite, overlaps
+/// under 20 % of the smaller diameter) and the backends agree on the contacts and the kinetic
+/// energy then. With contacts ten times softer the deposition stops at the first heavy grain
+/// pressing a light one, naming both, on both backends.
+#[test]
+fn wide_span_packings_on_both_backends() {
+    let dir = tempfile::tempdir().unwrap();
+    let last_row = |out: &Path| -> Vec<f64> {
+        let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+        series.lines().last().unwrap().split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()
+    };
+    for (name, scene) in [
+        ("deposition", include_str!("../examples/hard/wide_span_deposition_2d.toml")),
+        ("compression", include_str!("../examples/hard/wide_span_compression_2d.toml")),
+    ] {
+        let short = scene.replace("duration = 0.3 ", "duration = 0.01").replace("duration = 1.0 ", "duration = 0.01");
+        let path = write(dir.path(), &format!("{name}.toml"), &short);
+        let mut rows = vec![];
+        for backend in ["cpu", "gpu"] {
+            let out = dir.path().join(format!("{name}_{backend}"));
+            let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
+            assert!(o.status.success(), "{name} {backend}: {}", String::from_utf8_lossy(&o.stderr));
+            let v = last_row(&out);
+            eprintln!("{name} {backend}: step {}, {} contacts, ke {:.4e} J, max overlap {:.3e} d", v[0], v[3], v[4] + v[5], v[7]);
+            rows.push(v);
+        }
+        let (c, g) = (&rows[0], &rows[1]);
+        assert_eq!(c[0], g[0], "{name}: the same steps");
+        assert!((c[3] - g[3]).abs() <= 0.1 * c[3].max(10.0), "{name}: contacts {} (cpu) and {} (gpu)", c[3], g[3]);
+        let (ke_c, ke_g) = (c[4] + c[5], g[4] + g[5]);
+        assert!((ke_c - ke_g).abs() <= 0.1 * ke_c, "{name}: kinetic energy {ke_c} (cpu) and {ke_g} (gpu)");
+    }
+    let soft = include_str!("../examples/hard/wide_span_deposition_2d.toml").replace("normal_stiffness = 1.7e6", "normal_stiffness = 1.7e5");
+    let path = write(dir.path(), "soft.toml", &soft);
+    for backend in ["cpu", "gpu"] {
+        let out = dir.path().join(format!("soft_{backend}"));
+        let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        eprintln!("soft deposition {backend}: {}", stderr.lines().last().unwrap_or_default());
+        assert!(!o.status.success() && stderr.contains("an overlap reached") && stderr.matches("particle ").count() >= 2, "{backend}: {stderr}");
+        assert!(stderr.contains("times heavier pressing a light one"), "{backend}: {stderr}");
+        assert!(out.join("checkpoint.bin").exists(), "{backend}: the last good state is kept");
+    }
+}
+
 /// `time.integrator = "gear"` runs on the CPU; the GPU and --resume refuse it with a message
 /// naming it, and contact dynamics refuses it at `sable check`.
 #[test]
@@ -340,18 +409,22 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// `sable check` states the f32 position resolution of the domain, and warns where it exceeds
-/// 10⁻³ of the smallest radius (a domain reaching 20 m with millimetre grains).
+/// `sable check` states the f32 position resolution of the domain, and `check` and `run` warn
+/// where it exceeds 10⁻³ of the smallest radius (`examples/hard/far_collision_3d.toml`, a
+/// collision 10⁴ diameters out).
 #[test]
 fn check_states_the_f32_position_limit() {
     let dir = tempfile::tempdir().unwrap();
     let o = sable(&["check", &write(dir.path(), "base.toml", BASE)]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success() && out.contains("f32 positions") && !out.contains("resolve only"), "{out}");
-    let far = BASE.replace("hi = [0.02, 0.04]", "hi = [20.0, 0.04]").replace("point = [0.02, 0.0]", "point = [20.0, 0.0]");
-    let o = sable(&["check", &write(dir.path(), "far.toml", &far)]);
+    let far = write(dir.path(), "far.toml", include_str!("../examples/hard/far_collision_3d.toml"));
+    let o = sable(&["check", &far]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success() && out.contains("resolve only"), "{out}");
+    let run = sable(&["run", &far, "--out", dir.path().join("far").to_str().unwrap(), "--frames", "none", "--backend", "gpu"]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success() && stderr.contains("resolve only"), "{stderr}");
 }
 
 /// The heavy impact (`examples/hard/heavy_impact_2d.toml`): on the CPU the whole 30 ms (through
