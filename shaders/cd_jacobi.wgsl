@@ -47,6 +47,8 @@ struct CdInfo {
 @group(0) @binding(27) var<storage, read_write> flags: array<atomic<u32>>;
 @group(0) @binding(28) var<storage, read_write> previous: array<vec4<f32>>;     // x per slot (momentum only)
 @group(0) @binding(29) var<storage, read_write> wall_previous: array<vec4<f32>>;
+@group(0) @binding(30) var<storage, read_write> pos_lo: array<vec4<f32>>;       // compensated positions
+@group(0) @binding(31) var<storage, read_write> vel_half_lo: array<vec4<f32>>;
 
 // One contact seen from grain i: n from i to j, f the force on j. keep in sync with src/cd/local.rs
 struct Contact {
@@ -92,7 +94,7 @@ fn rotational(k: u32) -> f32 {
 
 // The unit normal from i to j (minimum image), and the distance of their centres in w.
 fn pair_normal(i: u32, j: u32) -> vec4<f32> {
-    let d = minimum_image(pos[j].xyz - pos[i].xyz);
+    let d = minimum_image((pos[j].xyz - pos[i].xyz) + (pos_lo[j].xyz - pos_lo[i].xyz));
     let dist = length(d);
     if (dist > 0.0) {
         return vec4<f32>(d / dist, dist);
@@ -122,7 +124,7 @@ fn wall_contact(i: u32, w: u32) -> Contact {
     var c: Contact;
     c.normal = -wall.normal.xyz;
     let t = params.time + 0.5 * params.dt;
-    c.gap = dot(xi.xyz - (wall.point.xyz + wall.velocity.xyz * t), wall.normal.xyz) - xi.w;
+    c.gap = dot(xi.xyz - (wall.point.xyz + wall.velocity.xyz * t), wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz) - xi.w;
     c.w_n = vel[i].w;
     c.w_t = c.w_n + rotational(i);
     let p = pairs[pair_params(material[i], wall.material)];
@@ -168,7 +170,7 @@ fn begin(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
         return;
     }
     let v = vel[i];
-    pos[i] = vec4<f32>(wrap(pos[i].xyz + v.xyz * (0.5 * params.dt)), pos[i].w);
+    half_step(i, v.xyz);
     vel_minus[i] = v;
     omega_minus[i] = omega[i];
     vel_free[i] = vec4<f32>(v.xyz + params.gravity.xyz * params.dt, v.w);
@@ -374,6 +376,7 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         wall_force[slot] = vec4<f32>(F, dot(F, walls[w].normal.xyz));
     }
     vel_half[i] = vec4<f32>(vel[i].xyz, 0.0);
+    vel_half_lo[i] = vec4<f32>(0.0);
     omega_half[i] = vec4<f32>(omega[i].xyz, 0.0);
 }
 
@@ -383,5 +386,13 @@ fn end(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) g
     if (i >= params.n) {
         return;
     }
-    pos[i] = vec4<f32>(wrap(pos[i].xyz + vel[i].xyz * (0.5 * params.dt)), pos[i].w);
+    half_step(i, vel[i].xyz);
+}
+
+// r += (δt/2) v, a compensated sum as in integrate.wgsl, wrapped on periodic axes.
+fn half_step(i: u32, v: vec3<f32>) {
+    let x = pos[i];
+    let r = compensated_add(x.xyz, pos_lo[i].xyz, v * (0.5 * params.dt));
+    pos[i] = vec4<f32>(wrap(r.hi), x.w);
+    pos_lo[i] = vec4<f32>(r.lo, 0.0);
 }

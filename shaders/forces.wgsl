@@ -13,6 +13,7 @@
 @group(0) @binding(9) var<storage, read_write> slot_force: array<vec4<f32>>;  // force on i, f_n
 @group(0) @binding(10) var<storage, read_write> force: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> torque: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
 
 @compute @workgroup_size(64)
 fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -21,6 +22,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         return;
     }
     let xi = pos[i];
+    let xi_lo = pos_lo[i].xyz;
     let vi = vel[i];
     let wi = omega[i];
     let mi = material[i];
@@ -29,7 +31,8 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
         let xj = pos[j];
-        let d = minimum_image(xj.xyz - xi.xyz);
+        // hi − hi is exact for neighbours (Sterbenz), so the branch keeps the low parts.
+        let d = minimum_image((xj.xyz - xi.xyz) + (pos_lo[j].xyz - xi_lo));
         let dist = length(d);
         let overlap = xi.w + xj.w - dist;
         if (overlap <= 0.0 || dist == 0.0) {

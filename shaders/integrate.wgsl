@@ -1,5 +1,6 @@
 // Leap-frog (seed): one invocation per particle. U(t+δt/2) = U(t−lag) + a(t)(δt/2 + lag),
 // r(t+δt) = r(t) + U(t+δt/2)δt (wrapped on periodic axes), U(t+δt) ≈ U(t+δt/2) + a(t)δt/2.
+// U(t+δt/2) and r are compensated sums (pos + pos_lo, vel_half + vel_half_lo).
 // keep in sync with src/cpu/integrate.rs
 
 @group(0) @binding(1) var<storage, read> force: array<vec4<f32>>;
@@ -9,6 +10,8 @@
 @group(0) @binding(5) var<storage, read_write> vel_half: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> omega: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> omega_half: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> pos_lo: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> vel_half_lo: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -19,10 +22,14 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     let kick = 0.5 * params.dt + params.lag;
     let v = vel[i];
     let a = force[i].xyz * v.w + params.gravity.xyz;
-    let vh = vel_half[i].xyz + a * kick;
-    vel_half[i] = vec4<f32>(vh, 0.0);
+    let u = compensated_add(vel_half[i].xyz, vel_half_lo[i].xyz, a * kick);
+    vel_half[i] = vec4<f32>(u.hi, 0.0);
+    vel_half_lo[i] = vec4<f32>(u.lo, 0.0);
+    let vh = u.hi + u.lo;
     let x = pos[i];
-    pos[i] = vec4<f32>(wrap(x.xyz + vh * params.dt), x.w);
+    let r = compensated_add(x.xyz, pos_lo[i].xyz, vh * params.dt);
+    pos[i] = vec4<f32>(wrap(r.hi), x.w);
+    pos_lo[i] = vec4<f32>(r.lo, 0.0);
     vel[i] = vec4<f32>(vh + a * (0.5 * params.dt), v.w);
     if (FRICTION) {
         let w = omega[i];

@@ -21,6 +21,7 @@
 @group(0) @binding(15) var<storage, read> wall_force: array<vec4<f32>>;
 @group(0) @binding(16) var<storage, read_write> scratch: array<f32>;
 @group(0) @binding(17) var<storage, read_write> partials: array<f32>;
+@group(0) @binding(18) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
 
 const MAX_COLUMN: u32 = 4u;
 
@@ -62,7 +63,7 @@ fn per_particle(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
         if (FRICTION) {
             s2 = dot(spring[k].xyz, spring[k].xyz);
         }
-        let dist = length(minimum_image(xj.xyz - xi.xyz));
+        let dist = length(minimum_image((xj.xyz - xi.xyz) + (pos_lo[j].xyz - pos_lo[i].xyz)));
         let t = contact_terms(xi.w + xj.w - dist, p.normal_stiffness, p.tangential_stiffness, s2, min(xi.w, xj.w));
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
@@ -75,7 +76,7 @@ fn per_particle(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
             s2 = dot(wall_spring[slot].xyz, wall_spring[slot].xyz);
         }
         let point = wall.point.xyz + wall.velocity.xyz * params.time;
-        let overlap = xi.w - dot(xi.xyz - point, wall.normal.xyz);
+        let overlap = xi.w - (dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz));
         let t = contact_terms(overlap, p.normal_stiffness, p.tangential_stiffness, s2, xi.w);
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
         let fw = -wall_force[slot].xyz;

@@ -12,6 +12,7 @@
 @group(0) @binding(8) var<storage, read_write> wall_force: array<vec4<f32>>;  // xyz, f_n
 @group(0) @binding(9) var<storage, read_write> force: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read_write> torque: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
 
 @compute @workgroup_size(64)
 fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -28,7 +29,7 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
         let slot = i * params.n_walls + w;
         let wall = walls[w];
         let point = wall.point.xyz + wall.velocity.xyz * params.time;
-        let overlap = xi.w - dot(xi.xyz - point, wall.normal.xyz);
+        let overlap = xi.w - (dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz));
         if (overlap <= 0.0) {
             wall_force[slot] = vec4<f32>(0.0);
             if (FRICTION) {

@@ -339,8 +339,8 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     println!("skin            {:.4e} m", m.skin);
     let resolution = crate::gpu::position_resolution(&m.domain);
     println!(
-        "f32 positions   the GPU resolves {resolution:.2e} m at the domain's farthest point ({:.2e} of the smallest radius; warned above 10⁻³)",
-        resolution / r_min
+        "f32 positions   compensated (hi + lo) on the GPU; its neighbour search reads hi, {resolution:.2e} m at the domain's farthest point ({:.2e} of the skin; warned above 0.05)",
+        resolution / m.skin
     );
     for g in &s.gradings {
         for (of, d) in [("target", &g.target), ("sample", &g.sample)] {
@@ -363,7 +363,7 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
     println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
     let slots = listed.max(crate::gpu::initial_slots::<D>(n));
-    let (total, largest) = crate::gpu::memory_estimate(n, slots, m.walls.len(), m.friction);
+    let (total, largest) = crate::gpu::memory_estimate(m, n, slots);
     println!(
         "memory (gpu)    {:.2} MiB, largest buffer {:.2} MiB (a run fails before it starts if the adapter's \
          binding limit is smaller)",

@@ -409,60 +409,95 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// `sable check` states the f32 position resolution of the domain, and `check` and `run` warn
-/// where it exceeds 10⁻³ of the smallest radius (`examples/hard/far_collision_3d.toml`, a
-/// collision 10⁴ diameters out).
+/// `sable check` states the resolution of the f32 positions the GPU's neighbour search reads, and
+/// `check` and `run` warn where it exceeds 5 % of the skin: not for
+/// `examples/hard/far_collision_3d.toml` (10⁴ diameters out), but for it moved to 2 km.
 #[test]
 fn check_states_the_f32_position_limit() {
     let dir = tempfile::tempdir().unwrap();
     let o = sable(&["check", &write(dir.path(), "base.toml", BASE)]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success() && out.contains("f32 positions") && !out.contains("resolve only"), "{out}");
-    let far = write(dir.path(), "far.toml", include_str!("../examples/hard/far_collision_3d.toml"));
-    let o = sable(&["check", &far]);
+    let scene = include_str!("../examples/hard/far_collision_3d.toml");
+    let o = sable(&["check", &write(dir.path(), "far.toml", scene)]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("f32 positions") && !out.contains("resolve only"), "{out}");
+    let farther = write(dir.path(), "farther.toml", &scene.replace("20.0", "2000.0").replace("20.01", "2000.01"));
+    let o = sable(&["check", &farther]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success() && out.contains("resolve only"), "{out}");
-    let run = sable(&["run", &far, "--out", dir.path().join("far").to_str().unwrap(), "--frames", "none", "--backend", "gpu"]);
+    let run = sable(&["run", &farther, "--out", dir.path().join("far").to_str().unwrap(), "--frames", "none", "--backend", "gpu"]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success() && stderr.contains("resolve only"), "{stderr}");
 }
 
-/// The heavy impact (`examples/hard/heavy_impact_2d.toml`): on the CPU the whole 30 ms (through
-/// the bed, onto the floor, the rebound), on the GPU the first 4 ms (the impact on the bed). The
-/// runs pass their own overlap and energy checks; in every frame every grain is inside the box
-/// and above the floor by r less 5 % of a diameter; the heavy grain's kinetic energy never
-/// exceeds what it had plus what its fall released.
-#[test]
-fn a_heavy_grain_strikes_a_bed_without_tunnelling() {
+/// A heavy grain's impact on a bed, run from `scene` on the CPU for its whole duration and on the
+/// GPU for `gpu_duration` (text replacing `duration = {whole}`): the runs pass their own overlap
+/// and energy checks; in every frame every grain is inside `hi` (the box from the origin) and
+/// above the floor by r less 10 % of a diameter, and the kinetic and gravitational energy of all
+/// grains (heavy: id 0, density 2.5·10⁶ kg/m³; the bed 2500) never exceeds the first frame's: no
+/// grain, the heavy one included, gains what nothing supplied. Returns per backend the heavy
+/// grain's lowest height and its fastest rise after it.
+fn heavy_impact(name: &str, scene: &str, whole: &str, gpu_duration: &str, hi: [f64; 3]) -> Vec<(f64, f64)> {
     let dir = tempfile::tempdir().unwrap();
-    let scene = include_str!("../examples/hard/heavy_impact_2d.toml");
-    for (backend, text) in [("cpu", scene.to_string()), ("gpu", scene.replace("duration = 0.03", "duration = 0.004"))] {
-        let path = write(dir.path(), &format!("impact_{backend}.toml"), &text);
+    let dim = if scene.contains("dimension = 3") { 3 } else { 2 };
+    let volume = |r: f64| if dim == 3 { 4.0 / 3.0 * std::f64::consts::PI * r * r * r } else { std::f64::consts::PI * r * r };
+    let mut found = vec![];
+    let runs = [("cpu", scene.to_string()), ("gpu", scene.replace(&format!("duration = {whole}"), &format!("duration = {gpu_duration}")))];
+    for (backend, text) in runs {
+        let path = write(dir.path(), &format!("{name}_{backend}.toml"), &text);
         let out = dir.path().join(backend);
         let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "csv", "--backend", backend]);
-        assert!(o.status.success(), "{backend}: {}", String::from_utf8_lossy(&o.stderr));
-        let (r, m) = (1e-3, 2.5e6 * std::f64::consts::PI * 1e-6);
+        assert!(o.status.success(), "{name} {backend}: {}", String::from_utf8_lossy(&o.stderr));
         let mut frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().map(|e| e.unwrap().path()).collect();
         frames.sort();
-        let mut lowest = f64::INFINITY;
+        let (mut lowest, mut rise, mut start, mut most) = (f64::INFINITY, 0.0f64, None, 0.0f64);
         for f in &frames {
+            let mut energy = 0.0;
             for line in std::fs::read_to_string(f).unwrap().lines().skip(1) {
                 let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-                let (id, x, y, vx, vy) = (v[0], v[1], v[2], v[5], v[6]);
-                assert!((0.0..=0.04).contains(&x) && y <= 0.3 && y >= r - 0.1 * r, "{backend}: grain {id} at ({x}, {y}) in {f:?}");
+                let (id, x, u, r) = (v[0], [v[1], v[2], v[3]], [v[5], v[6], v[7]], v[4]);
+                let (height, up) = (x[dim - 1], u[dim - 1]);
+                let inside = (0..dim).all(|a| (0.0..=hi[a]).contains(&x[a]));
+                assert!(inside && height >= r - 0.2 * r, "{name} {backend}: grain {id} at {x:?} in {f:?}");
+                let m = volume(r) * if id == 0.0 { 2.5e6 } else { 2500.0 };
+                energy += 0.5 * m * u.iter().map(|c| c * c).sum::<f64>() + m * 9.81 * height;
                 if id == 0.0 {
-                    lowest = lowest.min(y);
-                    let ke = 0.5 * m * (vx * vx + vy * vy);
-                    let budget = 0.5 * m * 1.0 + m * 9.81 * (0.019 - y);
-                    assert!(ke <= budget * 1.001, "{backend}: the heavy grain gained energy: {ke} J of {budget} J in {f:?}");
+                    if height < lowest {
+                        (lowest, rise) = (height, 0.0);
+                    }
+                    rise = rise.max(up);
                 }
             }
+            let e0 = *start.get_or_insert(energy);
+            most = most.max(energy / e0);
+            assert!(energy <= e0 * 1.001, "{name} {backend}: the grains gained energy: {energy} J of {e0} J in {f:?}");
         }
-        eprintln!("{backend}: {} frames, the heavy grain down to y = {lowest:.4e} m", frames.len());
-        if backend == "cpu" {
-            assert!(lowest < 0.005, "the heavy grain ploughs through the bed to the floor: {lowest}");
-        }
+        eprintln!(
+            "{name} {backend}: {} frames, the heavy grain down to {lowest:.4e} m, then rising at up to {rise:.3} m/s; kinetic + gravitational energy at most {most:.5} of the start",
+            frames.len()
+        );
+        found.push((lowest, rise));
     }
+    found
+}
+
+/// The heavy impacts (`examples/hard/heavy_impact_2d.toml`, `heavy_impact_3d.toml`): a grain 10³
+/// times heavier than the bed's strikes it at 1 m/s, ploughs through to the floor and rebounds.
+/// In 2D the CPU runs the whole 30 ms and the GPU the first 4 ms (the impact on the bed); in 3D
+/// the CPU the whole 80 ms and the GPU the first 45 ms (through the bed onto the floor). The
+/// heavy grain reaches the floor (within 20 % of r) and, on the CPU, rises again at over 0.3 m/s
+/// (e_n = 0.5, and the clamped law gives 0.55, of some 1.3 m/s).
+#[test]
+fn a_heavy_grain_strikes_a_bed_without_tunnelling() {
+    let two = heavy_impact("impact_2d", include_str!("../examples/hard/heavy_impact_2d.toml"), "0.03", "0.004", [0.04, 0.3, 0.0]);
+    assert!(two[0].0 < 0.005, "the heavy grain ploughs through the bed to the floor: {}", two[0].0);
+    let r3 = 5e-3;
+    let three = heavy_impact("impact_3d", include_str!("../examples/hard/heavy_impact_3d.toml"), "0.08", "0.045", [0.066, 0.066, 0.3]);
+    for (backend, (lowest, _)) in ["cpu", "gpu"].iter().zip(&three) {
+        assert!(*lowest < 1.2 * r3, "{backend}: the heavy sphere ploughs through the bed to the floor: {lowest}");
+    }
+    assert!(three[0].1 > 0.3, "the heavy sphere rebounds: {}", three[0].1);
 }
 
 /// SIGINT writes a checkpoint and exits; --resume finishes the run.

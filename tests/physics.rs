@@ -160,25 +160,44 @@ fn resting_column_3d() {
     on_backends("resting_column_3d", check_resting_column::<D3>);
 }
 
-/// Free fall: leap-frog with a half kick at the start is exact for constant acceleration.
-fn check_free_fall<D: Dim>() {
+/// Free fall over `steps` of `dt` from the origin at v₀ = (0.3, 2, 1) m/s: (relative position
+/// error, relative velocity error) against the exact parabola.
+fn free_fall<D: Dim>(backend: Backend, dt: f64, steps: usize) -> (f64, f64) {
     let mat = material(1e3, 0.5, 0.0, RestitutionMapping::Seed);
     let mut p = Particles::<D>::default();
     let v0 = vec_of::<D>(&[0.3, 2.0, 1.0]);
     p.push(D::zero(), 1e-3, mat.density, v0, Default::default(), 0);
-    let dt = 1e-4;
-    let mut eng = CpuEngine::new(model(&mat, cube::<D>(-10.0, 10.0, false), vec![], gravity::<D>(), dt, 1e-4), p);
-    for _ in 0..10_000 {
-        eng.step();
+    let mut e = engine(backend, model(&mat, cube::<D>(-10.0, 10.0, false), vec![], gravity::<D>(), dt, 1e-4), p);
+    for _ in 0..steps {
+        e.compute_forces().unwrap();
+        e.integrate().unwrap();
     }
-    let t = eng.time();
+    e.compute_forces().unwrap();
+    let t = steps as f64 * dt;
     let exact = v0 * t + gravity::<D>() * (0.5 * t * t);
-    let err = D::norm(eng.particles.position[0] - exact) / D::norm(exact);
-    eng.compute_forces();
-    let (v, _) = eng.velocities_at_step();
-    let verr = D::norm(v[0] - (v0 + gravity::<D>() * t)) / D::norm(v0 + gravity::<D>() * t);
-    eprintln!("{}D free fall over {t} s: position error {err:.2e}, velocity error {verr:.2e}", D::DIM);
-    assert!(err < 1e-12 && verr < 1e-12);
+    let (x, v) = state(&mut e);
+    let u = v0 + gravity::<D>() * t;
+    (D::norm(x[0] - exact) / D::norm(exact), D::norm(v[0] - u) / D::norm(u))
+}
+
+/// Free fall: leap-frog with a half kick at the start is exact for constant acceleration, to
+/// 10⁻¹² in f64. In f32 (the GPU) each step adds the same g δt to the velocity and would round
+/// it the same way, up to ½ ulp(v) a step, a bias of up to ulp(v)/(2 g δt) in g: measured
+/// 2·10⁻⁵ – 1.8·10⁻⁴ of v and x after 10⁴ steps of 10⁻⁴ or 10⁻⁶ s. Positions and U(t+δt/2) are
+/// compensated sums on the GPU, which leaves the f32 rounding of g and δt: 6·10⁻⁹ – 2.5·10⁻⁸,
+/// asserted 10⁻⁷.
+fn check_free_fall<D: Dim>() {
+    for backend in [Backend::Cpu, Backend::Gpu] {
+        if backend == Backend::Gpu && !gpu_available("free_fall") {
+            continue;
+        }
+        for (dt, steps) in [(1e-4, 10_000), (1e-6, 10_000)] {
+            let (err, verr) = free_fall::<D>(backend, dt, steps);
+            eprintln!("{backend:?} {}D free fall, {steps} steps of {dt:e} s: position error {err:.2e}, velocity error {verr:.2e}", D::DIM);
+            let bound = if backend == Backend::Cpu { 1e-12 } else { 1e-7 };
+            assert!(err < bound && verr < bound, "{backend:?}: {err}, {verr}");
+        }
+    }
 }
 
 #[test]
@@ -633,9 +652,10 @@ fn a_grain_faster_than_the_skin_misses_no_contact() {
 /// A hard case (`examples/hard/column_md_2d.toml`): an MD column 200 grains high with stiff
 /// contacts (the base overlap 1 % of r, the top one 5·10⁻⁸ m, under two f32 ulps at 0.4 m),
 /// built at its static overlaps and run for 10⁴ steps: it stays at rest, overlaps stay within
-/// 10 % of the static ones, and each contact carries the weight above it to 10⁻³ (measured:
-/// 2·10⁻¹² on the CPU; on the GPU 1.5·10⁻⁵ in the lower half, 6.5·10⁻⁵ in the upper, where f32
-/// bites).
+/// 10 % of the static ones, and each contact carries the weight above it to 10⁻⁴ plus four times
+/// what the arithmetic resolves of its overlap ξ, ε·2r/ξ (measured: 2·10⁻¹² on the CPU; on the
+/// GPU 4.5·10⁻⁵ in the lower half, 9.6·10⁻⁴ in the upper, where ξ falls to 5·10⁻⁸ m and f32
+/// resolves 0.5 % of it).
 #[test]
 fn md_tall_column_of_200() {
     on_backends("md_tall_column_of_200", |backend| {
@@ -653,7 +673,9 @@ fn md_tall_column_of_200() {
         }
         e.compute_forces().unwrap();
         let contacts = e.contacts().unwrap();
-        let (mut lower, mut upper) = (0.0f64, 0.0f64);
+        // f32 knows a centre distance 2r to ε·2r, so an overlap ξ to ε·2r/ξ.
+        let eps = if backend == Backend::Cpu { f64::EPSILON } else { f32::EPSILON as f64 };
+        let (mut lower, mut upper, mut worst) = (0.0f64, 0.0f64, 0.0f64);
         for c in &contacts {
             let above = if c.wall { n } else { n - 1 - c.first.min(c.second) as usize };
             let error = (c.normal_force - above as f64 * weight).abs() / (above as f64 * weight);
@@ -662,6 +684,7 @@ fn md_tall_column_of_200() {
             } else {
                 upper = upper.max(error);
             }
+            worst = worst.max(error / (1e-4 + 4.0 * eps * 2.0 * r * k / (above as f64 * weight)));
         }
         let o = e.observe().unwrap();
         let static_base = n as f64 * weight / k / (2.0 * r);
@@ -671,17 +694,17 @@ fn md_tall_column_of_200() {
         );
         assert_eq!(contacts.len(), n);
         assert!(max_overlap < 1.1 * static_base, "overlaps stay bounded: {max_overlap}");
-        assert!(lower < 1e-3 && upper < 1e-3, "each contact carries the weight above it: {lower}, {upper}");
+        assert!(worst < 1.0, "each contact carries the weight above it: {lower}, {upper}");
         assert!(o.ke_trans + o.ke_rot < 1e-3 * n as f64 * weight * r, "the column stays at rest");
     });
 }
 
 /// A hard case: the binary collision at t_c/50 (0.1 m/s, a step of 4.5·10⁻⁷ m) far from the
 /// origin: 0.2, 2, 20 and 200 m (10² … 10⁵ diameters). The CPU (f64) hardly sees the offset
-/// (10⁻⁹ at 200 m). The GPU holds positions in f32: 100 diameters out e_n is off by 0.85 %, at
-/// 10³ by 6 % (an ulp is half a step there), and from 10⁴ on the grains move in hops of an ulp
-/// or not at all and the collision is not resolved. Asserted: under 2 % at 100 diameters, and
-/// the worse errors further out (`sable check` warns where ε|x| exceeds 10⁻³ of a radius).
+/// (10⁻⁹ at 200 m). The GPU keeps positions as compensated f32 pairs and takes branch vectors
+/// from both parts: e_n as at the origin to 1.2·10⁻⁶ at every offset (asserted 10⁻⁵). With plain
+/// f32 positions it was off by 0.85 % at 10² diameters and 6 % at 10³, and from 10⁴ on the
+/// grains moved in hops of an ulp and the collision was not resolved.
 #[test]
 fn collision_far_from_the_origin() {
     use sable::model::Integrator;
@@ -695,13 +718,8 @@ fn collision_far_from_the_origin() {
             };
             let (de, dt) = ((c.restitution - base.restitution).abs() / base.restitution, (c.contact_time - base.contact_time).abs() / base.contact_time);
             eprintln!("{backend:?} collision at {offset} m: e_n {:.6} against {:.6} at the origin ({de:.2e}), t_c off by {dt:.2e}", c.restitution, base.restitution);
-            if backend == Backend::Cpu {
-                assert!(de < 1e-7 && dt < 1e-7, "f64 hardly sees the offset: {de}, {dt}");
-            } else if offset == 0.2 {
-                assert!(de < 0.02, "f32 at 100 diameters: {de}");
-            } else if offset == 2.0 {
-                assert!(de > 0.02, "f32 at 10³ diameters is worse: {de}");
-            }
+            let bound = if backend == Backend::Cpu { 1e-7 } else { 1e-5 };
+            assert!(de < bound && dt < bound, "{backend:?}: the offset costs {de} in e_n, {dt} in t_c");
         }
     });
 }

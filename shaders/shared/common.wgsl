@@ -18,8 +18,8 @@ struct Params {
     skin: f32,              // m
     n_levels: u32,          // size levels of the cell hierarchy
     n_cells: u32,           // cells of all levels
+    one: f32,               // 1.0 (see compensated_add)
     pad0: u32,
-    pad1: u32,
     levels: array<Level, MAX_LEVELS>,
 }
 
@@ -190,4 +190,21 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, reduced_mass: f32
 
 fn pair_params(a: u32, b: u32) -> u32 {
     return a * params.n_materials + b;
+}
+
+// A sum carried as hi + lo (Kahan's compensated summation): positions and half-step velocities
+// add small increments every step, and f32 would round each the same way (in free fall up to
+// ½ ulp(v) per step, a bias of ulp(v)/(2 g δt) in g). lo keeps what hi could not hold.
+// keep in sync with src/gpu/engine.rs (split, widen)
+struct Compensated {
+    hi: vec3<f32>,
+    lo: vec3<f32>,
+}
+
+// A compiler free to reassociate (Mesa's NIR is, for SPIR-V without NoContraction, which naga
+// does not emit) would fold y − ((hi + y) − hi) to 0; t times the run-time 1 stops it.
+fn compensated_add(hi: vec3<f32>, lo: vec3<f32>, d: vec3<f32>) -> Compensated {
+    let y = d + lo;
+    let t = (hi + y) * params.one;
+    return Compensated(t, y - (t - hi));
 }

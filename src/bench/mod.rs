@@ -140,7 +140,7 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
     } else {
         "md".to_string()
     };
-    let nw = model.walls.len();
+    let gpu_bytes = crate::gpu::memory_estimate(&model, n, crate::gpu::initial_slots::<D>(n)).0 as f64 / n as f64;
     // A CD step costs some hundred MD steps: fewer of them, as many repeats.
     let (warmup, steps) = if cd { (o.warmup.min(2), o.steps.min(3)) } else { (o.warmup, o.steps) };
     let mut e: Box<dyn Engine<D>> = make_engine(backend, model, p, 0, &History::default()).map_err(|e| e.to_string())?;
@@ -183,7 +183,6 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
     e.compute_forces().map_err(|e| e.to_string())?;
     let contacts = e.observe().map_err(|e| e.to_string())?.n_contacts;
     let (ms, min, max) = spread(&per_step);
-    let gpu_bytes = crate::gpu::memory_estimate(n, crate::gpu::initial_slots::<D>(n), nw, friction).0 as f64 / n as f64;
     Ok(BenchRow {
         scene: scene.into(),
         dimension: D::DIM as u32,

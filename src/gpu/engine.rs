@@ -38,6 +38,17 @@ fn from4<D: Dim>(v: &[f32; 4]) -> D::Vector {
     }
     r
 }
+/// A vector as a compensated f32 pair (hi, lo), hi + lo = v to some 2⁻⁴⁸ (`Compensated` in
+/// `shaders/shared/common.wgsl`).
+fn split4<D: Dim>(v: D::Vector, w: f64) -> ([f32; 4], [f32; 4]) {
+    let hi = vec4::<D>(v, w);
+    let x = D::to_xyz(v);
+    (hi, [(x[0] - hi[0] as f64) as f32, (x[1] - hi[1] as f64) as f32, (x[2] - hi[2] as f64) as f32, 0.0])
+}
+/// hi + lo, widened.
+fn widen4<D: Dim>(hi: &[f32; 4], lo: &[f32; 4]) -> D::Vector {
+    from4::<D>(hi) + from4::<D>(lo)
+}
 fn ang_from4<D: Dim>(v: &[f32; 4]) -> D::AngVector {
     let s: Vec<f64> = if D::ANG_DIM == 1 { vec![v[2] as f64] } else { v[..3].iter().map(|&x| x as f64).collect() };
     D::ang_from_slice(&s).expect("ANG_DIM components")
@@ -71,17 +82,26 @@ fn gpu_walls<D: Dim>(walls: &[crate::boundary::Wall<D>]) -> Vec<layout::Wall> {
     out
 }
 
-/// GPU bytes a scene needs: (total, largest single buffer), for `n` particles, `slots` list
-/// slots, `n_walls` walls.
-pub fn memory_estimate(n: usize, slots: usize, n_walls: usize, friction: bool) -> (u64, u64) {
-    let (n, slots, nw) = (n as u64, slots as u64, n_walls as u64);
-    let spring = if friction { 16 } else { 0 };
+/// GPU bytes a scene of `n` particles and `slots` list slots needs: (total, largest single
+/// buffer). Contact dynamics adds its Jacobi buffers (the velocities before and without the
+/// impulses, the relaxation weights, the statistics, the next iterate per slot and wall slot,
+/// and with momentum the previous one too).
+pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, slots: usize) -> (u64, u64) {
+    let (n, slots, nw) = (n as u64, slots as u64, model.walls.len() as u64);
+    let spring = if model.keeps_history() { 16 } else { 0 };
     let columns = 5 + 3 * nw;
-    let per_particle = 8 * 16 + 4 * 5 + 2 * 4 + 4 * columns + nw * (16 + spring);
+    let mut per_particle = 10 * 16 + 4 * 5 + 2 * 4 + 4 * columns + nw * (16 + spring);
     // Two lists (the new and the old), each with partner, slot force and the spring.
-    let per_slot = 2 * (4 + 16 + spring);
+    let mut per_slot = 2 * (4 + 16 + spring);
+    let mut blocks = 0;
+    if let Some(cd) = model.cd() {
+        let iterates = if cd.acceleration == crate::cd::Acceleration::None { 1 } else { 2 };
+        per_particle += 4 * 16 + 4 + 16 + iterates * nw * 16;
+        per_slot += iterates * 16;
+        blocks = n.div_ceil(BLOCK as u64) * 16;
+    }
     let largest = [n * 16, n * 4 * columns, n * nw * 16, slots * 16.max(spring)].into_iter().max().unwrap_or(0);
-    (n * per_particle + slots * per_slot, largest)
+    (n * per_particle + slots * per_slot + blocks, largest)
 }
 
 /// List slots allocated before the first build: room for 12 (2D) or 24 (3D) partners per
@@ -133,9 +153,13 @@ pub struct GpuEngine<D: Dim> {
     integrate: Kernel,
     reduce: Kernel,
     params: Buffer,
+    /// Positions (xyz, radius) and what they could not hold (`pos_lo`): a compensated sum.
     pos: Buffer,
+    pos_lo: Buffer,
     vel: Buffer,
+    /// U(t+δt/2), compensated like the positions.
     vel_half: Buffer,
+    vel_half_lo: Buffer,
     omega: Buffer,
     omega_half: Buffer,
     force: Buffer,
@@ -195,7 +219,7 @@ impl<D: Dim> GpuEngine<D> {
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
         let columns = 5 + 3 * nw as u32;
         let initial_slots = initial_slots::<D>(n);
-        let (_, largest) = memory_estimate(n, initial_slots, nw, friction);
+        let (_, largest) = memory_estimate(&model, n, initial_slots);
         let limit = ctx.limits.max_storage_buffer_binding_size as u64;
         if largest > limit {
             return Err(GpuError::TooLarge { what: "largest particle buffer".into(), n, needed: largest, limit });
@@ -212,9 +236,9 @@ impl<D: Dim> GpuEngine<D> {
             dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
         let zeros = |label: &str, bytes: u64| storage_buffer(dev, label, bytes);
-        let pos: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.position[i], p.radius[i])).collect();
+        let (pos, pos_lo): (Vec<[f32; 4]>, Vec<[f32; 4]>) = (0..n).map(|i| split4::<D>(p.position[i], p.radius[i])).unzip();
         let vel: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.velocity[i], p.inv_mass[i])).collect();
-        let vel_half: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.velocity_half[i], 0.0)).collect();
+        let (vel_half, vel_half_lo): (Vec<[f32; 4]>, Vec<[f32; 4]>) = (0..n).map(|i| split4::<D>(p.velocity_half[i], 0.0)).unzip();
         let omega: Vec<[f32; 4]> = (0..n).map(|i| ang4::<D>(p.angular_velocity[i], p.inv_inertia[i])).collect();
         let omega_half: Vec<[f32; 4]> = (0..n).map(|i| ang4::<D>(p.angular_velocity_half[i], 0.0)).collect();
         let force: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.force[i], 0.0)).collect();
@@ -285,8 +309,10 @@ impl<D: Dim> GpuEngine<D> {
             reduce: Kernel::new(&ctx, &kernels::reduce::SPEC, variant),
             params: init("params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),
             pos: init("pos", bytemuck::cast_slice(&pos), STORAGE),
+            pos_lo: init("pos_lo", bytemuck::cast_slice(&pos_lo), STORAGE),
             vel: init("vel", bytemuck::cast_slice(&vel), STORAGE),
             vel_half: init("vel_half", bytemuck::cast_slice(&vel_half), STORAGE),
+            vel_half_lo: init("vel_half_lo", bytemuck::cast_slice(&vel_half_lo), STORAGE),
             omega: init("omega", bytemuck::cast_slice(&omega), STORAGE),
             omega_half: init("omega_half", bytemuck::cast_slice(&omega_half), STORAGE),
             force: init("force", bytemuck::cast_slice(&force), STORAGE),
@@ -394,6 +420,7 @@ impl<D: Dim> GpuEngine<D> {
             lag: m.velocity_lag(self.step) as f32,
             time: self.time() as f32,
             skin: m.skin as f32,
+            one: 1.0,
             ..Default::default()
         };
         for a in 0..3 {
@@ -612,6 +639,7 @@ impl<D: Dim> GpuEngine<D> {
                     &l.slot_force,
                     &self.force,
                     &self.torque,
+                    &self.pos_lo,
                 ],
             ),
             walls: self.walls.bind(
@@ -628,11 +656,23 @@ impl<D: Dim> GpuEngine<D> {
                     &self.wall_force,
                     &self.force,
                     &self.torque,
+                    &self.pos_lo,
                 ],
             ),
             integrate: self.integrate.bind(
                 &self.ctx,
-                &[&self.params, &self.force, &self.torque, &self.pos, &self.vel, &self.vel_half, &self.omega, &self.omega_half],
+                &[
+                    &self.params,
+                    &self.force,
+                    &self.torque,
+                    &self.pos,
+                    &self.vel,
+                    &self.vel_half,
+                    &self.omega,
+                    &self.omega_half,
+                    &self.pos_lo,
+                    &self.vel_half_lo,
+                ],
             ),
             displacement: self.neighbors_bind(self.current, 1 - self.current),
         }
@@ -729,6 +769,7 @@ impl<D: Dim> GpuEngine<D> {
                 &self.wall_force,
                 &self.scratch,
                 &self.partials,
+                &self.pos_lo,
             ],
         );
         let blocks = self.n.div_ceil(BLOCK);
@@ -780,21 +821,24 @@ impl<D: Dim> GpuEngine<D> {
         })
     }
 
-    /// The particle state (f32 on the GPU, widened to f64), with the forces of the last evaluation.
+    /// The particle state (f32 on the GPU, positions and U(t+δt/2) as compensated pairs, widened to
+    /// f64), with the forces of the last evaluation.
     pub fn snapshot(&self) -> Result<Particles<D>, GpuError> {
         let n = self.n as usize;
         let mut p = self.statics.clone();
         let pos = self.read_f32x4(&self.pos, n)?;
+        let pos_lo = self.read_f32x4(&self.pos_lo, n)?;
         let vel = self.read_f32x4(&self.vel, n)?;
         let vel_half = self.read_f32x4(&self.vel_half, n)?;
+        let vel_half_lo = self.read_f32x4(&self.vel_half_lo, n)?;
         let omega = self.read_f32x4(&self.omega, n)?;
         let omega_half = self.read_f32x4(&self.omega_half, n)?;
         let force = self.read_f32x4(&self.force, n)?;
         let torque = self.read_f32x4(&self.torque, n)?;
         for i in 0..n {
-            p.position[i] = from4::<D>(&pos[i]);
+            p.position[i] = widen4::<D>(&pos[i], &pos_lo[i]);
             p.velocity[i] = from4::<D>(&vel[i]);
-            p.velocity_half[i] = from4::<D>(&vel_half[i]);
+            p.velocity_half[i] = widen4::<D>(&vel_half[i], &vel_half_lo[i]);
             p.angular_velocity[i] = ang_from4::<D>(&omega[i]);
             p.angular_velocity_half[i] = ang_from4::<D>(&omega_half[i]);
             p.force[i] = from4::<D>(&force[i]);

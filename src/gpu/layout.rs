@@ -21,7 +21,9 @@ pub struct Params {
     pub skin: f32,
     pub n_levels: u32,
     pub n_cells: u32,
-    pub pad: [u32; 2],
+    /// 1.0, given at run time so that a shader compiler cannot fold a compensated sum away.
+    pub one: f32,
+    pub pad: u32,
     pub levels: [Level; MAX_LEVELS],
 }
 

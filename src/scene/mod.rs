@@ -618,15 +618,14 @@ impl Scene {
                 Some((lo, hi))
             }
         };
-        let r_min = particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let resolution = crate::gpu::position_resolution(&domain);
-        if resolution > 1e-3 * r_min {
+        if resolution > 0.05 * skin {
             warnings.push(format!(
-                "domain: on the GPU (f32) positions {:.3e} m from the origin resolve only {resolution:.2e} m, {:.2} % of the \
-                 smallest radius: overlaps and slow steps lose accuracy there (a collision 10³ diameters out lost 6 % of e_n, \
-                 `tests/physics.rs`); centre the domain on the origin, shrink it, or run with --backend cpu",
+                "domain: on the GPU the neighbour search reads f32 positions, which {:.3e} m from the origin resolve only \
+                 {resolution:.2e} m, {:.1} % of the skin: lists may be rebuilt late and contacts found late; centre the \
+                 domain on the origin, shrink it, raise neighbor.skin, or run with --backend cpu",
                 resolution / f32::EPSILON as f64,
-                100.0 * resolution / r_min
+                100.0 * resolution / skin
             ));
         }
         Ok(Setup {

@@ -115,6 +115,8 @@ impl<D: Dim> GpuEngine<D> {
                 &self.flags,
                 &cd.previous,
                 &cd.wall_previous,
+                &self.pos_lo,
+                &self.vel_half_lo,
             ],
         )
     }

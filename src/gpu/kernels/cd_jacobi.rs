@@ -9,6 +9,6 @@ pub const SPEC: KernelSpec = KernelSpec {
     bindings: &[
         Uniform, Uniform, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, Read, Read, Read, Read,
         ReadWrite, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite,
-        ReadWrite, ReadWrite, ReadWrite, ReadWrite,
+        ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite,
     ],
 };

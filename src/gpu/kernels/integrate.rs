@@ -6,5 +6,5 @@ pub const SPEC: KernelSpec = KernelSpec {
     name: "integrate",
     source: include_str!("../../../shaders/integrate.wgsl"),
     entries: &["integrate"],
-    bindings: &[Uniform, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite],
+    bindings: &[Uniform, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite],
 };

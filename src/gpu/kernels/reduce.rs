@@ -6,5 +6,5 @@ pub const SPEC: KernelSpec = KernelSpec {
     name: "reduce",
     source: include_str!("../../../shaders/reduce.wgsl"),
     entries: &["per_particle", "sum_blocks"],
-    bindings: &[Uniform, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite],
+    bindings: &[Uniform, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, Read],
 };
