@@ -1,4 +1,6 @@
 //! Leap-frog integration of translation and rotation (seed: "Leap-frog (Verlet) scheme").
+//! In f64 here; the GPU twin (`shaders/integrate.wgsl`) carries r and U(t + δt/2) as compensated
+//! f32 sums, which f64 does not need.
 
 use crate::boundary::Domain;
 use crate::math::Dim;
