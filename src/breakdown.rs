@@ -61,15 +61,15 @@ pub fn breakdown<D: Dim>(s: &Checked<D>) -> Option<(String, String)> {
             "a time step too large for the stiffness (see `sable check`), or coincident particles".into(),
         ));
     }
+    let speed = |i: usize| D::norm(p.velocity_half[i]);
+    let fastest = (0..p.len()).max_by(|&a, &b| (p.mass(a).sqrt() * speed(a)).total_cmp(&(p.mass(b).sqrt() * speed(b))));
+    let who = fastest.map(|i| format!("; the most energetic is {}, at {:.3e} m/s", named(p, i), speed(i))).unwrap_or_default();
     if !(o.ke_trans + o.ke_rot).is_finite() || !o.elastic_energy.is_finite() {
-        return Some(("the energy is not finite".into(), "a time step too large for the stiffness".into()));
+        return Some((format!("the energy is not finite{who}"), "a time step too large for the stiffness".into()));
     }
     if let Some(budget) = s.energy {
         let gained = mechanical_energy(o, p, budget.gravity) - budget.start;
         if gained > 0.5 * (o.ke_trans + o.ke_rot + o.elastic_energy) + 1e-3 * budget.scale {
-            let speed = |i: usize| D::norm(p.velocity_half[i]);
-            let fastest = (0..p.len()).max_by(|&a, &b| (p.mass(a) * speed(a).powi(2)).total_cmp(&(p.mass(b) * speed(b).powi(2))));
-            let who = fastest.map(|i| format!("; the most energetic is {}, at {:.3e} m/s", named(p, i), speed(i))).unwrap_or_default();
             return Some((
                 format!(
                     "the mechanical energy grew by {gained:.3e} J since step {} (kinetic energy now {:.3e} J), which nothing in \

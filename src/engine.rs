@@ -27,6 +27,10 @@ pub trait Engine<D: Dim> {
     fn contact_state(&mut self) -> Result<ContactState<D>, GpuError>;
     /// New wall positions and velocities (same walls, same order), from the next step on.
     fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>);
+    /// The largest displacement since the list was built (m), as the last rebuild check found
+    /// it: read every step anyway, and not finite once any position is not, so a blow-up is
+    /// seen the step it happens.
+    fn displacement(&self) -> f64;
     /// Waits until the work submitted so far is done (a no-op on the CPU), for timing.
     fn sync(&mut self) -> Result<(), GpuError> {
         Ok(())
@@ -79,6 +83,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
         CpuEngine::set_walls(self, walls)
     }
+    fn displacement(&self) -> f64 {
+        self.displacement
+    }
 }
 
 impl<D: Dim> Engine<D> for GpuEngine<D> {
@@ -117,6 +124,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
         GpuEngine::set_walls(self, walls)
+    }
+    fn displacement(&self) -> f64 {
+        self.displacement
     }
     fn profile(&mut self, on: bool) -> bool {
         self.profiler().map(|p| p.set_enabled(on)).is_some()

@@ -55,6 +55,18 @@ fn fall_back<D: Dim>(last_good: &Option<Checkpoint<D>>, path: &Path, start: u64)
     }
 }
 
+/// What went wrong in a state, if anything, against the scene's limits: (what, likely cause).
+fn judge<D: Dim>(
+    m: &crate::model::Model<D>,
+    o: &crate::cpu::Observation<D>,
+    p: &crate::state::Particles<D>,
+    contacts: &crate::cpu::ContactState<D>,
+    max_overlap: f64,
+    energy: Option<&EnergyBudget<D>>,
+) -> Option<(String, String)> {
+    breakdown(&Checked { observation: o, particles: p, contacts, domain: &m.domain, walls: &m.walls, max_overlap, energy })
+}
+
 pub struct RunOptions {
     pub out: PathBuf,
     pub frames: FrameFormat,
@@ -179,6 +191,15 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 start_of_step.as_ref().expect("taken above").save(&checkpoint_path)?;
             }
             e.compute_forces()?;
+            // A position gone non-finite shows in the displacement the rebuild check reads every
+            // step: the run stops then, not at the next output.
+            if !e.displacement().is_finite() {
+                let (o, p, contacts) = (e.observe()?, e.snapshot()?, e.contact_state()?);
+                let (what, cause) = judge(e.model(), &o, &p, &contacts, plan.max_overlap_ratio, None)
+                    .unwrap_or_else(|| ("a position is not finite".into(), "a time step too large for the stiffness".into()));
+                let (good, checkpoint) = fall_back(&last_good, &checkpoint_path, start)?;
+                return Err(RunError::Unstable { step, what, cause, good, checkpoint });
+            }
             let mut at_rest = false;
             let servo_due = servo.as_ref().is_some_and(|sv| step % sv.interval == 0);
             let observed = if servo_due || on_output { Some(e.observe()?) } else { None };
@@ -200,16 +221,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 }
                 let contacts = e.contact_state()?;
                 let m = e.model();
-                let checked = Checked {
-                    observation: &o,
-                    particles: &p,
-                    contacts: &contacts,
-                    domain: &m.domain,
-                    walls: &m.walls,
-                    max_overlap: plan.max_overlap_ratio,
-                    energy: budget.as_ref(),
-                };
-                if let Some((what, cause)) = breakdown(&checked) {
+                if let Some((what, cause)) = judge(m, &o, &p, &contacts, plan.max_overlap_ratio, budget.as_ref()) {
                     let (good, checkpoint) = fall_back(&last_good, &checkpoint_path, start)?;
                     return Err(RunError::Unstable { step, what, cause, good, checkpoint });
                 }

@@ -91,6 +91,8 @@ pub struct CpuEngine<D: Dim> {
     position_at_build: Vec<D::Vector>,
     time_at_build: f64,
     built: bool,
+    /// The largest displacement since the build at the last check, m.
+    pub displacement: f64,
     /// How far (m) a grain may move in the coming half step (contact dynamics; 0 for MD): the
     /// list must hold every pair that can close before the next check.
     lookahead: f64,
@@ -130,6 +132,7 @@ impl<D: Dim> CpuEngine<D> {
             time_at_build: 0.0,
             built: false,
             lookahead: 0.0,
+            displacement: 0.0,
             cd_floor: history.cd_floor,
             gear: Default::default(),
             cd_totals: Default::default(),
@@ -153,6 +156,7 @@ impl<D: Dim> CpuEngine<D> {
                 &self.particles.position,
                 &self.position_at_build,
             );
+            self.displacement = moved;
             if moved + self.model.wall_displacement(t - self.time_at_build) + self.lookahead <= 0.5 * self.model.skin {
                 return;
             }

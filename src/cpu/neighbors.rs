@@ -144,5 +144,6 @@ pub fn max_displacement<D: Dim>(domain: &Domain<D>, position: &[D::Vector], refe
         .par_iter()
         .zip(reference.par_iter())
         .map(|(&x, &x0)| D::norm(domain.minimum_image(x - x0)))
-        .reduce(|| 0.0, f64::max)
+        // NaN wins (f64::max would drop it): a position that is not finite must show.
+        .reduce(|| 0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
 }

@@ -190,6 +190,9 @@ pub struct GpuEngine<D: Dim> {
     binds: Option<StepBinds>,
     /// Set when the last displacement check asks for a rebuild (and before the first build).
     need_rebuild: bool,
+    /// The largest displacement since the build at the last check, m (not finite once a
+    /// position is not).
+    pub(crate) displacement: f64,
     time_at_build: f64,
     /// Contact dynamics: its kernel, buffers and solve totals (none for MD).
     cd: Option<contact_dynamics::CdState>,
@@ -343,6 +346,7 @@ impl<D: Dim> GpuEngine<D> {
             row_scans: [Scan { levels: vec![] }, Scan { levels: vec![] }],
             binds: None,
             need_rebuild: true,
+            displacement: 0.0,
             time_at_build: 0.0,
             cd: None,
             statics: p,
@@ -696,6 +700,7 @@ impl<D: Dim> GpuEngine<D> {
         self.step += 1;
         let bytes = self.read_via(&self.flags_staging, &self.flags, 0, 4)?;
         let moved = f32::from_bits(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes"))) as f64;
+        self.displacement = moved;
         self.need_rebuild = moved + self.model.wall_displacement(self.time() - self.time_at_build) > 0.5 * self.model.skin;
         Ok(())
     }

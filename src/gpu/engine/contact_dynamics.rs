@@ -153,6 +153,7 @@ impl<D: Dim> GpuEngine<D> {
         let bytes = self.read_via(&self.flags_staging, &self.flags, 0, 8)?;
         let word = |k: usize| f32::from_bits(u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().expect("4 bytes"))) as f64;
         let (moved, v_max) = (word(0), word(1));
+        self.displacement = moved;
         let dt = self.model.dt;
         let lookahead = 0.5 * dt * (2.0 * v_max + D::norm(self.model.gravity) * dt);
         if 2.0 * lookahead > 0.5 * self.model.skin {
