@@ -61,11 +61,14 @@ pub fn breakdown<D: Dim>(s: &Checked<D>) -> Option<(String, String)> {
             "a time step too large for the stiffness (see `sable check`), or coincident particles".into(),
         ));
     }
-    let speed = |i: usize| D::norm(p.velocity_half[i]);
-    let fastest = (0..p.len()).max_by(|&a, &b| (p.mass(a).sqrt() * speed(a)).total_cmp(&(p.mass(b).sqrt() * speed(b))));
-    let who = fastest.map(|i| format!("; the most energetic is {}, at {:.3e} m/s", named(p, i), speed(i))).unwrap_or_default();
+    // Only said once something is wrong: the grain with the most kinetic energy.
+    let who = || {
+        let speed = |i: usize| D::norm(p.velocity_half[i]);
+        let fastest = (0..p.len()).max_by(|&a, &b| (p.mass(a).sqrt() * speed(a)).total_cmp(&(p.mass(b).sqrt() * speed(b))));
+        fastest.map(|i| format!("; the most energetic is {}, at {:.3e} m/s", named(p, i), speed(i))).unwrap_or_default()
+    };
     if !(o.ke_trans + o.ke_rot).is_finite() || !o.elastic_energy.is_finite() {
-        return Some((format!("the energy is not finite{who}"), "a time step too large for the stiffness".into()));
+        return Some((format!("the energy is not finite{}", who()), "a time step too large for the stiffness".into()));
     }
     if let Some(budget) = s.energy {
         let gained = mechanical_energy(o, p, budget.gravity) - budget.start;
@@ -73,9 +76,10 @@ pub fn breakdown<D: Dim>(s: &Checked<D>) -> Option<(String, String)> {
             return Some((
                 format!(
                     "the mechanical energy grew by {gained:.3e} J since step {} (kinetic energy now {:.3e} J), which nothing in \
-                     this scene can supply{who}",
+                     this scene can supply{}",
                     budget.step,
-                    o.ke_trans + o.ke_rot
+                    o.ke_trans + o.ke_rot,
+                    who()
                 ),
                 "a time step too coarse for the contacts, which gains energy at impacts (raise time.steps_per_contact; \
                  see `sable check`)"

@@ -766,57 +766,22 @@ fn a_wide_span_packing_released_stays_bounded() {
 /// A blow-up between two outputs is caught the step it happens. A validated scene does not blow
 /// up (its δt is held under leap-frog's stability limit, and moderately past it grains are just
 /// thrown apart, which the energy check catches), so the library sets δt past the check to 10⁶
-/// times the limit for a resting row of ten disks on a floor: floor and contacts throw them by
-/// factors of (ω δt)² a step until the positions overflow. The rebuild check reads the largest
-/// displacement every step, which is not finite from then on; the run stops there, long before
-/// its one output at step 2000, naming the particle.
+/// times the limit for the heavy impact's closed box (`examples/hard/heavy_impact_3d.toml`):
+/// walls and contacts throw the grains by factors of (ω δt)² a step until the positions
+/// overflow. The rebuild check reads the largest displacement every step, which is not finite
+/// from then on; the run stops there, before its first output after the start, naming the grain.
 #[test]
 fn a_blow_up_between_outputs_is_caught_at_once() {
-    let scene = r#"
-dimension = 2
-gravity = [0.0, -9.81]
-[domain]
-lo = [0.0, 0.0]
-hi = [0.03, 0.03]
-[[material]]
-name = "glass"
-density = 2500.0
-normal_stiffness = 1.0e6
-restitution = 0.5
-friction = 0.3
-[[wall]]
-point = [0.0, 0.0]
-normal = [0.0, 1.0]
-[[wall]]
-point = [0.0, 0.03]
-normal = [0.0, -1.0]
-[[wall]]
-point = [0.0, 0.0]
-normal = [1.0, 0.0]
-[[wall]]
-point = [0.03, 0.0]
-normal = [-1.0, 0.0]
-[[lattice]]
-origin = [0.002, 0.000999]
-counts = [10, 1]
-spacing = 0.0021
-radius = 0.001
-[check]
-overlap_tolerance = 0.01
-[time]
-dt = 1.0e-6
-duration = 2.0e-3
-output_interval = 2.0e-3
-"#;
     on_backends("a_blow_up_between_outputs_is_caught_at_once", |backend| {
         let dir = tempfile::tempdir().unwrap();
-        let mut s = sable::scene::Scene::parse(scene, std::path::Path::new("blow_up.toml")).unwrap().build::<D2>().unwrap();
+        let mut s = hard_scene::<D3>("heavy_impact_3d.toml");
         s.model.dt = 1e6 * s.stability_limit;
+        let first_output = s.plan.output_every;
         let opts = sable::run::RunOptions { out: dir.path().to_path_buf(), frames: sable::output::frames::FrameFormat::None, resume: None, backend };
         match sable::run::run(s, &opts) {
             Err(sable::run::RunError::Unstable { step, what, good, .. }) => {
                 eprintln!("{backend:?}: stopped at step {step}: {what} (last good state: step {good})");
-                assert!(step < 1000 && (what.contains("non-finite") || what.contains("not finite")) && what.contains("particle "), "{backend:?}: step {step}: {what}");
+                assert!(step < first_output && (what.contains("non-finite") || what.contains("not finite")) && what.contains("particle "), "{backend:?}: step {step}: {what}");
             }
             other => panic!("{backend:?}: {:?}", other.map(|r| r.steps)),
         }

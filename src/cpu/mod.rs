@@ -92,7 +92,7 @@ pub struct CpuEngine<D: Dim> {
     time_at_build: f64,
     built: bool,
     /// The largest displacement since the build at the last check, m.
-    pub displacement: f64,
+    pub(crate) displacement: f64,
     /// How far (m) a grain may move in the coming half step (contact dynamics; 0 for MD): the
     /// list must hold every pair that can close before the next check.
     lookahead: f64,
