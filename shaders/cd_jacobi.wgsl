@@ -6,8 +6,8 @@
 // forces read from one buffer, written to the other; with Nesterov's momentum the relaxed
 // solution x goes to `previous` and x + β (x − previous) to the other buffer) and gather
 // (U = U_free + δt M⁻¹ Σ F; it also counts the iterations since a restart in flags[2]),
-// reduce_stats at a convergence check (per block: Σ|Δf|, Σ|f|, loaded slots, worst relative
-// change), finish (resultant force and torque, f_n per slot, U⁺ into the half-step buffers),
+// reduce_stats at a convergence check (per block: Σ(|Δf| − resolution)₊, Σ|f|, loaded slots,
+// worst relative change), finish (resultant force and torque, f_n per slot, U⁺ into the half-step buffers),
 // end (r = r_m + (δt/2) U⁺).
 // keep in sync with src/cpu/cd_jacobi.rs (and src/cd/local.rs, src/cd/network.rs)
 
@@ -200,15 +200,16 @@ fn coordination(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     z[i] = max(count, 1u);
 }
 
-// The least force change f32 resolves at a contact of grains moving at `speed` (src/cd/network.rs,
-// resolution): 4 ε (|U_i| + r_i|ω_i| + |U_j| + r_j|ω_j|) / (δt W_nn), ε = 2⁻²³.
-fn resolution(speed: f32, w_n: f32) -> f32 {
-    return 4.0 * 1.1920929e-7 * speed / (params.dt * w_n);
+// The least force change f32 resolves at a contact carrying `f` between grains moving at `speed`
+// (src/cd/network.rs, resolution): 4 ε ((|U_i| + r_i|ω_i| + |U_j| + r_j|ω_j|) / (δt W_nn) + 2|f|),
+// ε = 2⁻²³.
+fn resolution(speed: f32, w_n: f32, f: f32) -> f32 {
+    return 1.1920929e-7 * (4.0 * speed / (params.dt * w_n) + f);
 }
 
 // One slot's update from the previous iterate y: the relaxed local solution x (force on j), the
 // next iterate x + β (x − x_prev) (Nesterov's momentum; β = 0 without), and the slot's stats
-// (|Δf|, |f|, loaded, (|Δf| − resolution)₊ / max(|f|, floor)), Δf the local correction before
+// ((|Δf| − resolution)₊, |f|, loaded, (|Δf| − resolution)₊ / max(|f|, floor)), Δf the local correction before
 // relaxation (src/cpu/cd_jacobi.rs).
 struct SlotUpdate {
     x: vec3<f32>,
@@ -219,9 +220,12 @@ struct SlotUpdate {
 fn update_slot(c: Contact, u: vec3<f32>, f_old: vec3<f32>, omega_a: f32, x_prev: vec3<f32>, beta: f32, res: f32) -> SlotUpdate {
     let correction = local_solve(c, u, f_old) - f_old;
     let x = f_old + correction * omega_a;
-    let df = length(correction);
+    let beyond = max(length(correction) - res, 0.0);
     let f = length(x);
-    let stats = vec4<f32>(df, f, select(0.0, 1.0, f > 0.0), max(df - res, 0.0) / max(max(f, cd.floor), 1e-30));
+    // Neither force nor floor positive (every contact just opened): a change counts as a whole one.
+    let scale = max(f, cd.floor);
+    let relative = select(select(0.0, 1.0, beyond > 0.0), beyond / scale, scale > 0.0);
+    let stats = vec4<f32>(beyond, f, select(0.0, 1.0, f > 0.0), relative);
     return SlotUpdate(x, x + (x - x_prev) * beta, stats);
 }
 
@@ -255,7 +259,7 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         let j = partner[k];
         let c = pair_contact(i, j);
         let u = relative(vi, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
-        let res = resolution(speed_i + length(vel[j].xyz) + length(omega[j].xyz) * pos[j].w, c.w_n);
+        let res = resolution(speed_i + length(vel[j].xyz) + length(omega[j].xyz) * pos[j].w, c.w_n, length(force_in[k].xyz));
         var x_prev = vec3<f32>(0.0);
         if (accelerated) {
             x_prev = -previous[k].xyz;
@@ -278,7 +282,7 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
             continue;
         }
         let u = relative(vi, spin_i, walls[w].velocity.xyz, c.normal);
-        let res = resolution(speed_i + length(walls[w].velocity.xyz), c.w_n);
+        let res = resolution(speed_i + length(walls[w].velocity.xyz), c.w_n, length(wall_in[slot].xyz));
         var x_prev = vec3<f32>(0.0);
         if (accelerated) {
             x_prev = -wall_previous[slot].xyz;

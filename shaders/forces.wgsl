@@ -14,6 +14,8 @@
 @group(0) @binding(10) var<storage, read_write> force: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> torque: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
+@group(0) @binding(13) var<storage, read> vel_half: array<vec4<f32>>;    // U(t − δt/2): moved the positions
+@group(0) @binding(14) var<storage, read> omega_half: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -44,20 +46,24 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         }
         let n = d * (1.0 / dist);
         let vj = vel[j];
-        let wj = omega[j];
-        let v_rel = vi.xyz - vj.xyz + cross(wi.xyz * xi.w + wj.xyz * xj.w, n);
+        let a_i = lever(xi.w, overlap);
+        let a_j = lever(xj.w, overlap);
+        let v_rel = contact_velocity(vi.xyz, wi.xyz, a_i, vj.xyz, omega[j].xyz, a_j, n);
         var s = vec3<f32>(0.0);
+        var moved = vec3<f32>(0.0);
         if (FRICTION) {
             s = spring[k].xyz;
+            moved = contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a_i, vel_half[j].xyz, omega_half[j].xyz, a_j, n)
+                * params.increment;
         }
-        let c = contact_force(n, overlap, v_rel, 1.0 / (vi.w + vj.w), pairs[pair_params(mi, material[j])], s);
+        let c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), pairs[pair_params(mi, material[j])], s);
         if (FRICTION) {
             spring[k] = vec4<f32>(c.spring, 0.0);
         }
         slot_force[k] = vec4<f32>(c.force, c.normal_force);
         f = f + c.force;
-        m = m + c.moment;
+        m = m + c.moment * a_i;
     }
     force[i] = vec4<f32>(f, 0.0);
-    torque[i] = vec4<f32>(m * xi.w, 0.0);
+    torque[i] = vec4<f32>(m, 0.0);
 }

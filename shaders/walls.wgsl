@@ -13,6 +13,8 @@
 @group(0) @binding(9) var<storage, read_write> force: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read_write> torque: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
+@group(0) @binding(12) var<storage, read> vel_half: array<vec4<f32>>;    // U(t − δt/2): moved the positions
+@group(0) @binding(13) var<storage, read> omega_half: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -38,18 +40,22 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
             continue;
         }
         let n = -wall.normal.xyz;
-        let v_rel = vi.xyz - wall.velocity.xyz + cross(wi.xyz * xi.w, n);
+        let a = lever(xi.w, overlap);
+        let v_rel = contact_velocity(vi.xyz, wi.xyz, a, wall.velocity.xyz, vec3<f32>(0.0), 0.0, n);
         var s = vec3<f32>(0.0);
+        var moved = vec3<f32>(0.0);
         if (FRICTION) {
             s = wall_spring[slot].xyz;
+            moved = contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a, wall.velocity.xyz, vec3<f32>(0.0), 0.0, n)
+                * params.increment;
         }
-        let c = contact_force(n, overlap, v_rel, 1.0 / vi.w, pairs[pair_params(material[i], wall.material)], s);
+        let c = contact_force(n, overlap, v_rel, moved, 1.0 / vi.w, pairs[pair_params(material[i], wall.material)], s);
         if (FRICTION) {
             wall_spring[slot] = vec4<f32>(c.spring, 0.0);
         }
         wall_force[slot] = vec4<f32>(c.force, c.normal_force);
         f = f + c.force;
-        tq = tq + c.moment * xi.w;
+        tq = tq + c.moment * a;
     }
     force[i] = vec4<f32>(f, 0.0);
     torque[i] = vec4<f32>(tq, 0.0);

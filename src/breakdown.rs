@@ -43,6 +43,8 @@ pub struct Checked<'a, D: Dim> {
     pub max_overlap: f64,
     /// None where walls can supply energy.
     pub energy: Option<&'a EnergyBudget<D>>,
+    /// Contact dynamics: the grains are rigid, so stiffness is no remedy for an overlap.
+    pub rigid: bool,
 }
 
 /// A particle by id, radius and position.
@@ -119,13 +121,18 @@ fn overlap<D: Dim>(s: &Checked<D>) -> (String, String) {
         100.0 * s.observation.max_overlap_ratio,
         100.0 * s.max_overlap
     );
-    let soft = "contacts too soft for the load or the impact speeds (raise normal_stiffness), or a time step too large";
+    let soft = if s.rigid {
+        "rigid grains pushed into each other by unconverged contact dynamics solves (see cd_error and cd_capped in \
+         series.csv: lower cd.tolerance or raise cd.max_iterations), or impacts too fast for the time step (lower time.dt)"
+    } else {
+        "contacts too soft for the load or the impact speeds (raise normal_stiffness), or a time step too large"
+    };
     match worst {
         (_, i, Some(j), _) => {
             let (heavy, light) = if p.mass(i) >= p.mass(j) { (i, j) } else { (j, i) };
             let ratio = p.mass(heavy) / p.mass(light);
             let what = format!("{limit}, between {} and {}", named(p, i), named(p, j));
-            if ratio > 10.0 {
+            if ratio > 10.0 && !s.rigid {
                 let cause = format!(
                     "a grain {ratio:.0} times heavier pressing a light one: the overlap grows as the heavy grain's speed × √(m/k), so \
                      raise normal_stiffness (the step shrinks as 1/√k) or lower the impact speeds"
@@ -168,7 +175,7 @@ mod tests {
     fn judge(p: &Particles<D2>, contacts: &ContactState<D2>, walls: &[Wall<D2>], max_overlap_ratio: f64, energy: Option<&EnergyBudget<D2>>) -> Option<(String, String)> {
         let domain = Domain::<D2> { lo: D2::zero(), hi: v(0.02, 0.04), periodic: [false; 3] };
         let o = observed(p, max_overlap_ratio);
-        breakdown(&Checked { observation: &o, particles: p, contacts, domain: &domain, walls, max_overlap: 0.2, energy })
+        breakdown(&Checked { observation: &o, particles: p, contacts, domain: &domain, walls, max_overlap: 0.2, energy, rigid: false })
     }
 
     fn grain_at(height: f64, speed: f64) -> Particles<D2> {

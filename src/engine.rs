@@ -31,6 +31,8 @@ pub trait Engine<D: Dim> {
     /// it: read every step anyway, and not finite once any position is not, so a blow-up is
     /// seen the step it happens.
     fn displacement(&self) -> f64;
+    /// Contact dynamics: how the last step's solve went (none for MD).
+    fn cd_report(&self) -> Option<crate::cd::Report>;
     /// Waits until the work submitted so far is done (a no-op on the CPU), for timing.
     fn sync(&mut self) -> Result<(), GpuError> {
         Ok(())
@@ -86,6 +88,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn displacement(&self) -> f64 {
         self.displacement
     }
+    fn cd_report(&self) -> Option<crate::cd::Report> {
+        self.model.cd().map(|_| self.cd_totals.last)
+    }
 }
 
 impl<D: Dim> Engine<D> for GpuEngine<D> {
@@ -127,6 +132,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn displacement(&self) -> f64 {
         self.displacement
+    }
+    fn cd_report(&self) -> Option<crate::cd::Report> {
+        GpuEngine::cd_report(self)
     }
     fn profile(&mut self, on: bool) -> bool {
         self.profiler().map(|p| p.set_enabled(on)).is_some()

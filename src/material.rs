@@ -61,35 +61,43 @@ pub fn damping_ratio_seed(restitution: f64) -> f64 {
 }
 
 /// Restitution e_n and contact time t_c·ω₀ of a binary collision under f_n = max(0, k ξ + γ ξ̇),
-/// for damping ratio ζ < 1, ω₀ = √(k/m).
+/// for damping ratio ζ ≥ 0, ω₀ = √(k/m). The force vanishes while ξ > 0, where ξ̈ = 0 (the
+/// approach is fastest), and the grains leave at the velocity they have then, at t*:
 ///
-/// With ξ(t) = (v₀/ω_d) e^{−ζω₀t} sin ω_d t, the force vanishes while ξ > 0, at ω_d t* = θ with
-/// tan θ = −2ζω₀ω_d/(ω₀² − 2ζ²ω₀²); the grains then leave at the velocity they have at t*:
-/// e = e^{−ζω₀t*} (−cos θ + ζω₀/ω_d sin θ). This is higher than the seed's e = e^{−ζπ/√(1−ζ²)}
-/// (by 0.002 at e = 0.9, 0.018 at 0.7, 0.050 at 0.5, 0.125 at 0.2), and the contact is shorter
-/// than π/ω_d.
+/// - underdamped, ξ(t) = (v₀/ω_d) e^{−ζω₀t} sin ω_d t: ω_d t* = θ with tan θ = −2ζω₀ω_d/(ω₀² −
+///   2ζ²ω₀²), e = e^{−ζω₀t*} (−cos θ + ζω₀/ω_d sin θ). This is higher than the seed's
+///   e = e^{−ζπ/√(1−ζ²)} (by 0.002 at e = 0.9, 0.018 at 0.7, 0.050 at 0.5, 0.125 at 0.2), and the
+///   contact is shorter than π/ω_d;
+/// - critically damped (ζ = 1): ω₀t* = 2, e = e⁻² = 0.1353;
+/// - overdamped, ξ ∝ e^{λ₁t} − e^{λ₂t}, λ = ω₀(−ζ ± s), s = √(ζ² − 1): ω₀t* = ln((ζ+s)/(ζ−s))/s,
+///   e = (ζ−s)/(ζ+s) e^{−(ζ−s)ω₀t*}, falling as 1/(4ζ²) for large ζ.
 pub fn clamped_restitution(damping_ratio: f64) -> (f64, f64) {
     let z = damping_ratio;
-    let wd = (1.0 - z * z).sqrt();
-    let theta = PI - (2.0 * z * wd).atan2(1.0 - 2.0 * z * z);
-    let t = theta / wd;
-    ((-z * t).exp() * (-theta.cos() + z / wd * theta.sin()), t)
+    if z < 1.0 {
+        let wd = (1.0 - z * z).sqrt();
+        let theta = PI - (2.0 * z * wd).atan2(1.0 - 2.0 * z * z);
+        let t = theta / wd;
+        return ((-z * t).exp() * (-theta.cos() + z / wd * theta.sin()), t);
+    }
+    if z == 1.0 {
+        return ((-2.0f64).exp(), 2.0);
+    }
+    let s = (z * z - 1.0).sqrt();
+    // ζ − s = 1/(ζ + s), without the cancellation of large ζ.
+    let (slow, fast) = (1.0 / (z + s), z + s);
+    let t = (fast / slow).ln() / s;
+    (slow / fast * (-slow * t).exp(), t)
 }
 
-/// Largest damping ratio the underdamped law is used up to; clamped, it gives e = 0.136.
-pub const MAX_DAMPING_RATIO: f64 = 0.999;
-
-/// Inverts [`clamped_restitution`] by bisection: the ζ whose clamped collision gives `restitution`.
-/// `None` when the restitution is below what an underdamped clamped contact can give.
-pub fn damping_ratio_clamped(restitution: f64) -> Option<f64> {
+/// Inverts [`clamped_restitution`] by bisection: the ζ whose clamped collision gives `restitution`
+/// (∈ (0, 1]; e falls monotonically with ζ, past ζ = 1 on the overdamped branch).
+pub fn damping_ratio_clamped(restitution: f64) -> f64 {
     if restitution >= 1.0 {
-        return Some(0.0);
+        return 0.0;
     }
-    if clamped_restitution(MAX_DAMPING_RATIO).0 > restitution {
-        return None;
-    }
-    let (mut lo, mut hi) = (0.0, MAX_DAMPING_RATIO);
-    for _ in 0..100 {
+    // e(ζ) < 1/(ζ + s)² < 1/ζ² past ζ = 1 bounds the bracket: e(ζ_hi) < e.
+    let (mut lo, mut hi) = (0.0, 1.0 + 1.0 / restitution.sqrt());
+    for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if clamped_restitution(mid).0 > restitution {
             lo = mid;
@@ -97,7 +105,7 @@ pub fn damping_ratio_clamped(restitution: f64) -> Option<f64> {
             hi = mid;
         }
     }
-    Some(0.5 * (lo + hi))
+    0.5 * (lo + hi)
 }
 
 /// A material as a scene gives it, in SI units.
@@ -138,15 +146,7 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
             let e = (ea * eb).sqrt();
             let z = match ma {
                 RestitutionMapping::Seed => damping_ratio_seed(e),
-                RestitutionMapping::Clamped => damping_ratio_clamped(e).ok_or_else(|| {
-                    format!(
-                        "restitution {e} between '{}' and '{}' is below {:.3}, the least the clamped \
-                         law reaches underdamped; use restitution_mapping = \"seed\"",
-                        a.name,
-                        b.name,
-                        clamped_restitution(MAX_DAMPING_RATIO).0
-                    )
-                })?,
+                RestitutionMapping::Clamped => damping_ratio_clamped(e),
             };
             (z, 0.0, Some(e))
         }
@@ -228,8 +228,51 @@ mod tests {
         for e in [0.2, 0.5, 0.9] {
             let (ec, _) = clamped_restitution(damping_ratio_seed(e));
             assert!(ec > e, "clamp must raise e: {ec} vs {e}");
-            let z = damping_ratio_clamped(e).unwrap();
+            let z = damping_ratio_clamped(e);
             assert!((clamped_restitution(z).0 - e).abs() < 1e-12);
+        }
+    }
+
+    /// Below e⁻² = 0.135 (critical damping) the clamped law is overdamped: the inversion lands on
+    /// ζ > 1, e(ζ) is continuous at ζ = 1 and falls monotonically, and the closed form agrees
+    /// with the collision integrated numerically (RK4, 10⁵ steps of the clamped law).
+    #[test]
+    fn clamped_restitution_reaches_the_overdamped_branch() {
+        let (below, above) = (clamped_restitution(1.0 - 1e-9), clamped_restitution(1.0 + 1e-9));
+        assert!((below.0 - above.0).abs() < 1e-6 && (below.1 - above.1).abs() < 1e-4, "{below:?} {above:?}");
+        let mut last = 1.0;
+        for z in [0.5, 0.9, 1.0, 1.1, 2.0, 5.0, 20.0, 100.0] {
+            let (e, t) = clamped_restitution(z);
+            assert!(e < last && e > 0.0, "ζ = {z}: e = {e}");
+            last = e;
+            let (e_num, t_num) = integrated_collision(z);
+            assert!((e - e_num).abs() < 1e-6 * e.max(1e-3) && (t - t_num).abs() < 1e-3 * t, "ζ = {z}: ({e}, {t}) vs ({e_num}, {t_num})");
+        }
+        for e in [0.13, 0.1, 0.05, 0.01, 1e-3] {
+            let z = damping_ratio_clamped(e);
+            assert!(z > 1.0, "e = {e} is overdamped: ζ = {z}");
+            assert!((clamped_restitution(z).0 - e).abs() < 1e-12 * e.max(1.0), "e = {e}: {}", clamped_restitution(z).0);
+        }
+    }
+
+    /// (e, ω₀t*) of ξ̈ = −max(0, ξ + 2ζξ̇) from ξ = 0, ξ̇ = 1 (ω₀ = 1), by RK4 until the force is 0.
+    fn integrated_collision(z: f64) -> (f64, f64) {
+        let f = |x: f64, v: f64| -(x + 2.0 * z * v).max(0.0);
+        let (mut x, mut v, mut t) = (0.0f64, 1.0f64, 0.0f64);
+        let h = 1e-5;
+        loop {
+            let (k1x, k1v) = (v, f(x, v));
+            let (k2x, k2v) = (v + 0.5 * h * k1v, f(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+            let (k3x, k3v) = (v + 0.5 * h * k2v, f(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+            let (k4x, k4v) = (v + h * k3v, f(x + h * k3x, v + h * k3v));
+            let (nx, nv) = (x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v));
+            if t > 0.0 && nx + 2.0 * z * nv <= 0.0 {
+                // The force's zero within the step, by linear interpolation.
+                let (g0, g1) = (x + 2.0 * z * v, nx + 2.0 * z * nv);
+                let s = g0 / (g0 - g1);
+                return (-(v + s * (nv - v)), t + s * h);
+            }
+            (x, v, t) = (nx, nv, t + h);
         }
     }
 }

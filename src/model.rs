@@ -73,6 +73,18 @@ impl<D: Dim> Model<D> {
     pub fn keeps_history(&self) -> bool {
         self.friction || self.cd().is_some()
     }
+    /// The time over which `velocity_half` moved the positions to those of step `step`, s: the
+    /// tangential springs grow by the half-step contact velocity times it. Leap-frog: δt, but 0 at
+    /// the first step, where the springs are those given at t₀ (LAMMPS likewise skips the
+    /// history update at setup); Gear: δt with its predicted velocity.
+    #[inline]
+    pub fn spring_increment(&self, step: u64) -> f64 {
+        if step == 0 && self.integrator == Integrator::LeapFrog {
+            0.0
+        } else {
+            self.dt
+        }
+    }
     /// How far `velocity_half` lags behind the positions at step `step`: 0 at the start, δt/2 after
     /// (CD and Gear: always 0, their velocities are those of the positions).
     #[inline]

@@ -64,7 +64,7 @@ fn judge<D: Dim>(
     max_overlap: f64,
     energy: Option<&EnergyBudget<D>>,
 ) -> Option<(String, String)> {
-    breakdown(&Checked { observation: o, particles: p, contacts, domain: &m.domain, walls: &m.walls, max_overlap, energy })
+    breakdown(&Checked { observation: o, particles: p, contacts, domain: &m.domain, walls: &m.walls, max_overlap, energy, rigid: m.cd().is_some() })
 }
 
 pub struct RunOptions {
@@ -166,6 +166,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let clock = Instant::now();
     let mut last_good: Option<Checkpoint<D>> = None;
     let mut budget: Option<EnergyBudget<D>> = None;
+    let mut cap_reported = false;
     // The loop; a GPU failure inside it (device lost, out of memory) falls back to the last good
     // state below.
     let outcome = (|| -> Result<(), RunError> {
@@ -200,6 +201,36 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 let (good, checkpoint) = fall_back(&last_good, &checkpoint_path, start)?;
                 return Err(RunError::Unstable { step, what, cause, good, checkpoint });
             }
+            // Contact dynamics: a diverged solve stops the run before its impulses move anything; a
+            // capped one is said once (series.csv counts them all).
+            if let Some(r) = e.cd_report() {
+                if r.diverged() {
+                    let relaxation = e.model().cd().and_then(|cd| cd.relaxation);
+                    let (good, checkpoint) = fall_back(&last_good, &checkpoint_path, start)?;
+                    return Err(RunError::Unstable {
+                        step,
+                        what: format!("the CD solve diverged (residual {:.3e} after {} iterations)", r.residual, r.iterations),
+                        cause: match relaxation {
+                            Some(w) => format!("cd.relaxation = {w} is above the network's stability limit: lower it, or leave it out for the rule ω = 1/max(z_i, z_j)"),
+                            None => "an iteration that does not contract on this network: report it, with the scene".into(),
+                        },
+                        good,
+                        checkpoint,
+                    });
+                }
+                if r.capped && !cap_reported {
+                    cap_reported = true;
+                    eprintln!(
+                        "sable: warning: step {step}: the CD solve reached cd.max_iterations = {} with the force error \
+                         bound at {:.2e} and the residual at {:.2e} (cd.tolerance = {:e}): its forces are not converged \
+                         (later capped steps are counted in series.csv's cd_capped); raise cd.max_iterations or lower time.dt",
+                        r.iterations,
+                        r.error,
+                        r.residual,
+                        e.model().cd().map_or(0.0, |cd| cd.tolerance)
+                    );
+                }
+            }
             let mut at_rest = false;
             let servo_due = servo.as_ref().is_some_and(|sv| step % sv.interval == 0);
             let observed = if servo_due || on_output { Some(e.observe()?) } else { None };
@@ -207,7 +238,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             let mut stress_reached = servo.is_none();
             if let (Some(sv), Some(o)) = (&servo, &observed) {
                 let mut walls = e.model().walls.clone();
-                stress_reached = sv.update(&e.model().domain, &mut walls, &o.wall_force, o.time) < sv.tolerance;
+                let contacts_per_grain = 2.0 * o.n_contacts as f64 / o.n_particles.max(1) as f64;
+                stress_reached = sv.update(&e.model().domain, &mut walls, &o.wall_force, contacts_per_grain, o.time) < sv.tolerance;
                 if servo_due {
                     e.set_walls(walls);
                 }

@@ -1,8 +1,21 @@
 //! The `sable` binary: bad input gets a clear error and writes nothing; resume through the CLI
 //! continues a run bit for bit.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
+
+/// The backends a test runs the binary on: the CPU, and the GPU where there is an adapter;
+/// without one the GPU runs are SKIPPED with a notice (a failure with SABLE_REQUIRE_GPU=1, as in
+/// CI).
+fn backends(test: &str) -> Vec<&'static str> {
+    if common::gpu_available(test) {
+        vec!["cpu", "gpu"]
+    } else {
+        vec!["cpu"]
+    }
+}
 
 const BASE: &str = r#"
 dimension = 2
@@ -294,7 +307,9 @@ fn a_runaway_energy_fails_loudly_and_keeps_the_last_good_state() {
 fn an_elastic_gas_keeps_its_energy_over_a_million_steps() {
     let dir = tempfile::tempdir().unwrap();
     let scene = include_str!("../examples/hard/elastic_gas_2d.toml");
-    for (backend, text) in [("cpu", scene.to_string()), ("gpu", scene.replace("duration = 4.1905", "duration = 0.41905"))] {
+    let runs = [("cpu", scene.to_string()), ("gpu", scene.replace("duration = 4.1905", "duration = 0.41905"))];
+    let on = backends("an_elastic_gas_keeps_its_energy_over_a_million_steps");
+    for (backend, text) in runs.into_iter().filter(|(b, _)| on.contains(b)) {
         let path = write(dir.path(), &format!("gas_{backend}.toml"), &text);
         let out = dir.path().join(backend);
         let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
@@ -329,7 +344,7 @@ fn a_step_too_coarse_for_stiff_contacts_is_refused() {
     let scene = include_str!("../examples/hard/stiff_coarse_step_2d.toml");
     let coarse = write(dir.path(), "coarse.toml", scene);
     let fine = write(dir.path(), "fine.toml", &scene.replace("dt = 1.0e-5", "# dt").replace("duration = 0.01 ", "duration = 0.002"));
-    for backend in ["cpu", "gpu"] {
+    for backend in backends("a_step_too_coarse_for_stiff_contacts_is_refused") {
         let out = dir.path().join(format!("coarse_{backend}"));
         let o = sable(&["run", &coarse, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
         let stderr = String::from_utf8_lossy(&o.stderr);
@@ -351,6 +366,7 @@ fn a_step_too_coarse_for_stiff_contacts_is_refused() {
 #[test]
 fn wide_span_packings_on_both_backends() {
     let dir = tempfile::tempdir().unwrap();
+    let on = backends("wide_span_packings_on_both_backends");
     let last_row = |out: &Path| -> Vec<f64> {
         let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
         series.lines().last().unwrap().split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()
@@ -362,7 +378,7 @@ fn wide_span_packings_on_both_backends() {
         let short = scene.replace("duration = 0.3 ", "duration = 0.01").replace("duration = 1.0 ", "duration = 0.01");
         let path = write(dir.path(), &format!("{name}.toml"), &short);
         let mut rows = vec![];
-        for backend in ["cpu", "gpu"] {
+        for &backend in &on {
             let out = dir.path().join(format!("{name}_{backend}"));
             let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
             assert!(o.status.success(), "{name} {backend}: {}", String::from_utf8_lossy(&o.stderr));
@@ -370,7 +386,7 @@ fn wide_span_packings_on_both_backends() {
             eprintln!("{name} {backend}: step {}, {} contacts, ke {:.4e} J, max overlap {:.3e} d", v[0], v[3], v[4] + v[5], v[7]);
             rows.push(v);
         }
-        let (c, g) = (&rows[0], &rows[1]);
+        let [c, g] = &rows[..] else { continue };
         assert_eq!(c[0], g[0], "{name}: the same steps");
         assert!((c[3] - g[3]).abs() <= 0.1 * c[3].max(10.0), "{name}: contacts {} (cpu) and {} (gpu)", c[3], g[3]);
         let (ke_c, ke_g) = (c[4] + c[5], g[4] + g[5]);
@@ -378,7 +394,7 @@ fn wide_span_packings_on_both_backends() {
     }
     let soft = include_str!("../examples/hard/wide_span_deposition_2d.toml").replace("normal_stiffness = 1.7e6", "normal_stiffness = 1.7e5");
     let path = write(dir.path(), "soft.toml", &soft);
-    for backend in ["cpu", "gpu"] {
+    for &backend in &on {
         let out = dir.path().join(format!("soft_{backend}"));
         let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", backend]);
         let stderr = String::from_utf8_lossy(&o.stderr);
@@ -426,6 +442,9 @@ fn check_states_the_f32_position_limit() {
     let o = sable(&["check", &farther]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success() && out.contains("resolve only"), "{out}");
+    if !common::gpu_available("check_states_the_f32_position_limit") {
+        return;
+    }
     let run = sable(&["run", &farther, "--out", dir.path().join("far").to_str().unwrap(), "--frames", "none", "--backend", "gpu"]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success() && stderr.contains("resolve only"), "{stderr}");
@@ -444,7 +463,8 @@ fn heavy_impact(name: &str, scene: &str, whole: &str, gpu_duration: &str, hi: [f
     let volume = |r: f64| if dim == 3 { 4.0 / 3.0 * std::f64::consts::PI * r * r * r } else { std::f64::consts::PI * r * r };
     let mut found = vec![];
     let runs = [("cpu", scene.to_string()), ("gpu", scene.replace(&format!("duration = {whole}"), &format!("duration = {gpu_duration}")))];
-    for (backend, text) in runs {
+    let on = backends(name);
+    for (backend, text) in runs.into_iter().filter(|(b, _)| on.contains(b)) {
         let path = write(dir.path(), &format!("{name}_{backend}.toml"), &text);
         let out = dir.path().join(backend);
         let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "csv", "--backend", backend]);
@@ -551,35 +571,50 @@ fn bench_prints_a_table_and_json() {
 }
 
 /// Frictionless bidisperse disks (50:50, size ratio 1.4) compressed isotropically by servo walls
-/// to p/k_n = 10⁻³ jam at a packing fraction within 0.01 of 0.84 (away from the walls) with about
-/// 4 contacts per non-rattler, at the imposed stress, and the run stops there.
+/// from a gas, each in a single stage, come to rest at the imposed stress within the scene's 3 s
+/// (p/k_n = 10⁻³, and 10⁻⁴ with the walls within 5 % of it), jammed: a packing fraction in
+/// 0.83 … 0.86 away from the walls (0.846 – 0.858 measured, by realization and approach speed; see
+/// docs/validation.md) and about 4 contacts per non-rattler (within 0.1, and 0.25 at 10⁻⁴). The walls close at the approach
+/// speed while the packing is loose, then by the stress-proportional rule: by that rule alone they
+/// had closed 2.5 of the 3.9 mm after 12 s.
 #[test]
 fn isotropic_compression_jams_frictionless_disks() {
     let dir = tempfile::tempdir().unwrap();
-    let path = write(dir.path(), "compression_2d.toml", include_str!("../examples/compression_2d.toml"));
-    let out = dir.path().join("out");
-    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success() && stderr.contains("at rest at the imposed stress"), "{stderr}");
-    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
-    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
-    let last: Vec<f64> = series.lines().last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
-    let col = |name: &str| last[header.iter().position(|h| *h == name).unwrap()];
-    eprintln!("p {}, φ {}, z_nr {}, rattlers {}", col("p"), col("packing_fraction"), col("z_non_rattlers"), col("rattler_fraction"));
-    assert!((col("p") - 10.0).abs() < 0.1, "p = {}", col("p"));
-    assert!((col("packing_fraction") - 0.84).abs() < 0.01, "φ = {}", col("packing_fraction"));
-    let region = col("packing_fraction_region");
-    assert!((region - col("packing_fraction")).abs() < 0.02, "φ in the central box {region}");
-    assert!((col("z_non_rattlers") - 4.0).abs() < 0.1, "z = {}", col("z_non_rattlers"));
-    assert!(col("inertial_number") < 1e-3, "quasi-static at the end: I = {}", col("inertial_number"));
-    // The normal force distribution at the end: a probability density over f_n/⟨f_n⟩.
-    let forces = std::fs::read_to_string(out.join("forces.csv")).unwrap();
-    let rows: Vec<Vec<String>> = forces.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();
-    let total: f64 = rows.iter().map(|r| r[2].parse::<f64>().unwrap() * 0.1).sum();
-    assert!((total - 1.0).abs() < 1e-9, "densities integrate to 1: {total}");
-    let below_mean: f64 = rows.iter().take(10).map(|r| r[2].parse::<f64>().unwrap() * 0.1).sum();
-    assert!(below_mean > 0.5 && below_mean < 0.75, "most forces are below the mean: {below_mean}");
-    assert_plot(&out.join("forces.png"), 800, 560);
+    let scene = include_str!("../examples/compression_2d.toml");
+    let low = scene.replace("stress = 10.0 ", "stress = 1.0 ").replace("gain = 0.5\n", "gain = 0.5\ntolerance = 0.05\n");
+    for (stress, text, tolerance, z) in [(10.0, scene.to_string(), 0.01, 0.1), (1.0, low, 0.05, 0.25)] {
+        let path = write(dir.path(), "compression_2d.toml", &text);
+        let out = dir.path().join(format!("out_{stress}"));
+        let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success() && stderr.contains("at rest at the imposed stress"), "{stderr}");
+        let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+        let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+        let last: Vec<f64> = series.lines().last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+        let col = |name: &str| last[header.iter().position(|h| *h == name).unwrap()];
+        eprintln!(
+            "σ* = {stress} Pa: at rest at t = {} s, p {}, φ {}, z_nr {}, rattlers {}",
+            col("t"),
+            col("p"),
+            col("packing_fraction"),
+            col("z_non_rattlers"),
+            col("rattler_fraction")
+        );
+        assert!((col("p") - stress).abs() < tolerance * stress, "p = {}", col("p"));
+        assert!((0.83..0.86).contains(&col("packing_fraction")), "φ = {}", col("packing_fraction"));
+        let region = col("packing_fraction_region");
+        assert!((region - col("packing_fraction")).abs() < 0.02, "φ in the central box {region}");
+        assert!((col("z_non_rattlers") - 4.0).abs() < z, "z = {}", col("z_non_rattlers"));
+        assert!(col("inertial_number") < 1e-3, "quasi-static at the end: I = {}", col("inertial_number"));
+        // The normal force distribution at the end: a probability density over f_n/⟨f_n⟩.
+        let forces = std::fs::read_to_string(out.join("forces.csv")).unwrap();
+        let rows: Vec<Vec<String>> = forces.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();
+        let total: f64 = rows.iter().map(|r| r[2].parse::<f64>().unwrap() * 0.1).sum();
+        assert!((total - 1.0).abs() < 1e-9, "densities integrate to 1: {total}");
+        let below_mean: f64 = rows.iter().take(10).map(|r| r[2].parse::<f64>().unwrap() * 0.1).sum();
+        assert!(below_mean > 0.5 && below_mean < 0.75, "most forces are below the mean: {below_mean}");
+        assert_plot(&out.join("forces.png"), 800, 560);
+    }
 }
 
 #[test]
@@ -609,8 +644,10 @@ fn the_large_examples_validate() {
 /// A small contact dynamics pile (200 rigid disks, Gauss–Seidel): it comes to rest, series.csv
 /// carries the solver's columns, overlaps stay at the scheme's O(δt u) and do not grow at rest;
 /// the same pile settled by MD with stiff contacts (k_n = 10⁶ N/m, overlaps 0.2 %) has the same
-/// packing fraction in a central box within 0.01 and the same mean stress within 6 %. The scene's
-/// CD settings are checked.
+/// packing fraction in a central box within 0.05 and the same mean stress within 6 %. The box holds
+/// some 50 grains, and its packing fraction varies from one realization to the next by more than
+/// the methods differ: MD with seeds 11, 12, 13 gave 0.854, 0.851, 0.809 (docs/validation.md), so
+/// one pair of runs cannot test agreement closer than that. The scene's CD settings are checked.
 #[test]
 fn contact_dynamics_pile_settles_as_md_does() {
     let scene = include_str!("../examples/pile_cd_2d.toml")
@@ -650,7 +687,7 @@ fn contact_dynamics_pile_settles_as_md_does() {
     let (phi_cd, phi_md) = (col(last, "packing_fraction_region"), col(&md_last, "packing_fraction_region"));
     eprintln!("CD: p = {p_cd} Pa, φ = {phi_cd}; MD: p = {p_md} Pa, φ = {phi_md}");
     assert!((p_cd - p_md).abs() < 0.06 * p_md, "mean stress CD {p_cd} against MD {p_md}");
-    assert!((phi_cd - phi_md).abs() < 0.01, "packing fraction CD {phi_cd} against MD {phi_md}");
+    assert!((phi_cd - phi_md).abs() < 0.05, "packing fraction CD {phi_cd} against MD {phi_md}");
     // Settings: [cd] only with method = "cd"; CD needs time.dt.
     let md = include_str!("../examples/pile_cd_2d.toml").replace("method = \"cd\"", "");
     expect_error(&md, &["cd", "only read with method = \"cd\""]);
@@ -805,4 +842,83 @@ fn corrupted_checkpoints_give_errors_not_panics() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && stderr.contains("bad.bin") && !stderr.contains("panicked"), "{stderr}");
     assert_eq!(std::fs::read(out.join("series.csv")).unwrap(), series, "a refused resume writes nothing");
+}
+
+/// A column of 40 rigid disks on a floor under contact dynamics, with `cd` as its `[cd]` table.
+fn cd_column_scene(cd: &str) -> String {
+    format!(
+        r#"
+dimension = 2
+gravity = [0.0, -9.81]
+method = "cd"
+
+[domain]
+lo = [-0.01, 0.0]
+hi = [0.01, 0.1]
+
+[[material]]
+name = "glass"
+density = 2500.0
+normal_stiffness = 1.0e6
+restitution = 0.3
+
+[[wall]]
+point = [0.0, 0.0]
+normal = [0.0, 1.0]
+
+[[lattice]]
+origin = [0.0, 0.001]
+counts = [1, 40]
+spacing = 0.002
+radius = 0.001
+
+[cd]
+{cd}
+
+[time]
+dt = 1.0e-3
+duration = 0.01
+output_interval = 0.005
+"#
+    )
+}
+
+/// Contact dynamics fails loudly: a Jacobi relaxation above the stability limit (ω = 1.9 on a
+/// chain, which needs ω < 1) is warned about by `check` and stops the run at its first step,
+/// naming the cause, on each backend, instead of applying impulses of 10³⁰⁶ J; a capped solve is
+/// said on stderr once, with the error bound it reached; a tolerance f32 cannot reach is clamped
+/// by the GPU, said on stderr (and warned about by `check`), one f64 cannot reach is refused.
+#[test]
+fn contact_dynamics_fails_loudly() {
+    let dir = tempfile::tempdir().unwrap();
+    let diverging = write(dir.path(), "diverging.toml", &cd_column_scene("solver = \"jacobi\"\nrelaxation = 1.9\nacceleration = \"none\""));
+    let o = sable(&["check", &diverging]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("cd.relaxation = 1.9 is above 0.275"), "{out}");
+    for backend in backends("contact_dynamics_fails_loudly") {
+        let o = sable(&["run", &diverging, "--out", dir.path().join(format!("d_{backend}")).to_str().unwrap(), "--frames", "none", "--backend", backend]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && stderr.contains("step 0: the CD solve diverged") && stderr.contains("lower it"), "{backend}: {stderr}");
+    }
+    let capped = write(dir.path(), "capped.toml", &cd_column_scene("max_iterations = 5"));
+    let o = sable(&["run", &capped, "--out", dir.path().join("capped").to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && stderr.matches("reached cd.max_iterations = 5 with the force error bound at").count() == 1, "{stderr}");
+    let series = std::fs::read_to_string(dir.path().join("capped/series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let last: Vec<&str> = series.lines().last().unwrap().split(',').collect();
+    let col = |name: &str| last[header.iter().position(|h| *h == name).unwrap()].parse::<f64>().unwrap();
+    assert!(col("cd_capped") >= 1.0 && col("cd_error") > 1e-4, "{series}");
+    let fine = write(dir.path(), "fine.toml", &cd_column_scene("solver = \"jacobi\"\ntolerance = 1e-8"));
+    let o = sable(&["check", &fine]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("the least the GPU's f32 arithmetic resolves"), "{out}");
+    if backends("contact_dynamics_fails_loudly").contains(&"gpu") {
+        let o = sable(&["run", &fine, "--out", dir.path().join("fine").to_str().unwrap(), "--frames", "none", "--backend", "gpu"]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success() && stderr.contains("cd.tolerance = 1e-8 is below 4.8e-7") && stderr.contains("solves to 4.8e-7"), "{stderr}");
+    }
+    let o = sable(&["check", &write(dir.path(), "finer.toml", &cd_column_scene("tolerance = 1e-16"))]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("cd.tolerance: 1e-16 is below"), "{stderr}");
 }

@@ -6,7 +6,7 @@ use common::*;
 use sable::cpu::reduce::velocities_at;
 use sable::cpu::{CpuEngine, History};
 use sable::engine::{make_engine, Backend, Engine};
-use sable::material::{PairTable, RestitutionMapping};
+use sable::material::{NormalDamping, PairTable, RestitutionMapping};
 use sable::model::Model;
 use sable::math::{Dim, D2, D3};
 use sable::state::Particles;
@@ -64,6 +64,29 @@ fn check_binary_collision<D: Dim>(backend: Backend) {
     }
 }
 
+/// e_n = 0.5 by the seed's mapping: the accuracy bench's collision.
+const SEED_HALF: NormalDamping = NormalDamping::Restitution { restitution: 0.5, mapping: RestitutionMapping::Seed };
+
+/// Restitutions below e⁻² = 0.135 with the clamped mapping, on the law's overdamped branch: the
+/// measured e_n is the requested one to 1 % at t_c/200 on each backend.
+fn check_overdamped_restitution<D: Dim>(backend: Backend) {
+    for e in [0.1, 0.05, 0.01] {
+        let damping = NormalDamping::Restitution { restitution: e, mapping: RestitutionMapping::Clamped };
+        let c = sable::bench::accuracy::collision_at::<D>(backend, damping, 200.0, sable::model::Integrator::LeapFrog, 0.0).unwrap();
+        let err = (c.restitution - e).abs() / e;
+        eprintln!("{backend:?} {}D clamped e_n = {e}: measured {:.5} ({err:.2e}), t_c {:.4e} s against {:.4e}", D::DIM, c.restitution, c.contact_time, c.expected_contact_time);
+        assert!(err < 0.01 && c.contact_time_error() < 0.01, "{backend:?} e = {e}: {c:?}");
+    }
+}
+
+#[test]
+fn overdamped_clamped_restitution() {
+    on_backends("overdamped_clamped_restitution", |b| {
+        check_overdamped_restitution::<D2>(b);
+        check_overdamped_restitution::<D3>(b);
+    });
+}
+
 #[test]
 fn binary_collision_2d() {
     on_backends("binary_collision_2d", check_binary_collision::<D2>);
@@ -73,7 +96,9 @@ fn binary_collision_3d() {
     on_backends("binary_collision_3d", check_binary_collision::<D3>);
 }
 
-/// A grain launched sliding along a floor ends rolling at 5/7 (sphere) or 2/3 (disk) of its speed.
+/// A grain launched sliding along a floor ends rolling at 5/7 (sphere) or 2/3 (disk) of its speed,
+/// with the lever a = r − ξ_n/2 of the contact point at mid-overlap: v = v₀/(1 + I/(m a²)) (the
+/// disk rests at ξ_n = 7.7 % of r, which lowers its 2/3 by 2.7 %; the sphere at 10⁻⁴ r).
 fn check_sliding_to_rolling<D: Dim>(backend: Backend) {
     let (r, k, v0, mu) = (1e-3, 1e3, 0.5, 0.3);
     let mut mat = material(k, 0.5, mu, RestitutionMapping::Seed);
@@ -99,10 +124,11 @@ fn check_sliding_to_rolling<D: Dim>(backend: Backend) {
     }
     eng.compute_forces().unwrap();
     let (_, v) = state(&mut eng);
-    let expected = v0 / (1.0 + inertia);
+    let lever = r - 0.5 * (r - rest);
+    let expected = v0 / (1.0 + inertia * (r / lever).powi(2));
     let rel = (v[0][0] - expected).abs() / expected;
     eprintln!("{backend:?} {}D: final speed {:.6} m/s, expected {expected:.6} ({rel:.2e})", D::DIM, v[0][0]);
-    assert!(rel < 0.01);
+    assert!(rel < 1e-5);
 }
 
 #[test]
@@ -112,6 +138,81 @@ fn sliding_to_rolling_2d() {
 #[test]
 fn sliding_to_rolling_3d() {
     on_backends("sliding_to_rolling_3d", check_sliding_to_rolling::<D3>);
+}
+
+/// An elastic grain (γ_n = 0) strikes a wall obliquely and sticks (μ = 10): with κ_t chosen so
+/// that the tangential oscillation of the contact point, κ_t against m_t = (1/m + r²/I)⁻¹, has the
+/// normal one's frequency (κ_t = 2/7 k_n for a sphere, 1/3 for a disk), the exact rebound reverses
+/// the contact point's tangential velocity and keeps the energy. Returns (u_t⁺/u_t⁻ + 1, relative
+/// energy change) at δt = t_c/`steps_per_contact`. k_n makes the overlap 10⁻⁴ r at most, so the
+/// lever r − ξ_n/2 moves m_t by 10⁻⁴ (at 10⁻³ r the rebound is off by 5.7·10⁻⁴ whatever δt).
+fn sticking_impact<D: Dim>(backend: Backend, steps_per_contact: f64) -> (f64, f64) {
+    let (r, v_n, v_t) = (1e-3, 0.1, 0.1);
+    let mass = 2500.0 * D::volume(r);
+    let k = mass * (v_n / (1e-4 * r)).powi(2);
+    let mut mat = elastic(k);
+    mat.friction = 10.0;
+    mat.tangential_stiffness = k * D::INERTIA_FACTOR / (1.0 + D::INERTIA_FACTOR);
+    let mut p = Particles::<D>::default();
+    let mut x = D::zero();
+    x[D::DIM - 1] = r + 3.7e-8;
+    let mut u = vec_of::<D>(&[v_t]);
+    u[D::DIM - 1] = -v_n;
+    p.push(x, r, mat.density, u, Default::default(), 0);
+    let inertia = D::INERTIA_FACTOR * mass * r * r;
+    let t_c = std::f64::consts::PI * (mass / k).sqrt();
+    let dt = t_c / steps_per_contact;
+    let mut domain = cube::<D>(-1.0, 1.0, false);
+    domain.lo[D::DIM - 1] = 0.0;
+    let mut eng = engine(backend, model(&mat, domain, vec![floor::<D>()], D::zero(), dt, 0.1 * r), p);
+    let steps = (1.5 * t_c / dt) as usize + 20;
+    for _ in 0..steps {
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
+    }
+    eng.compute_forces().unwrap();
+    assert!(eng.contacts().unwrap().is_empty(), "the grain has left the wall");
+    let q = eng.snapshot().unwrap();
+    let (v, w) = velocities_at(&q, D::zero(), eng.model().velocity_lag(eng.step_index()));
+    let n = -floor::<D>().normal;
+    let slip = |v: D::Vector, w: D::AngVector| {
+        let c = v + D::ang_cross(w * r, n);
+        c - n * D::dot(c, n)
+    };
+    let before = slip(u, Default::default());
+    let after = slip(v[0], w[0]);
+    let energy = |v: D::Vector, w: D::AngVector| 0.5 * mass * D::dot(v, v) + 0.5 * inertia * D::ang_dot(w, w);
+    let e0 = energy(u, Default::default());
+    (D::norm(after + before) / D::norm(before), (energy(v[0], w[0]) - e0) / e0)
+}
+
+/// The sticking impact at t_c/50, /100, /200 on each backend: the tangential rebound reversed to
+/// 2·10⁻⁴ (what is left is the lever's 10⁻⁴), the energy kept to 2·10⁻⁵ on the CPU and 5·10⁻⁴
+/// in f32, and on the CPU the energy error falls at least tenfold from t_c/50 to t_c/200. The
+/// spring advanced by the half-step velocity, which moved the positions, makes the sticking phase
+/// symplectic; advanced by the extrapolated U(t) it lost 4.8 % of the rebound at t_c/50 and
+/// 1.2 % at t_c/200, first order in δt.
+fn check_sticking_impact<D: Dim>(backend: Backend) {
+    let bound = if backend == Backend::Cpu { 2e-5 } else { 5e-4 };
+    let mut energies = vec![];
+    for n in [50.0, 100.0, 200.0] {
+        let (rebound, energy) = sticking_impact::<D>(backend, n);
+        eprintln!("{backend:?} {}D sticking impact at t_c/{n}: |u_t⁺ + u_t⁻|/|u_t⁻| = {rebound:.2e}, ΔE/E = {energy:.2e}", D::DIM);
+        assert!(rebound < 2e-4 && energy.abs() < bound, "{backend:?} t_c/{n}: rebound {rebound}, energy {energy}");
+        energies.push(energy.abs());
+    }
+    if backend == Backend::Cpu {
+        assert!(energies[2] < 0.1 * energies[0], "second order: {energies:?}");
+    }
+}
+
+#[test]
+fn sticking_impact_2d() {
+    on_backends("sticking_impact_2d", check_sticking_impact::<D2>);
+}
+#[test]
+fn sticking_impact_3d() {
+    on_backends("sticking_impact_3d", check_sticking_impact::<D3>);
 }
 
 /// A column of equal grains on a floor: once settled, each contact carries the weight above it.
@@ -482,6 +583,74 @@ fn cd_tall_column_of_200() {
     on_backends("cd_tall_column_of_200", |b| column(Solver::Jacobi, b));
 }
 
+/// One CD step of a column of `n` rigid disks at rest on a floor, from zero forces, with `params`:
+/// (the largest force error against the weight above each contact, over the base's force; the
+/// solve's report).
+fn cd_column_first_step(params: sable::cd::CdParams, backend: Backend, n: usize) -> (f64, sable::cd::Report) {
+    let r = 1e-3;
+    let mat = material(1e6, 0.3, 0.0, RestitutionMapping::Seed);
+    let mut p = Particles::<D2>::default();
+    for i in 0..n {
+        p.push(vec_of::<D2>(&[0.0, r + 2.0 * r * i as f64]), r, 2500.0, D2::zero(), Default::default(), 0);
+    }
+    let weight = p.mass(0) * 9.81;
+    let mut domain = cube::<D2>(-0.01, 0.05, false);
+    domain.lo[1] = 0.0;
+    domain.hi[1] = 2.0 * r * n as f64 + 0.01;
+    let mut m = model(&mat, domain, vec![floor::<D2>()], gravity::<D2>(), 1e-3, 0.1 * r);
+    m.method = sable::model::Method::Cd(params);
+    let mut eng = engine(backend, m, p);
+    eng.compute_forces().unwrap();
+    let report = eng.cd_report().unwrap();
+    let worst = eng
+        .contacts()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let above = if c.wall { n } else { n - 1 - c.first.min(c.second) as usize };
+            (c.normal_force - above as f64 * weight).abs()
+        })
+        .fold(0.0, f64::max);
+    (worst / (n as f64 * weight), report)
+}
+
+/// The stopping rule bounds the error: with every CD setting at its default (the error criterion
+/// at ε_f = 10⁻⁴, at most 10⁵ iterations), one step of a column 10 to 80 grains high from zero
+/// forces gives every contact the weight above it to 10⁻³ of the base's force, under Gauss–Seidel
+/// and Jacobi with momentum on the CPU, without reaching the cap; the GPU's f32 Jacobi to 10⁻³ up
+/// to 20 high (deeper, its iteration stalls at an f32 floor whatever ε_f: 1.2·10⁻³ at 40, 7·10⁻³
+/// at 80, printed). The seed's criterion at the same ε_f stops the 40-high column 4 % off. Prints
+/// iterations against height for the docs, plain Jacobi included (measured, not asserted).
+#[test]
+fn cd_column_error_is_bounded_at_the_defaults() {
+    use sable::cd::{Acceleration, CdParams, Criterion, Solver};
+    let heights = [10, 20, 40, 80];
+    let mut runs: Vec<(&str, CdParams, Backend, usize)> = vec![
+        ("gauss-seidel", CdParams::default(), Backend::Cpu, 80),
+        ("jacobi+nesterov", CdParams { solver: Solver::Jacobi, ..Default::default() }, Backend::Cpu, 80),
+        ("jacobi", CdParams { solver: Solver::Jacobi, acceleration: Acceleration::None, ..Default::default() }, Backend::Cpu, 0),
+        ("gauss-seidel, seed's", CdParams { criterion: Criterion::Change, ..Default::default() }, Backend::Cpu, 0),
+    ];
+    if gpu_available("cd_column_error_is_bounded_at_the_defaults") {
+        runs.push(("jacobi+nesterov", CdParams { solver: Solver::Jacobi, ..Default::default() }, Backend::Gpu, 20));
+    }
+    // Asserted up to the height given.
+    for (name, params, backend, asserted) in runs {
+        for &n in &heights {
+            let (error, report) = cd_column_first_step(params.clone(), backend, n);
+            eprintln!(
+                "CD column {n:>3} high, {name:<21} {backend:?}: {:>5} iterations{}, force error {error:.2e} of the base's, bound {:.2e}",
+                report.iterations,
+                if report.capped { " (capped)" } else { "" },
+                report.error
+            );
+            if n <= asserted {
+                assert!(!report.capped && error < 1e-3, "{name} {backend:?}, {n} high: error {error}, {report:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn cd_resting_column_3d() {
     check_cd_column::<D3>(sable::cd::Solver::GaussSeidel, Backend::Cpu);
@@ -709,10 +878,10 @@ fn md_tall_column_of_200() {
 fn collision_far_from_the_origin() {
     use sable::model::Integrator;
     on_backends("collision_far_from_the_origin", |backend| {
-        let at = |offset: f64| sable::bench::accuracy::collision_at::<D3>(backend, RestitutionMapping::Seed, 50.0, Integrator::LeapFrog, offset).unwrap();
+        let at = |offset: f64| sable::bench::accuracy::collision_at::<D3>(backend, SEED_HALF, 50.0, Integrator::LeapFrog, offset).unwrap();
         let base = at(0.0);
         for offset in [0.2, 2.0, 20.0, 200.0] {
-            let Ok(c) = sable::bench::accuracy::collision_at::<D3>(backend, RestitutionMapping::Seed, 50.0, Integrator::LeapFrog, offset) else {
+            let Ok(c) = sable::bench::accuracy::collision_at::<D3>(backend, SEED_HALF, 50.0, Integrator::LeapFrog, offset) else {
                 eprintln!("{backend:?} collision at {offset} m: not resolved");
                 continue;
             };

@@ -19,7 +19,7 @@ struct Params {
     n_levels: u32,          // size levels of the cell hierarchy
     n_cells: u32,           // cells of all levels
     one: f32,               // 1.0 (see compensated_add)
-    pad0: u32,
+    increment: f32,         // s: the springs grow by the half-step contact velocity times this
     levels: array<Level, MAX_LEVELS>,
 }
 
@@ -140,16 +140,29 @@ fn wrap_cell(k: i32, n: u32) -> u32 {
     return u32(((k % i32(n)) + i32(n)) % i32(n));
 }
 
+// The contact point is the overlap's midpoint: a grain's lever is r − ξ_n/2 (src/contact/mod.rs).
+fn lever(r: f32, overlap: f32) -> f32 {
+    return r - 0.5 * overlap;
+}
+
+// Velocity of i's contact point relative to j's: U_i − U_j + (a_i ω_i + a_j ω_j) × n.
+fn contact_velocity(v_i: vec3<f32>, w_i: vec3<f32>, a_i: f32, v_j: vec3<f32>, w_j: vec3<f32>, a_j: f32,
+                    n: vec3<f32>) -> vec3<f32> {
+    return v_i - v_j + cross(w_i * a_i + w_j * a_j, n);
+}
+
 // The contact law (seed: linear spring-dashpot and regularized Coulomb), seen from the first grain.
 struct ContactForce {
     force: vec3<f32>,        // on the first grain, N
-    moment: vec3<f32>,       // n × f; times a grain's radius: its torque
+    moment: vec3<f32>,       // n × f; times a grain's lever: its torque
     normal_force: f32,       // f_n, N
     spring: vec3<f32>,       // updated ξ_t
 }
 
-fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, reduced_mass: f32, p: PairParams,
-                 spring_in: vec3<f32>) -> ContactForce {
+// v_rel: U(t) at the contact point (the dashpots); displacement: the contact point's motion over
+// the last step (the spring's increment).
+fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec3<f32>, reduced_mass: f32,
+                 p: PairParams, spring_in: vec3<f32>) -> ContactForce {
     let rate = dot(v_rel, n);
     let gamma = p.damping_coefficient + 2.0 * p.damping_ratio * sqrt(p.normal_stiffness * reduced_mass);
     let f_n = max(0.0, p.normal_stiffness * overlap + gamma * rate);
@@ -169,7 +182,7 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, reduced_mass: f32
     if (projected_len > 0.0) {
         s = projected * (len / projected_len);
     }
-    s = s + u_t * params.dt;
+    s = s + (displacement - n * dot(displacement, n));
     let gamma_t = p.tangential_damping_ratio * gamma;
     var f_t = -(s * p.tangential_stiffness) - u_t * gamma_t;
     let trial = length(f_t);

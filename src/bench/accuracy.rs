@@ -42,26 +42,26 @@ pub fn binary_collision<D: Dim>(
     steps_per_contact: f64,
     integrator: Integrator,
 ) -> Result<Collision, GpuError> {
-    collision_at::<D>(backend, mapping, steps_per_contact, integrator, 0.0)
+    collision_at::<D>(backend, NormalDamping::Restitution { restitution: 0.5, mapping }, steps_per_contact, integrator, 0.0)
 }
 
-/// The same collision `offset` metres from the origin along x (the domain moved with it): where
-/// f32 positions (the GPU) resolve the overlap to ε·offset.
+/// The same collision with the given normal damping, `offset` metres from the origin along x (the
+/// domain moved with it): where f32 positions (the GPU) resolve the overlap to ε·offset.
 pub fn collision_at<D: Dim>(
     backend: Backend,
-    mapping: RestitutionMapping,
+    damping: NormalDamping,
     steps_per_contact: f64,
     integrator: Integrator,
     offset: f64,
 ) -> Result<Collision, GpuError> {
-    let (r, k, e, v) = (1e-3, 1e3, 0.5, 0.1);
+    let (r, k, v) = (1e-3, 1e3, 0.1);
     let mat = Material {
         name: "glass".into(),
         density: 2500.0,
         normal_stiffness: k,
         tangential_stiffness: 2.0 / 7.0 * k,
         friction: 0.0,
-        damping: NormalDamping::Restitution { restitution: e, mapping },
+        damping,
         tangential_damping_ratio: 0.0,
     };
     let along_x = |x: f64| {

@@ -43,10 +43,17 @@ pub fn wall_stress<D: Dim>(wall: &Wall<D>, force_on_wall: D::Vector, extent: &[f
     -D::dot(force_on_wall, wall.normal) / area
 }
 
-/// The servo's parameters. A wall sees about one contact per d^(D−1) of its area, each of
-/// stiffness k_n, so moving it by δ changes its stress by about δ k_n / d^(D−1) (the wall
-/// stiffness); each update moves it by g times what would close the stress error, over one
-/// interval τ: v = g (σ* − σ_w) d^(D−1) / (k_n τ), capped at v_max.
+/// The servo's parameters. Near its target a wall moves by the stress-proportional rule: it sees
+/// about one contact per d^(D−1) of its area, each of stiffness k_n, so moving it by δ changes
+/// its stress by about δ k_n / d^(D−1) (the wall stiffness); each update moves it by g times what
+/// would close the stress error, over one interval τ: v = g (σ* − σ_w) d^(D−1) / (k_n τ), capped
+/// at v_max. That speed scales with σ*, so while the packing is loose (fewer than one contact per
+/// grain: no wall stiffness yet, whatever σ*) and the wall below σ*/2, the wall closes at least at
+/// the approach speed v_a (at most v_max): a grain struck at v_a overlaps by v_a / ω₀,
+/// ω₀ = √(k_n/m), so by default v_a = 0.002 d ω₀ of the heaviest grain keeps impacts at 0.2 % of
+/// d (faster approaches agitate the gas, which then anneals into a denser packing).
+/// A jammed packing has several contacts a grain, so the proportional rule takes over before the
+/// wall stiffness appears and the approach cannot overshoot.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Servo {
     /// σ*, Pa.
@@ -62,22 +69,30 @@ pub struct Servo {
     pub wall_stiffness: f64,
     /// τ = interval · δt, s.
     pub period: f64,
+    /// v_a, m/s.
+    pub approach_speed: f64,
 }
 
 impl Servo {
-    /// New wall velocities from the forces on the walls at time t; each moved wall keeps its
-    /// position at t. Returns the largest relative stress error.
-    pub fn update<D: Dim>(&self, domain: &Domain<D>, walls: &mut [Wall<D>], force_on_walls: &[D::Vector], t: f64) -> f64 {
+    /// New wall velocities from the forces on the walls at time t and the contacts per grain
+    /// (`contacts_per_grain`, walls included); each moved wall keeps its position at t. Returns the
+    /// largest relative stress error.
+    pub fn update<D: Dim>(&self, domain: &Domain<D>, walls: &mut [Wall<D>], force_on_walls: &[D::Vector], contacts_per_grain: f64, t: f64) -> f64 {
         let extent = box_extent(domain, walls, t);
         let mut worst = 0.0f64;
         for &w in &self.walls {
-            let error = (self.stress - wall_stress(&walls[w], force_on_walls[w], &extent)) / self.stress;
+            let stress = wall_stress(&walls[w], force_on_walls[w], &extent);
+            let error = (self.stress - stress) / self.stress;
             worst = worst.max(error.abs());
-            let speed = (self.gain * error * self.stress / (self.wall_stiffness * self.period)).clamp(-self.max_speed, self.max_speed);
+            let proportional = self.gain * error * self.stress / (self.wall_stiffness * self.period);
+            let loose = contacts_per_grain < 1.0 && stress < 0.5 * self.stress;
+            let speed = if loose { proportional.max(self.approach_speed) } else { proportional };
+            let speed = speed.clamp(-self.max_speed, self.max_speed);
             let here = walls[w].point_at(t);
             walls[w].velocity = walls[w].normal * speed;
             walls[w].point = here - walls[w].velocity * t;
         }
         worst
     }
+
 }

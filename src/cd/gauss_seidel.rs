@@ -1,11 +1,11 @@
 //! Nonlinear Gauss–Seidel over contacts (seed: "Multicontact problem"): each contact in turn gets
 //! its local solution from the velocities its predecessors in the sweep left, and the impulse
-//! change goes into the velocities at once; sweeps repeat until the seed's criterion
-//! |f(k+1) − f(k)| ≤ ε_f |f(k+1)| holds at every contact, or the cap.
+//! change goes into the velocities at once; sweeps repeat until the criterion holds (by default
+//! the error bound of [`super::Convergence`], checked every sweep), or the cap.
 
 use super::local::{self, Contact};
 use super::network::{apply, relative_velocity, resolution};
-use super::{check, relative_change, CdParams, Order, Report};
+use super::{check, relative_change, CdParams, Convergence, Order, Report};
 use crate::boundary::Wall;
 use crate::math::Dim;
 use rand::seq::SliceRandom;
@@ -34,6 +34,8 @@ pub fn solve<D: Dim>(
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(step);
     let mut change = vec![(0.0, 0.0, 0.0); contacts.len()];
     let mut report = Report::default();
+    let mut convergence = Convergence::default();
+    let mut converged = false;
     for k in 1..=params.max_iterations {
         if params.order == Order::Shuffled {
             order.shuffle(&mut rng);
@@ -45,21 +47,22 @@ pub fn solve<D: Dim>(
             let df = new - f[a];
             apply(c, df, dt, inv, rotation, v, w);
             f[a] = new;
-            change[a] = (D::norm(df), D::norm(new), resolution(c, v, w, inv.0, walls, dt, f64::EPSILON));
+            change[a] = (D::norm(df), D::norm(new), resolution(c, v, w, inv.0, walls, dt, f64::EPSILON, D::norm(new)));
         }
         report = measure(&change, k);
-        if report.worst <= params.tolerance || report.worst.is_infinite() {
+        converged = convergence.converged(&mut report, params);
+        if converged || report.worst.is_infinite() {
             break;
         }
     }
-    report.capped = report.worst > params.tolerance;
+    report.capped = !converged;
     report
 }
 
 /// The report of one sweep from each contact's (|Δf|, |f|, resolution), judged against the floor of this
 /// sweep's own forces.
 fn measure(change: &[(f64, f64, f64)], iterations: u32) -> Report {
-    let sums = change.iter().fold([0.0; 4], |a, &(d, f, _)| [a[0] + d, a[1] + f, a[2] + if f > 0.0 { 1.0 } else { 0.0 }, 0.0]);
+    let sums = change.iter().fold([0.0; 4], |a, &(d, f, res)| [a[0] + (d - res).max(0.0), a[1] + f, a[2] + if f > 0.0 { 1.0 } else { 0.0 }, 0.0]);
     let (_, floor) = check(&[sums], iterations);
     let worst = change.iter().map(|&(d, f, res)| relative_change(d, f, floor, res)).fold(0.0, f64::max);
     check(&[[sums[0], sums[1], sums[2], worst]], iterations).0

@@ -26,14 +26,24 @@ pub struct Input<'a, D: Dim> {
     pub rotation: bool,
 }
 
-/// u = (j's contact point velocity) − (i's), from velocities `v`, `w`.
-#[inline]
-/// The least force change the arithmetic resolves at contact `c`: the velocities it reads are
-/// rounded to `epsilon` (the unit roundoff: f64 on the CPU, f32 on the GPU) of the grains'
-/// speeds, summed and differenced some four times over, and δt W_nn turns a velocity into a
-/// force: 4 ε (|U_i| + r_i|ω_i| + |U_j| + r_j|ω_j|) / (δt W_nn). In f32 a force change below it is
-/// rounding, not iteration (grains at 0.07 m/s, δt = 10⁻⁵ s: some 5·10⁻⁵ N, 3·10⁻⁸ m/s).
-pub fn resolution<D: Dim>(c: &Contact<D>, v: &[D::Vector], w: &[D::AngVector], radius: &[f64], walls: &[Wall<D>], dt: f64, epsilon: f64) -> f64 {
+/// The least force change the arithmetic resolves at contact `c` carrying `force` (N): the
+/// velocities it reads are rounded to `epsilon` (the unit roundoff: f64 on the CPU, f32 on the
+/// GPU) of the grains' speeds, summed and differenced some four times over, and δt W_nn turns a
+/// velocity into a force; the force itself, and the resultants summed into the velocities, are
+/// rounded to ε of the forces: 4 ε ((|U_i| + r_i|ω_i| + |U_j| + r_j|ω_j|) / (δt W_nn) + 2 |f|). In
+/// f32 a force change below it is rounding, not iteration (grains at 0.07 m/s, δt = 10⁻⁵ s: some
+/// 5·10⁻⁵ N, 3·10⁻⁸ m/s).
+#[allow(clippy::too_many_arguments)]
+pub fn resolution<D: Dim>(
+    c: &Contact<D>,
+    v: &[D::Vector],
+    w: &[D::AngVector],
+    radius: &[f64],
+    walls: &[Wall<D>],
+    dt: f64,
+    epsilon: f64,
+    force: f64,
+) -> f64 {
     let i = c.i as usize;
     let speed_i = D::norm(v[i]) + D::ang_dot(w[i], w[i]).sqrt() * radius[i];
     let speed_j = if c.wall {
@@ -42,9 +52,11 @@ pub fn resolution<D: Dim>(c: &Contact<D>, v: &[D::Vector], w: &[D::AngVector], r
         let j = c.j as usize;
         D::norm(v[j]) + D::ang_dot(w[j], w[j]).sqrt() * radius[j]
     };
-    4.0 * epsilon * (speed_i + speed_j) / (dt * c.w_n)
+    epsilon * (4.0 * (speed_i + speed_j) / (dt * c.w_n) + force)
 }
 
+/// u = (j's contact point velocity) − (i's), from velocities `v`, `w`.
+#[inline]
 pub fn relative_velocity<D: Dim>(
     c: &Contact<D>,
     v: &[D::Vector],

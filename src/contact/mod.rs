@@ -1,11 +1,36 @@
 //! Stateless contact laws, composed from sub-models as in LAMMPS GRANULAR: a normal law
 //! ([`normal`]) and a tangential law ([`tangential`]). The GPU kernels use the same arithmetic.
+//!
+//! The contact point is the overlap's midpoint, x_i + (r_i − ξ_n/2) n: the point where the
+//! stress tensor's centre-to-centre branch vector ℓ = (a_i + a_j) n is split between the grains
+//! (and, for walls, its end). Torques and contact-point velocities take their levers a = r − ξ_n/2
+//! from it ([`lever`]), so the two grains' torques refer to one point and a contact conserves
+//! angular momentum exactly.
 
 pub mod normal;
 pub mod tangential;
 
 use crate::material::PairParams;
 use crate::math::Dim;
+
+/// The distance a = r − ξ_n/2 from a grain's centre (radius r) to the contact point of a contact
+/// of overlap ξ_n, m.
+#[inline]
+pub fn lever(radius: f64, overlap: f64) -> f64 {
+    radius - 0.5 * overlap
+}
+
+/// The velocity of grain i's material point at the contact point relative to grain j's:
+/// U_i − U_j + (a_i ω_i + a_j ω_j) × n, n from i to j, a the [`lever`]s (a wall: U_j its velocity,
+/// ω_j = 0).
+#[inline]
+pub fn contact_velocity<D: Dim>(
+    (v_i, w_i, a_i): (D::Vector, D::AngVector, f64),
+    (v_j, w_j, a_j): (D::Vector, D::AngVector, f64),
+    n: D::Vector,
+) -> D::Vector {
+    v_i - v_j + D::ang_cross(w_i * a_i + w_j * a_j, n)
+}
 
 /// The geometry and kinematics of one contact, seen from its first grain.
 #[derive(Clone, Copy, Debug)]
@@ -14,8 +39,13 @@ pub struct ContactPoint<D: Dim> {
     pub normal: D::Vector,
     /// ξ_n = −δ_n > 0, m.
     pub overlap: f64,
-    /// Velocity of the first grain relative to the partner at the contact point, m/s.
+    /// Velocity of the first grain relative to the partner at the contact point, U(t), m/s: what
+    /// the dashpots see.
     pub relative_velocity: D::Vector,
+    /// How far the first grain's contact point moved relative to the partner's over the last
+    /// step, from the velocities that moved the positions (leap-frog: U(t − δt/2) δt), m: the
+    /// tangential spring's increment.
+    pub displacement: D::Vector,
     /// Reduced mass m_i m_j / (m_i + m_j) (m_i for a wall), kg.
     pub reduced_mass: f64,
 }
@@ -25,7 +55,7 @@ pub struct ContactPoint<D: Dim> {
 pub struct ContactForce<D: Dim> {
     /// Total force on the first grain, N.
     pub force: D::Vector,
-    /// n × f: multiplied by a grain's lever (its radius) this is that grain's torque.
+    /// n × f: multiplied by a grain's [`lever`] this is that grain's torque.
     pub moment_arm_torque: D::AngVector,
     /// Normal force f_n ≥ 0, N.
     pub normal_force: f64,
@@ -35,13 +65,7 @@ pub struct ContactForce<D: Dim> {
 
 /// Normal plus (when μ > 0) tangential force of a contact; `spring` is ξ_t from the last step.
 #[inline]
-pub fn contact_force<D: Dim>(
-    c: &ContactPoint<D>,
-    p: &PairParams,
-    spring: D::Vector,
-    friction: bool,
-    dt: f64,
-) -> ContactForce<D> {
+pub fn contact_force<D: Dim>(c: &ContactPoint<D>, p: &PairParams, spring: D::Vector, friction: bool) -> ContactForce<D> {
     let n = c.normal;
     let overlap_rate = D::dot(c.relative_velocity, n);
     let gamma_n = p.normal_damping(c.reduced_mass);
@@ -56,15 +80,16 @@ pub fn contact_force<D: Dim>(
         };
     }
     let u_t = c.relative_velocity - n * overlap_rate;
+    let increment = c.displacement - n * D::dot(c.displacement, n);
     let (f_t, spring) = tangential::coulomb_spring::<D>(
         spring,
+        increment,
         u_t,
         n,
         p.tangential_stiffness,
         p.tangential_damping_ratio * gamma_n,
         p.friction,
         f_n,
-        dt,
     );
     ContactForce { force: normal_part + f_t, moment_arm_torque: D::cross(n, f_t), normal_force: f_n, spring }
 }

@@ -5,25 +5,29 @@ use crate::math::Dim;
 /// f_t = −sign(u_t) min(|κ_t ξ_t + γ_t u_t|, μ f_n), with the spring ξ_t carried by the contact.
 ///
 /// `spring` is ξ_t from the previous step; it is first rotated into the current tangent plane
-/// (normal `n`, keeping its length), then advanced by u_t δt. When the trial force exceeds the
+/// (normal `n`, keeping its length), then advanced by `increment`, the tangential displacement of
+/// the contact point over the step (leap-frog: u_t(t − δt/2) δt, the motion the positions made,
+/// so a sticking elastic contact stores and returns its energy to second order; the extrapolated
+/// u_t(t) would make it first order). The dashpot reads u_t(t). When the trial force exceeds the
 /// Coulomb limit the contact slides: the force is truncated to μ f_n and the spring shortened to
 /// match it, so sticking resumes without a jump. Returns (f_t on the first grain, new ξ_t).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn coulomb_spring<D: Dim>(
     spring: D::Vector,
+    increment: D::Vector,
     tangential_velocity: D::Vector,
     n: D::Vector,
     stiffness: f64,
     damping: f64,
     friction: f64,
     normal_force: f64,
-    dt: f64,
 ) -> (D::Vector, D::Vector) {
     let length = D::norm(spring);
     let projected = spring - n * D::dot(spring, n);
     let projected_length = D::norm(projected);
     let rotated = if projected_length > 0.0 { projected * (length / projected_length) } else { projected };
-    let spring = rotated + tangential_velocity * dt;
+    let spring = rotated + increment;
     let trial = -(spring * stiffness) - tangential_velocity * damping;
     let trial_norm = D::norm(trial);
     let limit = friction * normal_force;

@@ -14,7 +14,7 @@
 
 use crate::cd::local;
 use crate::cd::network::{relative_velocity, resolution, Input};
-use crate::cd::{check, momentum, relative_change, Acceleration, CdParams, Report};
+use crate::cd::{check, checks_at, momentum, relative_change, Acceleration, CdParams, Convergence, Report};
 use crate::cpu::neighbors::NeighborList;
 use crate::math::Dim;
 use rayon::prelude::*;
@@ -43,7 +43,8 @@ pub fn coordination<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> Vec<u32
 
 /// Per particle: new slot forces (on the row's particle) and wall slot forces from velocities
 /// `v`, `w` and the previous forces y; with momentum β, the relaxed local solutions x go to
-/// `previous` and y + … = x + β (x − previous) to `new`. Returns per particle its slots' Σ|Δf|,
+/// `previous` and y + … = x + β (x − previous) to `new`. Returns per particle its slots'
+/// Σ(|Δf| − resolution)₊,
 /// Σ|f|, loaded slots and largest |Δf| / max(|f|, floor), Δf the unrelaxed local correction.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_contacts<D: Dim>(
@@ -78,8 +79,8 @@ pub fn solve_contacts<D: Dim>(
                 // The criterion reads the local correction, not the relaxed step: an
                 // under-relaxed iteration moves little without being converged.
                 let (df, f) = (D::norm(correction), D::norm(f_new));
-                let res = resolution(c, v, w, &p.radius, input.walls, input.dt, f64::EPSILON);
-                s = [s[0] + df, s[1] + f, s[2] + if f > 0.0 { 1.0 } else { 0.0 }, s[3].max(relative_change(df, f, floor, res))];
+                let res = resolution(c, v, w, &p.radius, input.walls, input.dt, f64::EPSILON, D::norm(f_old));
+                s = [s[0] + (df - res).max(0.0), s[1] + f, s[2] + if f > 0.0 { 1.0 } else { 0.0 }, s[3].max(relative_change(df, f, floor, res))];
             };
             for (s, k) in list.row(i).enumerate() {
                 let j = list.partner[k] as usize;
@@ -147,9 +148,9 @@ pub fn gather<D: Dim>(
 }
 
 /// The Jacobi iteration from the warm start `force` (slots, wall slots; updated in place) with
-/// `v`, `w` the free velocities on entry and U⁺ on return; converged on the seed's criterion,
-/// checked every `check_every` iterations with the floor of the previous check (`floor`, carried
-/// from step to step), as the GPU does. With momentum, a check that finds the residual grown
+/// `v`, `w` the free velocities on entry and U⁺ on return; converged on `params.criterion`,
+/// checked where [`checks_at`] says with the floor of the previous check (`floor`, carried from
+/// step to step), as the GPU does. With momentum, a check that finds the residual grown
 /// restarts it, and the step ends on the last x (not the extrapolated y), gathered once more.
 #[allow(clippy::too_many_arguments)]
 pub fn solve<D: Dim>(
@@ -167,6 +168,8 @@ pub fn solve<D: Dim>(
     let mut next = (force.0.clone(), force.1.clone());
     let mut previous = (force.0.clone(), force.1.clone());
     let mut report = Report::default();
+    let mut convergence = Convergence::default();
+    let mut converged = false;
     let (mut restart, mut last_residual) = (0, f64::INFINITY);
     for k in 1..=params.max_iterations {
         let beta = momentum(params.acceleration, k - restart);
@@ -186,9 +189,10 @@ pub fn solve<D: Dim>(
         std::mem::swap(force.0, &mut next.0);
         std::mem::swap(force.1, &mut next.1);
         gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
-        if k % params.check_every.max(1) == 0 || k == params.max_iterations {
+        if checks_at(k, params) {
             (report, *floor) = check(&stats, k);
-            if report.worst <= params.tolerance || report.worst.is_infinite() {
+            converged = convergence.converged(&mut report, params);
+            if converged || report.worst.is_infinite() {
                 break;
             }
             if report.residual > last_residual {
@@ -202,6 +206,6 @@ pub fn solve<D: Dim>(
         *force.1 = previous.1;
         gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
     }
-    report.capped = report.worst > params.tolerance;
+    report.capped = !converged;
     report
 }

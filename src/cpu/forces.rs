@@ -3,7 +3,7 @@
 
 use super::neighbors::NeighborList;
 use crate::boundary::Domain;
-use crate::contact::{contact_force, ContactPoint};
+use crate::contact::{contact_force, contact_velocity, lever, ContactPoint};
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
@@ -22,12 +22,14 @@ pub(crate) fn split_rows<'a, T>(mut data: &'a mut [T], row_start: &[u32]) -> Vec
 
 /// Writes the contact force and torque on every particle to `p.force` and `p.torque`, and per
 /// slot the force on the row's particle and f_n; springs of pairs that stop touching are reset.
+/// `increment` (s) times the half-step velocities is the springs' increment
+/// (`Model::spring_increment`).
 pub fn forces<D: Dim>(
     p: &mut Particles<D>,
     domain: &Domain<D>,
     table: &PairTable,
     friction: bool,
-    dt: f64,
+    increment: f64,
     list: &mut NeighborList<D>,
     slot_force: &mut Vec<D::Vector>,
     normal_force: &mut Vec<f64>,
@@ -42,7 +44,8 @@ pub fn forces<D: Dim>(
         (0..p.len()).map(|_| None).collect()
     };
     let (partner, row_start) = (&list.partner, &list.row_start);
-    let (x, v, w, r, inv_m, mat) = (&p.position, &p.velocity, &p.angular_velocity, &p.radius, &p.inv_mass, &p.material);
+    let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
+    let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
     p.force
         .par_iter_mut()
         .zip(p.torque.par_iter_mut())
@@ -65,23 +68,26 @@ pub fn forces<D: Dim>(
                     continue;
                 }
                 let n = d * (1.0 / dist);
+                let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
+                let relative = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
                 let c = ContactPoint::<D> {
                     normal: n,
                     overlap,
-                    relative_velocity: v[i] - v[j] + D::ang_cross(w[i] * r[i] + w[j] * r[j], n),
+                    relative_velocity: relative(v, w),
+                    displacement: relative(vh, wh) * increment,
                     reduced_mass: 1.0 / (inv_m[i] + inv_m[j]),
                 };
                 let spring = springs.as_deref().map_or(D::zero(), |sp| sp[s]);
-                let cf = contact_force(&c, table.get(mat[i], mat[j]), spring, friction, dt);
+                let cf = contact_force(&c, table.get(mat[i], mat[j]), spring, friction);
                 if let Some(sp) = springs.as_deref_mut() {
                     sp[s] = cf.spring;
                 }
                 f_row[s] = cf.force;
                 fn_row[s] = cf.normal_force;
                 f += cf.force;
-                m += cf.moment_arm_torque;
+                m += cf.moment_arm_torque * a_i;
             }
             *force = f;
-            *torque = m * r[i];
+            *torque = m;
         });
 }

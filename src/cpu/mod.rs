@@ -180,12 +180,13 @@ impl<D: Dim> CpuEngine<D> {
         self.update_list();
         let t = self.time();
         let m = &self.model;
+        let increment = m.spring_increment(self.step);
         forces::forces(
             &mut self.particles,
             &m.domain,
             &m.pairs,
             m.friction,
-            m.dt,
+            increment,
             &mut self.list,
             &mut self.slot_force,
             &mut self.normal_force,
@@ -195,7 +196,7 @@ impl<D: Dim> CpuEngine<D> {
             &m.walls,
             &m.pairs,
             m.friction,
-            m.dt,
+            increment,
             t,
             &mut self.wall_spring,
             &mut self.wall_force,

@@ -3,7 +3,7 @@
 //! Wall slot (i, w) is `i * n_walls + w`.
 
 use crate::boundary::Wall;
-use crate::contact::{contact_force, ContactPoint};
+use crate::contact::{contact_force, contact_velocity, lever, ContactPoint};
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
@@ -11,14 +11,14 @@ use rayon::prelude::*;
 
 /// Adds wall forces to `p.force`, `p.torque`; writes each slot's force on the particle to
 /// `wall_force` (for the force on each wall) and f_n to `normal_force`, and updates `spring`
-/// (empty when frictionless).
+/// (empty when frictionless); `increment` as in [`crate::cpu::forces::forces`].
 #[allow(clippy::too_many_arguments)]
 pub fn walls<D: Dim>(
     p: &mut Particles<D>,
     walls: &[Wall<D>],
     table: &PairTable,
     friction: bool,
-    dt: f64,
+    increment: f64,
     t: f64,
     spring: &mut [D::Vector],
     wall_force: &mut Vec<D::Vector>,
@@ -32,7 +32,8 @@ pub fn walls<D: Dim>(
     normal_force.resize(p.len() * nw, 0.0);
     let mut spring_rows: Vec<Option<&mut [D::Vector]>> =
         if friction { spring.chunks_mut(nw).map(Some).collect() } else { (0..p.len()).map(|_| None).collect() };
-    let (x, v, w, r, inv_m, mat) = (&p.position, &p.velocity, &p.angular_velocity, &p.radius, &p.inv_mass, &p.material);
+    let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
+    let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
     p.force
         .par_iter_mut()
         .zip(p.torque.par_iter_mut())
@@ -51,21 +52,24 @@ pub fn walls<D: Dim>(
                     continue;
                 }
                 let n = -wall.normal;
+                let a = lever(r[i], overlap);
+                let at_wall = (wall.velocity, D::AngVector::default(), 0.0);
                 let c = ContactPoint::<D> {
                     normal: n,
                     overlap,
-                    relative_velocity: v[i] - wall.velocity + D::ang_cross(w[i] * r[i], n),
+                    relative_velocity: contact_velocity::<D>((v[i], w[i], a), at_wall, n),
+                    displacement: contact_velocity::<D>((vh[i], wh[i], a), at_wall, n) * increment,
                     reduced_mass: 1.0 / inv_m[i],
                 };
                 let spring = springs.as_deref().map_or(D::zero(), |sp| sp[k]);
-                let cf = contact_force(&c, table.get(mat[i], wall.material), spring, friction, dt);
+                let cf = contact_force(&c, table.get(mat[i], wall.material), spring, friction);
                 if let Some(sp) = springs.as_deref_mut() {
                     sp[k] = cf.spring;
                 }
                 wf[k] = cf.force;
                 fnw[k] = cf.normal_force;
                 *force += cf.force;
-                *torque += cf.moment_arm_torque * r[i];
+                *torque += cf.moment_arm_torque * a;
             }
         });
 }

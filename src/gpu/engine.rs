@@ -206,14 +206,21 @@ impl<D: Dim> GpuEngine<D> {
     /// An engine at step `step` with the given particles and tangential springs, on the adapter
     /// `SABLE_ADAPTER` picks.
     pub fn with_history(model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
+        Self::supports(&model)?;
         Self::on(GpuContext::new()?, model, p, step, history)
+    }
+
+    /// What the GPU path cannot run, refused before any adapter is asked.
+    fn supports(model: &Model<D>) -> Result<(), GpuError> {
+        if model.integrator == crate::model::Integrator::Gear {
+            return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
+        }
+        Ok(())
     }
 
     /// The same on a given device.
     pub fn on(ctx: GpuContext, model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
-        if model.integrator == crate::model::Integrator::Gear {
-            return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
-        }
+        Self::supports(&model)?;
         let n = p.len();
         let nw = model.walls.len();
         // A per-slot vector is kept: the spring (MD) or the contact force (CD's warm start).
@@ -359,7 +366,17 @@ impl<D: Dim> GpuEngine<D> {
         e.row_scans = [e.make_scan(&e.lists[0].row_start, n as u32 + 1), e.make_scan(&e.lists[1].row_start, n as u32 + 1)];
         // The history list (slot 1) is "old" for the first rebuild, which writes slot 0.
         e.current = 1;
-        if let Some(params) = e.model.cd().cloned() {
+        if let Some(mut params) = e.model.cd().cloned() {
+            // A tolerance f32 cannot reach would run every step to the cap: clamped, and said.
+            let least = crate::cd::least_tolerance(f32::EPSILON as f64);
+            if params.tolerance < least {
+                eprintln!(
+                    "sable: cd.tolerance = {:e} is below {least:.1e}, the least the GPU's f32 arithmetic resolves: the GPU \
+                     solves to {least:.1e} (--backend cpu runs the tolerance as given)",
+                    params.tolerance
+                );
+                params.tolerance = least;
+            }
             e.cd = Some(contact_dynamics::CdState::new(&e, params, history.cd_floor));
         }
         Ok(e)
@@ -425,6 +442,7 @@ impl<D: Dim> GpuEngine<D> {
             time: self.time() as f32,
             skin: m.skin as f32,
             one: 1.0,
+            increment: m.spring_increment(self.step) as f32,
             ..Default::default()
         };
         for a in 0..3 {
@@ -644,6 +662,8 @@ impl<D: Dim> GpuEngine<D> {
                     &self.force,
                     &self.torque,
                     &self.pos_lo,
+                    &self.vel_half,
+                    &self.omega_half,
                 ],
             ),
             walls: self.walls.bind(
@@ -661,6 +681,8 @@ impl<D: Dim> GpuEngine<D> {
                     &self.force,
                     &self.torque,
                     &self.pos_lo,
+                    &self.vel_half,
+                    &self.omega_half,
                 ],
             ),
             integrate: self.integrate.bind(

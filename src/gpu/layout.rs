@@ -23,7 +23,8 @@ pub struct Params {
     pub n_cells: u32,
     /// 1.0, given at run time so that a shader compiler cannot fold a compensated sum away.
     pub one: f32,
-    pub pad: u32,
+    /// s: the springs grow by the half-step contact velocity times this (`Model::spring_increment`).
+    pub increment: f32,
     pub levels: [Level; MAX_LEVELS],
 }
 

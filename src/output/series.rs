@@ -22,9 +22,10 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// `packing_fraction,packing_fraction_region` (nan without `[measure] region`),
 /// `z,z_non_rattlers,rattler_fraction,fabric_anisotropy,inertial_number`, the stress
 /// components `sxx,syy[,szz],sxy[,sxz,syz]` (Pa, compression positive), and for contact dynamics
-/// `cd_iterations` (mean per step since the previous row), `cd_residual` (Σ|Δf|/Σ|f| at the last
-/// iteration of the row's step) and `cd_capped` (steps since the previous row that reached the
-/// iteration cap): 0, nan, 0 for MD.
+/// `cd_iterations` (mean per step since the previous row), `cd_residual` (Σ(|Δf| −
+/// resolution)₊/Σ|f| at the last check of the row's step), `cd_error` (the estimated error bound
+/// Σ|f − f*|/Σ|f| then, `cd::Convergence`) and `cd_capped` (steps since the previous row that
+/// reached the iteration cap): 0, nan, nan, 0 for MD.
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
         ["step", "t", "n_particles", "n_contacts", "ke_trans", "ke_rot", "elastic_energy", "max_overlap_ratio"]
@@ -40,7 +41,7 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
         h.push(name.to_string());
     }
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
-    h.extend(["cd_iterations", "cd_residual", "cd_capped"].map(String::from));
+    h.extend(["cd_iterations", "cd_residual", "cd_error", "cd_capped"].map(String::from));
     h
 }
 
@@ -103,10 +104,11 @@ impl SeriesWriter {
                 let iterations = t.iterations.saturating_sub(self.previous.iterations);
                 row.push(if steps > 0 { (iterations as f64 / steps as f64).to_string() } else { "0".into() });
                 row.push(t.last.residual.to_string());
+                row.push(t.last.error.to_string());
                 row.push(t.capped.saturating_sub(self.previous.capped).to_string());
                 self.previous = t;
             }
-            None => row.extend(["0", "nan", "0"].map(String::from)),
+            None => row.extend(["0", "nan", "nan", "0"].map(String::from)),
         }
         self.file.write_all(record(&row).as_bytes())?;
         self.file.flush()

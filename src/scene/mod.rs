@@ -128,6 +128,7 @@ impl Scene {
         let d = crate::cd::CdParams::default();
         let cd = crate::cd::CdParams {
             tolerance: spec.tolerance.unwrap_or(d.tolerance),
+            criterion: spec.criterion.unwrap_or(d.criterion),
             max_iterations: spec.max_iterations.unwrap_or(d.max_iterations),
             solver: spec.solver.unwrap_or(d.solver),
             order: spec.order.unwrap_or(d.order),
@@ -138,6 +139,13 @@ impl Scene {
         };
         if !(cd.tolerance > 0.0 && cd.tolerance < 1.0) {
             return Err(self.err("cd.tolerance", format!("must lie in (0, 1), got {}", cd.tolerance)));
+        }
+        let least = crate::cd::least_tolerance(f64::EPSILON);
+        if cd.tolerance < least {
+            return Err(self.err(
+                "cd.tolerance",
+                format!("{:e} is below {least:.1e}, the least f64 arithmetic can reach: every step would run to cd.max_iterations", cd.tolerance),
+            ));
         }
         if cd.max_iterations == 0 || cd.check_every == 0 {
             return Err(self.err("cd", "max_iterations and check_every must be ≥ 1"));
@@ -586,7 +594,13 @@ impl Scene {
                     k => k.unwrap_or(20),
                 };
                 let k_wall = pairs.get(particles.material[0], walls[walls_idx[0]].material).normal_stiffness;
+                let heaviest = (0..particles.len()).max_by(|&a, &b| particles.mass(a).total_cmp(&particles.mass(b))).unwrap_or(0);
+                let approach_speed = match c.approach_speed {
+                    Some(v) => positive("compression.approach_speed", v)?,
+                    None => 0.004 * particles.radius[heaviest] * (k_wall / particles.mass(heaviest)).sqrt(),
+                };
                 Some(crate::boundary::servo::Servo {
+                    approach_speed,
                     wall_stiffness: k_wall / d_mean.powi(D::DIM as i32 - 1),
                     period: interval as f64 * dt,
                     interval,
@@ -618,6 +632,9 @@ impl Scene {
                 Some((lo, hi))
             }
         };
+        if let Method::Cd(cd) = &method {
+            warnings.extend(cd_warnings::<D>(cd));
+        }
         let resolution = crate::gpu::position_resolution(&domain);
         if resolution > 0.05 * skin {
             warnings.push(format!(
@@ -643,6 +660,31 @@ impl Scene {
             stability_limit,
         })
     }
+}
+
+/// What a contact dynamics setting risks: a Jacobi relaxation beyond what Gershgorin's bound
+/// guarantees for the densest packing of the dimension (6 contacts a disk, 12 a sphere), and a
+/// tolerance the GPU's f32 cannot reach (the GPU clamps it).
+fn cd_warnings<D: Dim>(cd: &crate::cd::CdParams) -> Vec<String> {
+    let mut out = vec![];
+    let z = if D::DIM == 2 { 6.0 } else { 12.0 };
+    let guaranteed = crate::cd::guaranteed_relaxation(z);
+    if let Some(w) = cd.relaxation.filter(|&w| w > guaranteed) {
+        out.push(format!(
+            "cd.relaxation = {w} is above {guaranteed:.3}, what Gershgorin's bound guarantees for grains with {z} contacts: \
+             Jacobi may diverge in a dense packing (a triangular lattice needs ω < 2/3, fcc ω < 1/2), and the run \
+             stops if it does; leave cd.relaxation out for the rule ω = 1/max(z_i, z_j), convergent on any network"
+        ));
+    }
+    let least = crate::cd::least_tolerance(f32::EPSILON as f64);
+    if cd.tolerance < least {
+        out.push(format!(
+            "cd.tolerance = {:e} is below {least:.1e}, the least the GPU's f32 arithmetic resolves: --backend gpu solves \
+             to {least:.1e}; the CPU runs it as given",
+            cd.tolerance
+        ));
+    }
+    out
 }
 
 /// "line L, column C" of a byte offset.

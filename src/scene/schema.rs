@@ -55,9 +55,13 @@ pub enum MethodName {
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CdSpec {
-    /// ε_f of the seed's criterion |f(k+1) − f(k)| / |f(k+1)| < ε_f at every contact; default 1e-4.
+    /// ε_f of the criterion; default 1e-4.
     pub tolerance: Option<f64>,
-    /// Iterations per step at most (a step that reaches it is counted in series.csv); default 1000.
+    /// "error" (default: the estimated force error Σ|f − f*|/Σ|f| ≤ ε_f) or "change" (the seed's
+    /// |f(k+1) − f(k)| ≤ ε_f |f(k+1)| at every contact).
+    pub criterion: Option<crate::cd::Criterion>,
+    /// Iterations per step at most (a step that reaches it is reported on stderr the first time
+    /// and counted in series.csv); default 100 000.
     pub max_iterations: Option<u32>,
     /// "gauss_seidel" (default, CPU) or "jacobi" (the GPU always runs Jacobi).
     pub solver: Option<crate::cd::Solver>,
@@ -93,7 +97,8 @@ pub struct RegionSpec {
 
 /// Compression by servo-controlled walls: every `interval` steps each listed wall moves along its
 /// normal at v = g (σ* − σ_w) d^(D−1) / (k_n τ), capped at v_max (τ the interval, d the mean
-/// diameter), σ_w its normal force over its area. The run
+/// diameter), σ_w its normal force over its area; below σ*/2 at least at the approach speed
+/// (`boundary::servo::Servo`). The run
 /// stops at the first output interval where every such wall is within `tolerance` of σ* and the
 /// kinetic energy is below `time.stop_kinetic_energy` (when given).
 #[derive(Clone, Debug, Deserialize)]
@@ -105,6 +110,10 @@ pub struct CompressionSpec {
     pub walls: Option<Vec<usize>>,
     /// v_max, m/s.
     pub max_speed: f64,
+    /// v_a, m/s: the least wall speed while the wall stress is below σ*/2 (capped at v_max);
+    /// default 0.002 d ω₀ (ω₀ = √(k_n/m) of the heaviest grain, d its diameter: impacts at v_a
+    /// overlap by 0.2 % of d).
+    pub approach_speed: Option<f64>,
     /// g, dimensionless; default 0.5.
     pub gain: Option<f64>,
     /// Steps between updates; default 20.

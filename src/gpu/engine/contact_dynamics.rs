@@ -5,7 +5,7 @@
 //! Per convergence check, one block sum per 256 particles comes back.
 
 use super::{storage_buffer, GpuEngine, WORKGROUP};
-use crate::cd::{Acceleration, CdParams, Report, Totals};
+use crate::cd::{checks_at, Acceleration, CdParams, Convergence, Report, Totals};
 use crate::gpu::context::GpuError;
 use crate::gpu::kernels::{self, Kernel, Variant};
 use crate::gpu::layout;
@@ -181,8 +181,11 @@ impl<D: Dim> GpuEngine<D> {
         let mut floor_now = floor;
         let mut k = 0u32;
         let mut last_residual = f64::INFINITY;
+        let mut convergence = Convergence::default();
+        let mut converged = false;
         while k < params.max_iterations {
-            let burst = params.check_every.max(1).min(params.max_iterations - k);
+            // Up to the next iteration that checks.
+            let burst = (k + 1..=params.max_iterations).find(|&m| checks_at(m, &params)).expect("the last checks") - k;
             let mut enc = self.encoder();
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
@@ -202,7 +205,8 @@ impl<D: Dim> GpuEngine<D> {
             floor_now = next_floor;
             let info = layout::CdInfo { floor: next_floor as f32, ..info };
             self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").info, 0, bytemuck::cast_slice(&[info]));
-            if report.worst <= params.tolerance || report.worst.is_infinite() {
+            converged = convergence.converged(&mut report, &params);
+            if converged || report.worst.is_infinite() {
                 break;
             }
             if report.residual > last_residual {
@@ -211,7 +215,7 @@ impl<D: Dim> GpuEngine<D> {
             }
             last_residual = report.residual;
         }
-        report.capped = report.worst > params.tolerance;
+        report.capped = !converged;
         // The last iterate is the "out" side of the group of its iteration.
         let last = ((k + 1) % 2) as usize;
         let mut enc = self.encoder();
@@ -247,6 +251,11 @@ impl<D: Dim> GpuEngine<D> {
         cd.floor = floor_now;
         cd.totals.add(report);
         Ok(())
+    }
+
+    /// How the last step's solve went (none for MD).
+    pub fn cd_report(&self) -> Option<Report> {
+        self.cd.as_ref().map(|cd| cd.totals.last)
     }
 
     /// r = r_m + (δt/2) U⁺.

@@ -6,5 +6,5 @@ pub const SPEC: KernelSpec = KernelSpec {
     name: "forces",
     source: include_str!("../../../shaders/forces.wgsl"),
     entries: &["forces"],
-    bindings: &[Uniform, Read, Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read],
+    bindings: &[Uniform, Read, Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, Read, Read],
 };

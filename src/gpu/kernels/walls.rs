@@ -6,5 +6,5 @@ pub const SPEC: KernelSpec = KernelSpec {
     name: "walls",
     source: include_str!("../../../shaders/walls.wgsl"),
     entries: &["walls_main"],
-    bindings: &[Uniform, Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read],
+    bindings: &[Uniform, Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, Read, Read],
 };
