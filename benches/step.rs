@@ -73,7 +73,7 @@ fn bench_dim<D: Dim>(c: &mut Criterion) {
 /// Gauss–Seidel and Jacobi with momentum on the CPU, Jacobi on the GPU; N ≤ 10⁴ (a step costs
 /// some hundred MD steps).
 fn bench_cd(c: &mut Criterion) {
-    use sable::cd::{CdParams, Solver};
+    use sable::cd::{CdParams, Criterion, Solver};
     let gpu_ok = sable::gpu::context::GpuContext::new().is_ok();
     let mut group = c.benchmark_group("2d_cd");
     group.sample_size(10);
@@ -85,7 +85,8 @@ fn bench_cd(c: &mut Criterion) {
         group.throughput(Throughput::Elements(n as u64));
         for (solver, name) in [(Solver::GaussSeidel, "gauss_seidel"), (Solver::Jacobi, "jacobi")] {
             let mut m = model.clone();
-            m.method = sable::model::Method::Cd(CdParams { solver, ..Default::default() });
+            // The seed's criterion, as in the README's CD speed tables.
+            m.method = sable::model::Method::Cd(CdParams { solver, criterion: Criterion::Change, ..Default::default() });
             let mut cpu = CpuEngine::new(m.clone(), p.clone());
             cpu.step();
             group.bench_with_input(BenchmarkId::new(format!("cpu/cd_{name}_step"), n), &n, |b, _| b.iter(|| cpu.step()));

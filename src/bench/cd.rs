@@ -3,9 +3,11 @@
 //! and the normal force distribution after k Gauss–Seidel iterations, normalised by the mean
 //! force of the converged state.
 //!
-//! The pile: `examples/pour_2d.toml` (400 frictional disks) settled by MD, at rest.
+//! The pile: `examples/pour_2d.toml` (400 frictional disks) settled by MD, at rest. Iterations,
+//! the step bench and the tolerance study run under the seed's criterion (`Criterion::Change`),
+//! the one their tables in the README measure; docs/validation.md has the error criterion's.
 
-use crate::cd::{Acceleration, CdParams, Solver};
+use crate::cd::{Acceleration, CdParams, Criterion, Solver};
 use crate::cpu::CpuEngine;
 use crate::math::{Dim, D2};
 use crate::measure::forces::normal_force_distribution;
@@ -64,7 +66,7 @@ pub fn iterations_study(model: &Model<D2>, p: &Particles<D2>, tolerances: &[f64]
     let mut rows = vec![];
     for (solver, acceleration, name) in SOLVERS {
         for &tolerance in tolerances {
-            let params = CdParams { solver, acceleration, tolerance, max_iterations: cap, check_every: 1, ..Default::default() };
+            let params = CdParams { solver, acceleration, tolerance, criterion: Criterion::Change, max_iterations: cap, check_every: 1, ..Default::default() };
             let t = std::time::Instant::now();
             let e = solve(model, p, params);
             let r = e.cd_totals.last;
@@ -181,7 +183,7 @@ pub fn step_bench(sizes: &[usize], backends: &[crate::engine::Backend], steps: u
         let cases = backends.iter().flat_map(|&b| SOLVERS.iter().filter(move |s| b != Backend::Gpu || s.0 == Solver::Jacobi).map(move |&s| (b, s)));
         for (backend, (solver, acceleration, name)) in cases {
             let mut m = model.clone();
-            m.method = Method::Cd(CdParams { solver, acceleration, tolerance: 1e-4, max_iterations: cap, ..Default::default() });
+            m.method = Method::Cd(CdParams { solver, acceleration, tolerance: 1e-4, criterion: Criterion::Change, max_iterations: cap, ..Default::default() });
             let mut e = match make_engine(backend, m, p.clone(), 0, &Default::default()) {
                 Ok(e) => e,
                 Err(err) => {
@@ -275,7 +277,7 @@ pub fn tolerance_study(backends: &[crate::engine::Backend], tolerances: &[f64], 
     for &backend in backends {
         for &(solver, acceleration, name) in SOLVERS.iter().filter(|s| backend != Backend::Gpu || s.0 == Solver::Jacobi) {
             for &tolerance in tolerances {
-                let params = CdParams { solver, acceleration, tolerance, max_iterations: cap, ..Default::default() };
+                let params = CdParams { solver, acceleration, tolerance, criterion: Criterion::Change, max_iterations: cap, ..Default::default() };
                 match solve_on(backend, params) {
                     Ok((force, report, ms, label)) => {
                         let error = force.iter().zip(&reference).map(|(&a, &b)| D2::norm(a - b)).sum::<f64>() / norm;

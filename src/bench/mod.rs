@@ -134,7 +134,8 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
     let (mut model, p) = standard_scene::<D>(n, friction, gravity);
     let method = if cd {
         let solver = if backend == Backend::Gpu { crate::cd::Solver::Jacobi } else { crate::cd::Solver::GaussSeidel };
-        model.method = crate::model::Method::Cd(crate::cd::CdParams { solver, ..Default::default() });
+        // The seed's criterion, as in every CD speed table so far.
+        model.method = crate::model::Method::Cd(crate::cd::CdParams { solver, criterion: crate::cd::Criterion::Change, ..Default::default() });
         model.dt = 1e-4;
         format!("cd {}", if solver == crate::cd::Solver::Jacobi { "jacobi" } else { "g-s" })
     } else {
