@@ -322,8 +322,12 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         }
         Some(cd) => {
             println!("method          CD (contact dynamics, rigid grains; normal_stiffness is not used)");
+            let criterion = match cd.criterion {
+                crate::cd::Criterion::Error => "the estimated force error Σ|f − f*|/Σ|f|",
+                crate::cd::Criterion::Change => "the seed's change per iteration at every contact",
+            };
             println!(
-                "solver          {:?}, ε_f = {:.1e}, at most {} iterations a step (the GPU runs Jacobi, acceleration {:?})",
+                "solver          {:?}, ε_f = {:.1e} on {criterion}, at most {} iterations a step (the GPU runs Jacobi, acceleration {:?})",
                 cd.solver, cd.tolerance, cd.max_iterations, cd.acceleration
             );
             println!("time step       dt = {:.4e} s", m.dt);

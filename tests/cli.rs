@@ -894,7 +894,7 @@ fn contact_dynamics_fails_loudly() {
     let diverging = write(dir.path(), "diverging.toml", &cd_column_scene("solver = \"jacobi\"\nrelaxation = 1.9\nacceleration = \"none\""));
     let o = sable(&["check", &diverging]);
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success() && out.contains("cd.relaxation = 1.9 is above 0.275"), "{out}");
+    assert!(o.status.success() && out.contains("cd.relaxation = 1.9 is above 0.275") && out.contains("on the estimated force error"), "{out}");
     for backend in backends("contact_dynamics_fails_loudly") {
         let o = sable(&["run", &diverging, "--out", dir.path().join(format!("d_{backend}")).to_str().unwrap(), "--frames", "none", "--backend", backend]);
         let stderr = String::from_utf8_lossy(&o.stderr);
