@@ -74,7 +74,7 @@ pub fn forces<D: Dim>(
                     normal: n,
                     overlap,
                     relative_velocity: relative(v, w),
-                    displacement: relative(vh, wh) * increment,
+                    displacement: if friction { relative(vh, wh) * increment } else { D::zero() },
                     reduced_mass: 1.0 / (inv_m[i] + inv_m[j]),
                 };
                 let spring = springs.as_deref().map_or(D::zero(), |sp| sp[s]);

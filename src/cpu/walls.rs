@@ -58,7 +58,7 @@ pub fn walls<D: Dim>(
                     normal: n,
                     overlap,
                     relative_velocity: contact_velocity::<D>((v[i], w[i], a), at_wall, n),
-                    displacement: contact_velocity::<D>((vh[i], wh[i], a), at_wall, n) * increment,
+                    displacement: if friction { contact_velocity::<D>((vh[i], wh[i], a), at_wall, n) * increment } else { D::zero() },
                     reduced_mass: 1.0 / inv_m[i],
                 };
                 let spring = springs.as_deref().map_or(D::zero(), |sp| sp[k]);

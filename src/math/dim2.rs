@@ -10,6 +10,7 @@ impl Dim for D2 {
     const DIM: usize = 2;
     const ANG_DIM: usize = 1;
     const INERTIA_FACTOR: f64 = 0.5;
+    const KISSING_NUMBER: f64 = 6.0;
     type Vector = DVec2;
     type AngVector = f64;
 

@@ -10,6 +10,7 @@ impl Dim for D3 {
     const DIM: usize = 3;
     const ANG_DIM: usize = 3;
     const INERTIA_FACTOR: f64 = 0.4;
+    const KISSING_NUMBER: f64 = 12.0;
     type Vector = DVec3;
     type AngVector = DVec3;
 

@@ -72,6 +72,8 @@ pub trait Dim: Copy + Debug + Default + PartialEq + Send + Sync + 'static {
     fn volume(radius: f64) -> f64;
     /// I / (m r²): 1/2 for a disk, 2/5 for a sphere.
     const INERTIA_FACTOR: f64;
+    /// The most equal grains that can touch one (the kissing number): 6 disks, 12 spheres.
+    const KISSING_NUMBER: f64;
     /// Builds a vector from `DIM` components; `None` if the slice has another length.
     fn from_slice(v: &[f64]) -> Option<Self::Vector>;
     /// Builds an angular vector from `ANG_DIM` components.

@@ -522,7 +522,7 @@ impl Scene {
         let mut contact_time = f64::INFINITY;
         let mut stability_limit = f64::INFINITY;
         let lightest = m_min.iter().cloned().fold(f64::INFINITY, f64::min);
-        let max_contacts = if D::DIM == 2 { 6.0 } else { 12.0 };
+        let max_contacts = D::KISSING_NUMBER;
         for a in (0..n_mat).filter(|&a| m_min[a].is_finite()) {
             let partners = (0..n_mat)
                 .filter(|&b| m_min[b].is_finite())
@@ -667,7 +667,7 @@ impl Scene {
 /// tolerance the GPU's f32 cannot reach (the GPU clamps it).
 fn cd_warnings<D: Dim>(cd: &crate::cd::CdParams) -> Vec<String> {
     let mut out = vec![];
-    let z = if D::DIM == 2 { 6.0 } else { 12.0 };
+    let z = D::KISSING_NUMBER;
     let guaranteed = crate::cd::guaranteed_relaxation(z);
     if let Some(w) = cd.relaxation.filter(|&w| w > guaranteed) {
         out.push(format!(
