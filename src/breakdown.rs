@@ -1,5 +1,6 @@
 //! What went wrong in a state, if anything, said with the particles involved and the likely
-//! cause: a non-finite value, a runaway mechanical energy, an overlap beyond the scene's limit.
+//! cause: a non-finite value, a grain that left the domain, a runaway mechanical energy, an
+//! overlap beyond the scene's limit.
 
 use crate::boundary::{Domain, Wall};
 use crate::cpu::{ContactState, Observation};
@@ -61,6 +62,20 @@ pub fn breakdown<D: Dim>(s: &Checked<D>) -> Option<(String, String)> {
         return Some((
             format!("particle {} has a non-finite position, velocity or force", p.id[i]),
             "a time step too large for the stiffness (see `sable check`), or coincident particles".into(),
+        ));
+    }
+    // A grain outside the domain along an axis that does not wrap has escaped its walls: the
+    // packing fraction and the stress would go on averaging over a box it left.
+    let keep = crate::boundary::outflow::inside(s.domain, p);
+    let axis = |i: usize| (0..D::DIM).find(|&a| !s.domain.periodic[a] && !(s.domain.lo[a] <= p.position[i][a] && p.position[i][a] <= s.domain.hi[a]));
+    if let Some((i, a)) = (0..p.len()).filter(|&i| !keep[i]).find_map(|i| axis(i).map(|a| (i, a))) {
+        let v: Vec<String> = (0..D::DIM).map(|a| format!("{:.4e}", p.velocity_half[i][a])).collect();
+        return Some((
+            format!("{} left the domain along axis {a}, at velocity ({}) m/s", named(p, i), v.join(", ")),
+            "a missing wall or one whose normal points out of the domain, or a grain fast enough to cross a wall in \
+             one step (a time step too large for the stiffness, see `sable check`, or an impact too fast); for an open \
+             boundary set [domain] outflow = true"
+                .into(),
         ));
     }
     // Only said once something is wrong: the grain with the most kinetic energy.

@@ -27,9 +27,14 @@ enum Command {
         /// Frame format: VTK XML (.vtu, ParaView), CSV, or none.
         #[arg(long, value_enum, default_value = "vtu")]
         frames: FrameFormat,
-        /// Continue from a checkpoint written by an earlier run of the same scene.
+        /// Continue from a checkpoint written by an earlier run of the same scene (its series and
+        /// frames in --out are cut back to the checkpoint's step and continued).
         #[arg(long)]
         resume: Option<PathBuf>,
+        /// Remove the files an earlier run wrote into --out (only those) before starting; without
+        /// it a non-empty --out is refused.
+        #[arg(long)]
+        overwrite: bool,
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
         /// Worker threads of the CPU path (default: all cores).
@@ -85,10 +90,10 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, frames, resume, backend, threads } => {
+        Command::Run { scene, out, frames, resume, backend, threads, overwrite } => {
             (|| -> Result<(), RunError> {
                 let scene = Scene::load(&scene)?;
-                let opts = RunOptions { out, frames, resume, backend };
+                let opts = RunOptions { out, frames, resume, backend, overwrite };
                 // SIGINT/SIGTERM: checkpoint at the next step and stop cleanly.
                 ctrlc::set_handler(|| crate::run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed))
                     .map_err(|e| RunError::Input(format!("cannot install the signal handler: {e}")))?;
@@ -128,6 +133,13 @@ pub fn main() -> ExitCode {
                 "both" => vec![Backend::Cpu, Backend::Gpu],
                 other => return Err(RunError::Input(format!("--backend must be cpu, gpu or both, got '{other}'"))),
             };
+            // Sizes are checked before anything is built (the 3D scenes need the most).
+            for &n in sizes.iter().flatten() {
+                if n == 0 {
+                    return Err(RunError::Input("--sizes: a size must be ≥ 1".into()));
+                }
+                crate::limits::check_particles::<D3>(n as u64).map_err(|e| RunError::Input(format!("--sizes: {e}")))?;
+            }
             if cd {
                 let (model, p) = crate::bench::cd::pile();
                 let (tolerances, cap, counts): (&[f64], u32, &[u32]) = if quick {
@@ -258,12 +270,9 @@ pub fn main() -> ExitCode {
         Command::Render { checkpoint, out, width } => (|| -> Result<(), RunError> {
             use crate::output::checkpoint::Checkpoint;
             let io = |source| RunError::Io { path: out.display().to_string(), source };
-            match Checkpoint::<D2>::load(&checkpoint) {
-                Ok(c) => crate::output::render::render(&c.particles, &out, width).map_err(io),
-                Err(_) => {
-                    let c = Checkpoint::<D3>::load(&checkpoint)?;
-                    crate::output::render::render(&c.particles, &out, width).map_err(io)
-                }
+            match crate::output::checkpoint::dimension_of(&checkpoint)? {
+                2 => crate::output::render::render(&Checkpoint::<D2>::load(&checkpoint)?.particles, &out, width).map_err(io),
+                _ => crate::output::render::render(&Checkpoint::<D3>::load(&checkpoint)?.particles, &out, width).map_err(io),
             }
         })(),
         Command::Info => {

@@ -15,6 +15,7 @@ pub mod contact;
 pub mod cpu;
 pub mod engine;
 pub mod gpu;
+pub mod limits;
 pub mod material;
 pub mod math;
 pub mod measure;

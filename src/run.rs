@@ -5,7 +5,9 @@ use crate::cpu::reduce::velocities_at;
 use crate::engine::{make_engine, Backend, Engine};
 use crate::gpu::context::GpuError;
 use crate::math::Dim;
+use crate::cd::Totals;
 use crate::output::checkpoint::{Checkpoint, CheckpointError};
+use crate::output::directory::{Claim, DirError, OutputDir};
 use crate::output::frames::{Frame, FrameFormat};
 use crate::output::series::SeriesWriter;
 use crate::scene::{SceneError, Setup};
@@ -19,6 +21,11 @@ pub enum RunError {
     Scene(#[from] SceneError),
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    #[error(transparent)]
+    Directory(#[from] DirError),
+    /// Writing the output failed (a full disk, a lost permission): every file it wrote is whole.
+    #[error("{path}: {source}. The run stopped at step {step}; every file it wrote is whole and {kept}")]
+    Output { path: String, source: std::io::Error, step: u64, kept: String },
     #[error("{path}: {source}")]
     Io { path: String, source: std::io::Error },
     /// Inputs that do not fit together (a checkpoint of another scene, a bad option).
@@ -55,6 +62,24 @@ fn fall_back<D: Dim>(last_good: &Option<Checkpoint<D>>, path: &Path, start: u64)
     }
 }
 
+/// What a checkpoint of `setup`'s run made from `from` lacks to resume it: the physics fields
+/// that differ (empty when none do).
+fn differences(made_from: &[(String, String)], scene: &[(String, String)]) -> Vec<String> {
+    let value = |list: &[(String, String)], name: &str| list.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone());
+    let mut names: Vec<&String> = scene.iter().map(|(n, _)| n).collect();
+    names.extend(made_from.iter().map(|(n, _)| n).filter(|n| !scene.iter().any(|(m, _)| m == *n)));
+    names
+        .into_iter()
+        .filter_map(|name| {
+            let (was, now) = (value(made_from, name), value(scene, name));
+            (was != now).then(|| {
+                let show = |v: Option<String>| v.unwrap_or_else(|| "(none)".into());
+                format!("{name}: the checkpoint's {}, the scene's {}", show(was), show(now))
+            })
+        })
+        .collect()
+}
+
 /// What went wrong in a state, if anything, against the scene's limits: (what, likely cause).
 fn judge<D: Dim>(
     m: &crate::model::Model<D>,
@@ -72,6 +97,8 @@ pub struct RunOptions {
     pub frames: FrameFormat,
     pub resume: Option<PathBuf>,
     pub backend: Backend,
+    /// Remove the files an earlier run left in `out` (and only those) before starting.
+    pub overwrite: bool,
 }
 
 /// What a finished run reports.
@@ -89,10 +116,11 @@ impl RunSummary {
     }
 }
 
-/// An engine for the setup, fresh or continued from `resume` (checked against the scene).
-pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) -> Result<Box<dyn Engine<D>>, RunError> {
+/// An engine for the setup, fresh or continued from `resume` (checked against the scene), and
+/// the CD totals since the last series row that the checkpoint carries.
+pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) -> Result<(Box<dyn Engine<D>>, Totals), RunError> {
     let Some(path) = resume else {
-        return Ok(make_engine(backend, setup.model, setup.particles, 0, &setup.history)?);
+        return Ok((make_engine(backend, setup.model, setup.particles, 0, &setup.history)?, Totals::default()));
     };
     if setup.model.integrator == crate::model::Integrator::Gear {
         return Err(RunError::Input(format!(
@@ -103,18 +131,25 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) 
     }
     let c = Checkpoint::<D>::load(path)?;
     let where_ = path.display();
-    if c.particles.len() != setup.particles.len() || c.particles.id != setup.particles.id {
+    let differ = differences(&c.made_from, &setup.provenance);
+    if !differ.is_empty() {
         return Err(RunError::Input(format!(
-            "{where_}: holds {} particles, the scene {}: not a checkpoint of this scene",
-            c.particles.len(),
-            setup.particles.len()
+            "{where_}: not a checkpoint of this scene's physics; it differs in {}:\n  {}\n(on resume only the duration, \
+             the output and checkpoint cadence, the stop criterion, [check] and the frame format may change; a new stage \
+             starts from a packing with [initial] checkpoint)",
+            if differ.len() == 1 { "one field".to_string() } else { format!("{} fields", differ.len()) },
+            differ.join("\n  ")
         )));
     }
-    if c.dt.to_bits() != setup.model.dt.to_bits() {
-        return Err(RunError::Input(format!(
-            "{where_}: written with dt = {} s, the scene gives {} s",
-            c.dt, setup.model.dt
-        )));
+    // With an outflow, some of the scene's grains may have gone.
+    let n = setup.particles.len() as u32;
+    let ids_fit = if setup.plan.outflow {
+        c.particles.id.windows(2).all(|w| w[0] < w[1]) && c.particles.id.iter().all(|&i| i < n)
+    } else {
+        c.particles.id == setup.particles.id
+    };
+    if !ids_fit {
+        return Err(RunError::Input(format!("{where_}: its particles are not the scene's")));
     }
     if c.step > setup.plan.n_steps {
         return Err(RunError::Input(format!(
@@ -127,10 +162,29 @@ pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) 
     }
     let mut model = setup.model;
     model.walls = c.walls;
-    Ok(make_engine(backend, model, c.particles, c.step, &c.history)?)
+    Ok((make_engine(backend, model, c.particles, c.step, &c.history)?, c.cd_since_row))
 }
 
-/// Runs a validated scene to its end. Nothing is written before the inputs are checked.
+/// How a run takes `out`: a resumed run keeps its own output (its checkpoint lies in `out`); a
+/// checkpoint from elsewhere starts `out` afresh, like a new run.
+fn claim(opts: &RunOptions) -> Result<Claim, RunError> {
+    let own = opts.resume.as_ref().is_some_and(|c| {
+        let parent = c.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        matches!((parent.canonicalize(), opts.out.canonicalize()), (Ok(a), Ok(b)) if a == b)
+    });
+    match (own, opts.overwrite) {
+        (true, true) => Err(RunError::Input(format!(
+            "--overwrite clears {} and --resume continues from its checkpoint: give one of them",
+            opts.out.display()
+        ))),
+        (true, false) => Ok(Claim::Resume),
+        (false, true) => Ok(Claim::Overwrite),
+        (false, false) => Ok(Claim::Fresh),
+    }
+}
+
+/// Runs a validated scene to its end. Nothing is written before the inputs are checked; the
+/// output directory is held for the run's lifetime.
 pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let plan = setup.plan;
     let n_walls = setup.model.walls.len();
@@ -138,19 +192,27 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let servo = setup.servo.clone();
     let wall_margin = setup.wall_margin;
     let region = setup.region;
+    let provenance = setup.provenance.clone();
     for w in &setup.warnings {
         eprintln!("sable: warning: {w}");
     }
-    let mut e = engine(setup, opts.resume.as_deref(), opts.backend)?;
+    let claim = claim(opts)?;
+    let (mut e, carried) = engine(setup, opts.resume.as_deref(), opts.backend)?;
     let start = e.step_index();
     let (dt, gravity) = (e.model().dt, e.model().gravity);
-    let frames_dir = opts.out.join("frames");
-    std::fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
+    let dir = OutputDir::claim(&opts.out, claim)?;
+    let frames_dir = dir.frames();
+    let series_path = opts.out.join("series.csv");
+    let mut series = match claim {
+        Claim::Resume => SeriesWriter::resume::<D>(&series_path, n_walls, start, carried),
+        _ => SeriesWriter::create::<D>(&series_path, n_walls),
+    }
+    .map_err(io(&series_path))?;
+    // Frame k belongs to row k: a resumed run writes its frames again from its first row on.
+    dir.cut_frames(series.rows).map_err(io(&frames_dir))?;
     if !gradings.is_empty() {
         crate::output::grading::write(&opts.out, &gradings, D::DIM).map_err(io(&opts.out))?;
     }
-    let series_path = opts.out.join("series.csv");
-    let mut series = SeriesWriter::open::<D>(&series_path, n_walls, opts.resume.is_some()).map_err(io(&series_path))?;
     let checkpoint_path = opts.out.join("checkpoint.bin");
 
     let interactive = std::io::stderr().is_terminal();
@@ -167,6 +229,14 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let mut last_good: Option<Checkpoint<D>> = None;
     let mut budget: Option<EnergyBudget<D>> = None;
     let mut cap_reported = false;
+    // The CD solves of this run, as the engine counts them.
+    let mut cd_totals = e.model().cd().map(|_| Totals::default());
+    // The last checkpoint written: its step and when.
+    let mut saved: Option<(u64, Instant)> = None;
+    let kept = |saved: Option<(u64, Instant)>| match saved {
+        Some((s, _)) => format!("its last checkpoint (step {s}) is in {}: continue with --resume", checkpoint_path.display()),
+        None => "no checkpoint could be written".to_string(),
+    };
     // The loop; a GPU failure inside it (device lost, out of memory) falls back to the last good
     // state below.
     let outcome = (|| -> Result<(), RunError> {
@@ -174,24 +244,57 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             let step = e.step_index();
             let interval = step / plan.output_every;
             let on_output = step % plan.output_every == 0;
-            let on_checkpoint = step == plan.n_steps
-                || (on_output && step != start && plan.checkpoint_every.is_some_and(|k| interval % k == 0));
+            let periodic = on_output
+                && (plan.checkpoint_every.is_some_and(|k| interval % k == 0)
+                    || saved.is_some_and(|(_, at)| at.elapsed().as_secs_f64() >= plan.checkpoint_seconds));
+            let on_checkpoint = step == start || step == plan.n_steps || periodic;
+            let checkpoint = |e: &mut Box<dyn Engine<D>>, series: &SeriesWriter| -> Result<Checkpoint<D>, RunError> {
+                let mut c = Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone());
+                c.made_from = provenance.clone();
+                c.cd_since_row = series.since_row(cd_totals);
+                Ok(c)
+            };
+            let save = |c: &Checkpoint<D>, saved: &mut Option<(u64, Instant)>| -> Result<(), RunError> {
+                match c.save(&checkpoint_path) {
+                    Ok(()) => {
+                        *saved = Some((c.step, Instant::now()));
+                        Ok(())
+                    }
+                    Err(CheckpointError::Io { path, source }) => Err(RunError::Output { path, source, step, kept: kept(*saved) }),
+                    Err(other) => Err(other.into()),
+                }
+            };
             if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
-                Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()).save(&checkpoint_path)?;
+                save(&checkpoint(&mut e, &series)?, &mut saved)?;
                 return Err(RunError::Interrupted { step, checkpoint: checkpoint_path.display().to_string() });
+            }
+            // Outflow: grains that left the domain go, with their contacts, before this step's
+            // forces (so the step's checkpoint is without them).
+            if plan.outflow && on_output {
+                let p = e.snapshot()?;
+                let keep = crate::boundary::outflow::inside(&e.model().domain, &p);
+                if keep.contains(&false) {
+                    let (q, h) = crate::boundary::outflow::remove(&p, &e.history()?, &keep);
+                    let gone: Vec<String> = (0..p.len()).filter(|&i| !keep[i]).map(|i| p.id[i].to_string()).collect();
+                    eprintln!("sable: step {step}: {} grain(s) left the domain and are removed (outflow): id {}", gone.len(), gone.join(", "));
+                    if q.is_empty() {
+                        return Err(RunError::Input(format!("step {step}: every grain has left the domain (outflow): nothing is left to run")));
+                    }
+                    let backend = if e.backend().starts_with("gpu") { Backend::Gpu } else { Backend::Cpu };
+                    e = make_engine(backend, e.model().clone(), q, step, &h)?;
+                }
             }
             // Each output step keeps the state it starts from: to end there (stop criterion), or to
             // fall back to if the next output finds the state broken.
             let stop_check = plan.stop_kinetic_energy.is_some() && on_output && step != start;
-            let start_of_step = if on_checkpoint || on_output {
-                Some(Checkpoint::new(step, dt, e.snapshot()?, e.history()?, e.model().walls.clone()))
-            } else {
-                None
-            };
+            let start_of_step = if on_checkpoint || on_output { Some(checkpoint(&mut e, &series)?) } else { None };
             if on_checkpoint {
-                start_of_step.as_ref().expect("taken above").save(&checkpoint_path)?;
+                save(start_of_step.as_ref().expect("taken above"), &mut saved)?;
             }
             e.compute_forces()?;
+            if let (Some(t), Some(r)) = (cd_totals.as_mut(), e.cd_report()) {
+                t.add(r);
+            }
             // A position gone non-finite shows in the displacement the rebuild check reads every
             // step: the run stops then, not at the next output.
             if !e.displacement().is_finite() {
@@ -244,8 +347,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     e.set_walls(walls);
                 }
             }
-            // A resumed run's first step was written by the run that made the checkpoint.
-            if let Some(o) = observed.filter(|_| on_output && !(step == start && opts.resume.is_some())) {
+            if let Some(o) = observed.filter(|_| on_output) {
                 let p = e.snapshot()?;
                 let closed = servo.is_none() && e.model().walls.iter().all(|w| w.velocity == D::zero());
                 if closed && budget.is_none() {
@@ -258,28 +360,40 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     return Err(RunError::Unstable { step, what, cause, good, checkpoint });
                 }
                 let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin, region);
-                series.write(&o, &measured).map_err(io(&series_path))?;
                 let still = plan.stop_kinetic_energy.is_none_or(|ke| o.ke_trans + o.ke_rot < ke);
                 at_rest = step != start && (stop_check || servo.is_some()) && still && stress_reached;
-                let (v, w) = velocities_at(&p, gravity, e.model().velocity_lag(step));
-                let frame = Frame::<D> {
-                    id: &p.id,
-                    position: &p.position,
-                    radius: &p.radius,
-                    velocity: &v,
-                    angular_velocity: &w,
-                    force: &p.force,
-                };
-                let stem = frames_dir.join(format!("{interval:06}"));
-                frame.write(opts.frames, &stem).map_err(io(&stem))?;
-                if opts.frames == FrameFormat::Vtu {
-                    let path = frames_dir.join(format!("{interval:06}_contacts.vtu"));
-                    crate::output::frames::write_network_vtu(&path, &p, &e.model().domain, &contacts).map_err(io(&path))?;
-                }
-                if step == plan.n_steps || at_rest {
-                    let path = opts.out.join("forces.csv");
-                    let distribution = crate::measure::forces::normal_force_distribution(&p, &e.model().domain, &contacts, 0.1, 5.0);
-                    crate::output::forces::write(&path, &distribution).map_err(io(&path))?;
+                // This step's row, frame, and at the end the force distribution. A write that
+                // fails stops the run: the row is cut off again, a whole file is never half
+                // replaced, and the state this step started from is kept if it can be.
+                let frame_index = series.rows;
+                let written = (|| -> Result<(), (PathBuf, std::io::Error)> {
+                    series.write(&o, &measured, cd_totals).map_err(|e| (series_path.clone(), e))?;
+                    let (v, w) = velocities_at(&p, gravity, m.velocity_lag(step));
+                    let frame = Frame::<D> {
+                        id: &p.id,
+                        position: &p.position,
+                        radius: &p.radius,
+                        velocity: &v,
+                        angular_velocity: &w,
+                        force: &p.force,
+                    };
+                    let stem = frames_dir.join(format!("{frame_index:06}"));
+                    frame.write(opts.frames, &stem).map_err(|e| (stem.clone(), e))?;
+                    if opts.frames == FrameFormat::Vtu {
+                        let path = frames_dir.join(format!("{frame_index:06}_contacts.vtu"));
+                        crate::output::frames::write_network_vtu(&path, &p, &m.domain, &contacts).map_err(|e| (path, e))?;
+                    }
+                    if step == plan.n_steps || at_rest {
+                        let path = opts.out.join("forces.csv");
+                        let distribution = crate::measure::forces::normal_force_distribution(&p, &m.domain, &contacts, 0.1, 5.0);
+                        crate::output::forces::write(&path, &distribution).map_err(|e| (path, e))?;
+                    }
+                    Ok(())
+                })();
+                if let Err((path, source)) = written {
+                    // The row may be in series.csv: the state before it is what a resume needs.
+                    let _ = save(start_of_step.as_ref().expect("taken above"), &mut saved);
+                    return Err(RunError::Output { path: path.display().to_string(), source, step, kept: kept(saved) });
                 }
                 let msg = format!(
                     "t = {:.4e} s, {} contacts, ke = {:.3e} J, max overlap {:.2e}, p = {:.3e} Pa",
@@ -297,7 +411,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 last_good = start_of_step.clone();
             }
             if at_rest {
-                start_of_step.expect("taken above").save(&checkpoint_path)?;
+                save(start_of_step.as_ref().expect("taken above"), &mut saved)?;
                 eprintln!("sable: at rest{} at step {step}: stopped", if servo.is_some() { " at the imposed stress" } else { "" });
                 break;
             }

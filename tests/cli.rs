@@ -147,6 +147,9 @@ fn check_and_info_describe_the_run() {
     }
     let o = sable(&["info"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("sable 0.1.0"));
+    // The adapter probe says nothing of a display on a headless machine.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("XDG_RUNTIME_DIR") && !stderr.contains("error:"), "{stderr}");
 }
 
 #[test]
@@ -416,7 +419,7 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     let run = |extra: &[&str]| sable(&[&["run", path.as_str(), "--out", out.to_str().unwrap(), "--frames", "none"], extra].concat());
     let o = run(&["--backend", "cpu"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = run(&["--backend", "gpu"]);
+    let o = run(&["--backend", "gpu", "--overwrite"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("gear"));
     let o = run(&["--backend", "cpu", "--resume", out.join("checkpoint.bin").to_str().unwrap()]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("cannot be resumed"));
@@ -750,7 +753,7 @@ fn mutated_scenes_give_errors_not_panics() {
         include_str!("../examples/pile_cd_2d.toml"),
         include_str!("../examples/hard/elastic_gas_coarse_2d.toml"),
     ];
-    let numbers = ["0", "-1", "1e300", "-1e300", "nan", "inf", "1e-300", "4294967296", "0.5", "[]", "\"x\"", "[1.0, 2.0, 3.0, 4.0]"];
+    let numbers = ["0", "-1", "1e300", "-1e300", "nan", "inf", "1e-300", "4294967296", "4000000000", "[100000, 100000]", "0.5", "[]", "\"x\"", "[1.0, 2.0, 3.0, 4.0]"];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let (mut built, mut refused) = (0, 0);
     for example in examples {
@@ -921,4 +924,254 @@ fn contact_dynamics_fails_loudly() {
     let o = sable(&["check", &write(dir.path(), "finer.toml", &cd_column_scene("tolerance = 1e-16"))]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && stderr.contains("cd.tolerance: 1e-16 is below"), "{stderr}");
+}
+
+/// Every file under `dir` (relative path → bytes), the lock file included.
+fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                files.insert(path.strip_prefix(dir).unwrap().display().to_string(), std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    files
+}
+
+/// `sable run` of `scene` into `out` on the CPU, as a child process.
+fn spawn_run(scene: &str, out: &Path, extra: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_sable"))
+        .args([&["run", scene, "--out", out.to_str().unwrap(), "--backend", "cpu"], extra].concat())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// The output directory belongs to one run: a second run into it while the first runs is
+/// refused at once, naming the lock; a finished run's directory is refused to a new run, and
+/// `--overwrite` removes exactly sable's files (a user's file stays, the longer earlier run's
+/// frames go); a checkpoint from elsewhere does not resume into it; no temporary file is left.
+#[test]
+fn the_output_directory_belongs_to_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = write(dir.path(), "long.toml", &BASE.replace("duration = 0.02", "duration = 0.3"));
+    let short = write(dir.path(), "short.toml", BASE);
+    let out = dir.path().join("out");
+    let first = spawn_run(&long, &out, &["--frames", "csv"]);
+    while !out.join("checkpoint.bin").exists() {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let clock = std::time::Instant::now();
+    let o = sable(&["run", &short, "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("another sable run holds this output directory"), "{stderr}");
+    assert!(clock.elapsed().as_secs_f64() < 1.0, "refused at once");
+    let o = first.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    assert_eq!(series.lines().count(), 1 + 121, "the first run's rows only");
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let o = sable(&["run", &short, "--out", out.to_str().unwrap(), "--backend", "cpu", "--frames", "csv"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("already holds") && stderr.contains("--overwrite"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(out.join("series.csv")).unwrap(), series, "a refused run writes nothing");
+    let o = sable(&["run", &short, "--out", out.to_str().unwrap(), "--backend", "cpu", "--frames", "csv", "--overwrite"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let files = tree(&out);
+    let frames: Vec<&String> = files.keys().filter(|k| k.starts_with("frames/")).collect();
+    assert_eq!(frames.len(), 9, "the short run's 9 frames and none of the long run's: {frames:?}");
+    assert_eq!(files["notes.txt"], b"mine", "a file sable does not write stays");
+    assert!(!files.keys().any(|k| k.contains(".sable-")), "no temporary file: {:?}", files.keys());
+    let ckpt = out.join("checkpoint.bin");
+    let o = sable(&["run", &short, "--out", out.to_str().unwrap(), "--backend", "cpu", "--overwrite", "--resume", ckpt.to_str().unwrap()]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("give one of them"));
+    let elsewhere = dir.path().join("copy.bin");
+    std::fs::copy(&ckpt, &elsewhere).unwrap();
+    let o = sable(&["run", &short, "--out", out.to_str().unwrap(), "--backend", "cpu", "--resume", elsewhere.to_str().unwrap()]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("already holds"));
+    assert_eq!(tree(&out), files, "refused runs leave the directory as it was");
+}
+
+/// Resume equals the uninterrupted run byte for byte (series.csv, every frame, the final
+/// checkpoint) after kill -9 at several moments (the first steps, mid-run, mid-write of a row or
+/// frame) and after SIGINT and SIGTERM; and with an output at every step, so that the signal
+/// lands on an output step, for MD and for contact dynamics, whose series carries the solver's
+/// per-interval counts across the cut.
+#[test]
+fn resume_equals_the_uninterrupted_run_after_any_interruption() {
+    let dir = tempfile::tempdir().unwrap();
+    let every_step = |text: &str, dt: &str| text.replace("output_interval = 0.0025", &format!("output_interval = {dt}"));
+    let md = BASE.replace("duration = 0.02", "duration = 0.2").replace("[time]\n", "[time]\ncheckpoint_every = 4\n");
+    let md_dense = every_step(&BASE.replace("[time]\n", "[time]\ndt = 5e-6\n"), "5e-6").replace("duration = 0.02", "duration = 0.01");
+    let cd = cd_column_scene("").replace("duration = 0.01", "duration = 0.3").replace("output_interval = 0.005", "output_interval = 0.001");
+    let cases: [(&str, String, &[&str], &[(&str, u64)]); 3] = [
+        ("md", md, &["--frames", "csv"], &[("KILL", 0), ("KILL", 300), ("KILL", 700), ("KILL", 1100), ("INT", 500), ("TERM", 900)]),
+        ("md_dense", md_dense, &["--frames", "vtu"], &[("KILL", 300), ("INT", 200), ("TERM", 400)]),
+        ("cd", cd, &["--frames", "none"], &[("KILL", 300), ("INT", 150)]),
+    ];
+    for (name, text, frames, signals) in cases {
+        let scene = write(dir.path(), &format!("{name}.toml"), &text);
+        let whole = dir.path().join(format!("{name}_whole"));
+        let o = sable(&[&["run", scene.as_str(), "--out", whole.to_str().unwrap(), "--backend", "cpu"], frames].concat());
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let expected = tree(&whole);
+        for &(signal, after_ms) in signals {
+            let out = dir.path().join(format!("{name}_{signal}_{after_ms}"));
+            let child = spawn_run(&scene, &out, frames);
+            while !out.join("checkpoint.bin").exists() {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            std::thread::sleep(std::time::Duration::from_millis(after_ms));
+            assert!(Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().unwrap().success());
+            let o = child.wait_with_output().unwrap();
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert!(signal == "KILL" || (!o.status.success() && stderr.contains("interrupted at step")), "{name} {signal}: {stderr}");
+            let at = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&out.join("checkpoint.bin")).unwrap().step;
+            let ckpt = out.join("checkpoint.bin");
+            let o = sable(&[&["run", scene.as_str(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--resume", ckpt.to_str().unwrap()], frames].concat());
+            assert!(o.status.success(), "{name} {signal} {after_ms} ms: {}", String::from_utf8_lossy(&o.stderr));
+            let got = tree(&out);
+            assert_eq!(got.keys().collect::<Vec<_>>(), expected.keys().collect::<Vec<_>>(), "{name} {signal} at step {at}: the same files");
+            for (file, bytes) in &expected {
+                assert!(&got[file] == bytes, "{name} {signal} at step {at}: {file} differs from the uninterrupted run's");
+            }
+            eprintln!("{name}: SIG{signal} after {after_ms} ms, resumed from step {at}: identical");
+        }
+    }
+}
+
+/// A checkpoint resumes only the physics it was made from: each changed field is refused and
+/// named (density, friction, stiffness, gravity, a wall's position, the radii, the seed, the
+/// method), a checkpoint of the other dimension says so; the duration and output cadence may
+/// change.
+#[test]
+fn a_checkpoint_resumes_only_its_own_physics() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "base.toml", BASE);
+    let out = dir.path().join("out");
+    let o = sable(&["run", &scene, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    assert!(o.status.success());
+    let ckpt = out.join("checkpoint.bin");
+    let series = std::fs::read(out.join("series.csv")).unwrap();
+    for (from, to, field) in [
+        ("density = 2500.0", "density = 2600.0", "material[0]"),
+        ("friction = 0.5", "friction = 0.4", "material[0]"),
+        ("normal_stiffness = 1.0e5", "normal_stiffness = 2.0e5", "material[0]"),
+        ("gravity = [0.0, -9.81]", "gravity = [0.0, -9.0]", "gravity"),
+        ("point = [0.02, 0.0]", "point = [0.021, 0.0]", "wall[2]"),
+        ("radius_max = 0.001", "radius_max = 0.0009", "the particle radii"),
+        ("dimension = 2\n", "dimension = 2\nseed = 3\n", "the initial packing"),
+        ("dimension = 2\n", "dimension = 2\nmethod = \"cd\"\n", "method"),
+    ] {
+        let changed = BASE.replace(from, to).replace("[time]\n", if to.contains("cd") { "[time]\ndt = 1e-5\n" } else { "[time]\n" });
+        assert_ne!(changed, BASE);
+        let path = write(dir.path(), "changed.toml", &changed);
+        let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && stderr.contains("not a checkpoint of this scene's physics") && stderr.contains(&format!("\n  {field}")), "{to}: {stderr}");
+    }
+    assert_eq!(std::fs::read(out.join("series.csv")).unwrap(), series, "refused resumes write nothing");
+    let longer = write(dir.path(), "longer.toml", &BASE.replace("duration = 0.02", "duration = 0.03").replace("output_interval = 0.0025", "output_interval = 0.005"));
+    let o = sable(&["run", &longer, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let three = write(dir.path(), "three.toml", include_str!("../examples/pour_3d.toml"));
+    let o = sable(&["run", &three, "--out", dir.path().join("o3").to_str().unwrap(), "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("a 2D checkpoint, the scene is 3D"), "{stderr}");
+}
+
+/// A write that fails (here a file-size limit, EFBIG, as a full disk gives ENOSPC) stops the run
+/// with the path and the cause; series.csv holds whole rows only, no temporary file is left, and
+/// the checkpoint kept resumes to the uninterrupted run's output.
+#[test]
+fn a_write_error_stops_the_run_and_leaves_whole_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "long.toml", &BASE.replace("duration = 0.02", "duration = 0.1").replace("output_interval = 0.0025", "output_interval = 0.0001"));
+    let (out, whole) = (dir.path().join("out"), dir.path().join("whole"));
+    let o = sable(&["run", &scene, "--out", whole.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    assert!(o.status.success());
+    let full = std::fs::read(whole.join("series.csv")).unwrap();
+    let limit = full.len() / 2;
+    assert!(limit > 2 * std::fs::metadata(whole.join("checkpoint.bin")).unwrap().len() as usize, "the checkpoint fits under the limit");
+    // The file-size signal ignored, as a shell's `trap '' XFSZ` does, so writes fail with EFBIG.
+    let o = Command::new("bash")
+        .args(["-c", &format!("trap '' XFSZ; exec prlimit --fsize={limit} \"$0\" \"$@\""), env!("CARGO_BIN_EXE_sable")])
+        .args(["run", &scene, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("series.csv: File too large") && stderr.contains("every file it wrote is whole"), "{stderr}");
+    let cut = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let columns = cut.lines().next().unwrap().split(',').count();
+    assert!(cut.ends_with('\n') && cut.lines().all(|l| l.split(',').count() == columns), "whole rows only");
+    assert!(full.starts_with(cut.as_bytes()), "the rows written are the uninterrupted run's");
+    assert!(!tree(&out).keys().any(|k| k.contains(".sable-")), "no temporary file");
+    let ckpt = out.join("checkpoint.bin");
+    let o = sable(&["run", &scene, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(tree(&out), tree(&whole), "resumed after the write error, the output is the uninterrupted run's");
+}
+
+/// Sizes, step plans and derived quantities are refused before anything is allocated or run, by
+/// `check` as by `run`, naming the field; a grain that leaves its walled domain stops the run.
+#[test]
+fn what_cannot_run_is_refused_before_it_starts() {
+    expect_error(&BASE.replace("count = 60", "count = 4000000000"), &["particle", "GiB, more than this machine's"]);
+    let lattice = "[[lattice]]\norigin = [0.001, 0.001]\ncounts = [100000, 100000]\nspacing = 0.002\nradius = 0.001\n\n[[random]]";
+    expect_error(&BASE.replace("[[random]]", lattice), &["particle", "32 bits"]);
+    expect_error(&BASE.replace("[time]\n", "[time]\ndt = 1e-300\n"), &["time.dt", "beyond the limit"]);
+    expect_error(&BASE.replace("[time]\n", "[time]\nsteps_per_contact = 1e300\n"), &["time.steps_per_contact", "beyond the limit"]);
+    expect_error(&BASE.replace("duration = 0.02", "duration = 1e300").replace("output_interval = 0.0025", "output_interval = 1e100"), &["time.duration", "beyond the limit"]);
+    expect_error(&BASE.replace("output_interval = 0.0025", "output_interval = 1.0"), &["time.output_interval", "longer than time.duration"]);
+    expect_error(&BASE.replace("normal_stiffness = 1.0e5", "normal_stiffness = 1e-300"), &["material", "the contact time t_c of the lightest, stiffest pair is inf s"]);
+    expect_error(&BASE.replace("density = 2500.0", "density = 1e-300"), &["material[0].density", "not a finite, positive mass"]);
+    expect_error(&BASE.replace("normal = [0.0, 1.0]", "normal = [0.0, -1.0]"), &["particle[0].position", "behind wall[0]"]);
+    expect_error(&BASE.replace("point = [0.0, 0.0]\nnormal = [0.0, 1.0]", "point = [0.0, 0.0035]\nnormal = [0.0, -1.0]"), &["random[0].region_lo", "behind wall[0]"]);
+    expect_error(&BASE.replace("point = [0.0, 0.0]\nnormal = [1.0, 0.0]", "point = [0.004, 0.0]\nnormal = [-1.0, 0.0]"), &["particle[0].position", "behind wall[1]"]);
+    expect_error(&BASE.replace("region_lo = [0.0, 0.004]", "region_lo = [0.0, 0.004]\nregion_hi = [0.02, 0.003]"), &["random[0].region_hi", "must exceed region_lo"]);
+    expect_error(&BASE.replace("region_lo = [0.0, 0.004]", "region_lo = [0.0, 0.05]\nregion_hi = [0.02, 0.06]"), &["random[0].region_lo", "outside the domain"]);
+    let o = sable(&["bench", "--quick", "--backend", "cpu", "--sizes", "4000000000"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--sizes"), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "r.toml", BASE);
+    let out = dir.path().join("out");
+    assert!(sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]).status.success());
+    let png = dir.path().join("p.png");
+    let o = sable(&["render", out.join("checkpoint.bin").to_str().unwrap(), "--out", png.to_str().unwrap(), "--width", "100000"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("--width 100000") && !stderr.contains("panicked") && !png.exists(), "{stderr}");
+
+    // Particle 0 shot upwards out of the open top of the box.
+    let escape = write(dir.path(), "escape.toml", &BASE.replace("velocity = [0.1, 0.0]", "velocity = [0.0, 20.0]").replace("count = 60", "count = 0"));
+    let out = dir.path().join("escape");
+    let o = sable(&["run", &escape, "--out", out.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("particle 0 (r = 1.000e-3 m") && stderr.contains("left the domain along axis 1"), "{stderr}");
+    assert!(out.join("checkpoint.bin").exists(), "the last good state is kept");
+    // With an outflow the grain is removed instead (the others, below, stay), and the run, with a
+    // grain fewer than its scene, resumes.
+    let open = BASE
+        .replace("position = [0.005, 0.002]\nradius = 0.001\nvelocity = [0.1, 0.0]", "position = [0.005, 0.038]\nradius = 0.001\nvelocity = [0.0, 20.0]")
+        .replace("region_lo = [0.0, 0.004]", "region_lo = [0.0, 0.0]\nregion_hi = [0.02, 0.03]")
+        .replace("hi = [0.02, 0.04]", "hi = [0.02, 0.04]\noutflow = true");
+    let open = write(dir.path(), "open.toml", &open);
+    let out = dir.path().join("open");
+    let o = sable(&["run", &open, "--out", out.to_str().unwrap(), "--frames", "csv", "--backend", "cpu"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && stderr.contains("1 grain(s) left the domain and are removed (outflow): id 0"), "{stderr}");
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let n: Vec<&str> = series.lines().skip(1).map(|l| l.split(',').nth(2).unwrap()).collect();
+    assert_eq!((n[0], *n.last().unwrap()), ("61", "60"), "n_particles counts the removal");
+    let before = tree(&out);
+    let ckpt = out.join("checkpoint.bin");
+    let o = sable(&["run", &open, "--out", out.to_str().unwrap(), "--frames", "csv", "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(tree(&out), before);
 }

@@ -938,7 +938,8 @@ fn a_wide_span_packing_released_stays_bounded() {
 /// times the limit for the heavy impact's closed box (`examples/hard/heavy_impact_3d.toml`):
 /// walls and contacts throw the grains by factors of (ω δt)² a step until the positions
 /// overflow. The rebuild check reads the largest displacement every step, which is not finite
-/// from then on; the run stops there, before its first output after the start, naming the grain.
+/// from then on; the run stops there, before its first output after the start, naming the grain
+/// (non-finite, or flown out of the box).
 #[test]
 fn a_blow_up_between_outputs_is_caught_at_once() {
     on_backends("a_blow_up_between_outputs_is_caught_at_once", |backend| {
@@ -946,11 +947,11 @@ fn a_blow_up_between_outputs_is_caught_at_once() {
         let mut s = hard_scene::<D3>("heavy_impact_3d.toml");
         s.model.dt = 1e6 * s.stability_limit;
         let first_output = s.plan.output_every;
-        let opts = sable::run::RunOptions { out: dir.path().to_path_buf(), frames: sable::output::frames::FrameFormat::None, resume: None, backend };
+        let opts = sable::run::RunOptions { out: dir.path().to_path_buf(), frames: sable::output::frames::FrameFormat::None, resume: None, backend, overwrite: false };
         match sable::run::run(s, &opts) {
             Err(sable::run::RunError::Unstable { step, what, good, .. }) => {
                 eprintln!("{backend:?}: stopped at step {step}: {what} (last good state: step {good})");
-                assert!(step < first_output && (what.contains("non-finite") || what.contains("not finite")) && what.contains("particle "), "{backend:?}: step {step}: {what}");
+                assert!(step < first_output && (what.contains("non-finite") || what.contains("not finite") || what.contains("left the domain")) && what.contains("particle "), "{backend:?}: step {step}: {what}");
             }
             other => panic!("{backend:?}: {:?}", other.map(|r| r.steps)),
         }

@@ -97,7 +97,7 @@ impl Default for CdParams {
 }
 
 /// How one step's solve went.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Report {
     pub iterations: u32,
     /// Σ_α (|f_α(k+1) − f_α(k)| − resolution_α)₊ / Σ_α |f_α(k+1)| at the last check (0 without
@@ -113,7 +113,7 @@ pub struct Report {
 }
 
 /// Reports summed over the steps so far, which series.csv turns into per-interval figures.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Totals {
     pub steps: u64,
     pub iterations: u64,

@@ -1,6 +1,8 @@
 //! Checkpoints: the particle state and the tangential springs at the start of a step, in a
-//! versioned binary file (magic, then postcard). A run resumed from one equals an uninterrupted
-//! run bit for bit: the forces of a step depend only on touching pairs, whose springs are stored.
+//! versioned binary file (magic, the dimension as one byte, then postcard). A run resumed from
+//! one equals an uninterrupted run bit for bit: the forces of a step depend only on touching
+//! pairs, whose springs are stored. A checkpoint names what it was made from (the scene's physics,
+//! [`crate::scene::Setup::provenance`]), so a resume with other physics is refused.
 
 use super::write_atomic;
 use crate::cpu::History;
@@ -9,7 +11,7 @@ use crate::state::Particles;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SABLECK3";
+const MAGIC: &[u8; 8] = b"SABLECK4";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
@@ -24,6 +26,10 @@ pub struct Checkpoint<D: Dim> {
     pub history: History<D>,
     /// The walls as they are then (servo-controlled walls move as the run decides).
     pub walls: Vec<crate::boundary::Wall<D>>,
+    /// The scene's physics, field by field (name, value), that a resume must match.
+    pub made_from: Vec<(String, String)>,
+    /// The CD solver's totals since the last series row, which the resumed row continues.
+    pub cd_since_row: crate::cd::Totals,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -36,7 +42,7 @@ pub enum CheckpointError {
 
 impl<D: Dim> Checkpoint<D> {
     pub fn new(step: u64, dt: f64, particles: Particles<D>, history: History<D>, walls: Vec<crate::boundary::Wall<D>>) -> Self {
-        Self { dimension: D::DIM as u32, step, dt, particles, history, walls }
+        Self { dimension: D::DIM as u32, step, dt, particles, history, walls, made_from: vec![], cd_since_row: Default::default() }
     }
 
     pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
@@ -46,6 +52,7 @@ impl<D: Dim> Checkpoint<D> {
         })?;
         write_atomic(path, |w| {
             w.write_all(MAGIC)?;
+            w.write_all(&[D::DIM as u8])?;
             w.write_all(&bytes)
         })
         .map_err(|source| CheckpointError::Io { path: path.display().to_string(), source })
@@ -56,18 +63,13 @@ impl<D: Dim> Checkpoint<D> {
         let name = path.display().to_string();
         let invalid = |reason: String| CheckpointError::Invalid { path: name.clone(), reason };
         let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: name.clone(), source })?;
-        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
-            if bytes.starts_with(&MAGIC[..7]) && bytes.len() >= MAGIC.len() {
-                return Err(invalid(format!(
-                    "format {} (an older sable); this one reads format {}: run the scene again",
-                    bytes[7] as char, MAGIC[7] as char
-                )));
-            }
-            return Err(invalid("wrong magic bytes".into()));
+        let dimension = check_header(&bytes).map_err(&invalid)?;
+        if dimension != D::DIM {
+            return Err(invalid(format!("a {dimension}D checkpoint, the scene is {}D", D::DIM)));
         }
-        let c: Self = postcard::from_bytes(&bytes[MAGIC.len()..]).map_err(|e| invalid(e.to_string()))?;
+        let c: Self = postcard::from_bytes(&bytes[MAGIC.len() + 1..]).map_err(|e| invalid(e.to_string()))?;
         if c.dimension as usize != D::DIM {
-            return Err(invalid(format!("it is {}D, the scene is {}D", c.dimension, D::DIM)));
+            return Err(invalid(format!("a {}D checkpoint in a {}D header", c.dimension, D::DIM)));
         }
         let p = &c.particles;
         let n = p.len();
@@ -99,5 +101,33 @@ impl<D: Dim> Checkpoint<D> {
             return Err(invalid("inconsistent contact history".into()));
         }
         Ok(c)
+    }
+}
+
+/// The dimension a checkpoint file holds, from its header.
+pub fn dimension_of(path: &Path) -> Result<usize, CheckpointError> {
+    use std::io::Read;
+    let name = path.display().to_string();
+    let io = |source| CheckpointError::Io { path: name.clone(), source };
+    let mut head = Vec::new();
+    std::fs::File::open(path).map_err(io)?.take(MAGIC.len() as u64 + 1).read_to_end(&mut head).map_err(io)?;
+    check_header(&head).map_err(|reason| CheckpointError::Invalid { path: name.clone(), reason })
+}
+
+/// The dimension in a checkpoint's header (magic, then one byte), or why it is not one.
+fn check_header(bytes: &[u8]) -> Result<usize, String> {
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        if bytes.starts_with(&MAGIC[..7]) && bytes.len() >= MAGIC.len() {
+            return Err(format!(
+                "format {} (an older sable); this one reads format {}: run the scene again",
+                bytes[7] as char, MAGIC[7] as char
+            ));
+        }
+        return Err("wrong magic bytes".into());
+    }
+    match bytes.get(MAGIC.len()) {
+        Some(&d) if d == 2 || d == 3 => Ok(d as usize),
+        Some(&d) => Err(format!("dimension {d} in its header")),
+        None => Err("cut short after its magic bytes".into()),
     }
 }

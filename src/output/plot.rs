@@ -79,19 +79,20 @@ fn err(e: impl std::fmt::Display) -> std::io::Error {
     std::io::Error::other(e.to_string())
 }
 
-/// Draws the figure into a 800 × 560 PNG at `path` (written as `path.tmp.png`, then renamed).
+/// Draws the figure into a 800 × 560 PNG at `path`, atomically.
 pub fn write(path: &Path, f: &Figure) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp.png");
-    draw(&tmp, f)?;
-    std::fs::rename(&tmp, path)
+    let (width, height) = (800, 560);
+    let mut rgb = vec![0u8; (width * height * 3) as usize];
+    draw(&mut rgb, (width, height), f)?;
+    super::write_png(path, width, height, &rgb)
 }
 
-fn draw(path: &Path, f: &Figure) -> std::io::Result<()> {
+fn draw(rgb: &mut [u8], size: (u32, u32), f: &Figure) -> std::io::Result<()> {
     register_font();
     let all = || f.series.iter().flat_map(|s| s.points.iter());
     let (x0, x1) = bounds(all().map(|p| p.0), f.log_x);
     let (y0, y1) = bounds(all().map(|p| p.1), f.log_y);
-    let root = BitMapBackend::new(path, (800, 560)).into_drawing_area();
+    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut builder = ChartBuilder::on(&root);
     builder.caption(f.title, ("sans-serif", 22)).margin(15).x_label_area_size(45).y_label_area_size(70);

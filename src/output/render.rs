@@ -25,8 +25,19 @@ pub fn render<D: Dim>(p: &Particles<D>, path: &Path, width: u32) -> std::io::Res
     };
     let ((x0, x1), (y0, y1)) = (extent(h_axis), extent(v_axis));
     let scale = width as f64 / (x1 - x0);
-    let height = (((y1 - y0) * scale).ceil() as u32).max(1);
-    let mut image = vec![255u8; (width * height * 3) as usize];
+    let height = ((y1 - y0) * scale).ceil().max(1.0);
+    let pixels = width as f64 * height;
+    if width == 0 || !(pixels <= crate::limits::MAX_IMAGE_PIXELS as f64) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "--width {width} makes a {width} × {height} picture, {pixels:.3e} pixels; sable draws at most {} (and at least one column)",
+                crate::limits::MAX_IMAGE_PIXELS
+            ),
+        ));
+    }
+    let height = height as u32;
+    let mut image = vec![255u8; width as usize * height as usize * 3];
     let (r_min, r_max) = p.radius.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
     let mut order: Vec<usize> = (0..p.len()).collect();
     let (d0, d1) = match depth {
@@ -50,18 +61,11 @@ pub fn render<D: Dim>(p: &Particles<D>, path: &Path, width: u32) -> std::io::Res
                     // A dark rim, and in 3D a little spherical shading.
                     let shade = if d2 > 0.85 { 0.35 } else if depth.is_some() { 1.0 - 0.3 * d2 } else { 1.0 };
                     let c = colour(t, light * shade);
-                    let k = ((py * width + px) * 3) as usize;
+                    let k = (py as usize * width as usize + px as usize) * 3;
                     image[k..k + 3].copy_from_slice(&c);
                 }
             }
         }
     }
-    super::write_atomic(path, |w| {
-        let mut e = png::Encoder::new(w, width, height);
-        e.set_color(png::ColorType::Rgb);
-        e.set_depth(png::BitDepth::Eight);
-        let mut writer = e.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(&image).map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
+    super::write_png(path, width, height, &image)
 }

@@ -1,5 +1,6 @@
 //! `series.csv`: one row per output interval.
 
+use crate::cd::Totals;
 use crate::cpu::Observation;
 use crate::measure::Measurements;
 use crate::math::Dim;
@@ -45,25 +46,97 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     h
 }
 
-/// Appends rows to `series.csv`; each row goes out in one write call.
+/// Appends rows to `series.csv`. Each row goes out in one write call, and a failed write is cut
+/// off again, so the file holds whole rows only.
 pub struct SeriesWriter {
     file: File,
+    /// The file's length: whole rows.
+    length: u64,
+    /// Rows written, by this run and (resumed) the one before.
+    pub rows: u64,
     /// The CD totals at the previous row.
-    previous: crate::cd::Totals,
+    previous: Totals,
+    /// CD totals since the previous row that a resumed run takes over from its checkpoint.
+    carried: Totals,
 }
 
 impl SeriesWriter {
-    /// A new file with its header, or (`append`) the end of an existing one.
-    pub fn open<D: Dim>(path: &Path, n_walls: usize, append: bool) -> std::io::Result<Self> {
-        let exists = path.exists();
-        let mut file = OpenOptions::new().create(true).write(true).append(append).truncate(!append).open(path)?;
-        if !(append && exists) {
-            file.write_all(record(&header::<D>(n_walls)).as_bytes())?;
-        }
-        Ok(Self { file, previous: Default::default() })
+    /// A new file with its header.
+    pub fn create<D: Dim>(path: &Path, n_walls: usize) -> std::io::Result<Self> {
+        let mut w = Self { file: File::create(path)?, length: 0, rows: 0, previous: Default::default(), carried: Default::default() };
+        w.append(record(&header::<D>(n_walls)).as_bytes())?;
+        Ok(w)
     }
 
-    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements) -> std::io::Result<()> {
+    /// The series of a run resumed at `step`, cut back to its rows before that step (rows a
+    /// killed run wrote after its checkpoint go, and so does a half-written last line); a new
+    /// file where there is none. `carried`: the CD totals since the last row, from the checkpoint.
+    pub fn resume<D: Dim>(path: &Path, n_walls: usize, step: u64, carried: Totals) -> std::io::Result<Self> {
+        let text = match std::fs::read(path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let mut w = Self::create::<D>(path, n_walls)?;
+                w.carried = carried;
+                return Ok(w);
+            }
+            Err(e) => return Err(e),
+        };
+        let head = record(&header::<D>(n_walls));
+        if !text.starts_with(head.as_bytes()) {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "its header is not this scene's: it is not the series of the checkpoint's run",
+            ));
+        }
+        let (mut length, mut rows) = (head.len(), 0);
+        for line in text[head.len()..].split_inclusive(|&b| b == b'\n') {
+            let before = std::str::from_utf8(line).ok().and_then(|l| l.strip_suffix('\n')).and_then(|l| l.split(',').next()?.parse::<u64>().ok());
+            match before {
+                Some(s) if s < step => {
+                    length += line.len();
+                    rows += 1;
+                }
+                _ => break,
+            }
+        }
+        let mut file = OpenOptions::new().write(true).open(path)?;
+        file.set_len(length as u64)?;
+        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
+        Ok(Self { file, length: length as u64, rows, previous: Default::default(), carried })
+    }
+
+    /// The CD totals since the previous row, for a checkpoint, given the engine's totals now.
+    pub fn since_row(&self, now: Option<Totals>) -> Totals {
+        now.map_or_else(Default::default, |t| self.difference(t))
+    }
+
+    fn difference(&self, t: Totals) -> Totals {
+        Totals {
+            steps: t.steps - self.previous.steps + self.carried.steps,
+            iterations: t.iterations - self.previous.iterations + self.carried.iterations,
+            capped: t.capped - self.previous.capped + self.carried.capped,
+            last: t.last,
+        }
+    }
+
+    /// Appends whole bytes, or on failure cuts the file back to its previous length.
+    fn append(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        match self.file.write_all(bytes).and_then(|()| self.file.flush()) {
+            Ok(()) => {
+                self.length += bytes.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                // Best effort: the disk that refused the row can still shorten the file.
+                let _ = self.file.set_len(self.length);
+                let _ = std::io::Seek::seek(&mut self.file, std::io::SeekFrom::Start(self.length));
+                Err(e)
+            }
+        }
+    }
+
+    /// Appends the row of `o` and `m`; `cd`: the run's CD solve totals so far (None for MD).
+    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements, cd: Option<Totals>) -> std::io::Result<()> {
         let mut row = vec![
             o.step.to_string(),
             o.time.to_string(),
@@ -98,20 +171,22 @@ impl SeriesWriter {
             row.push((x + 0.0).to_string());
         }
         row.extend(stress_components::<D>().iter().map(|&(a, b, _)| (m.stress[a][b] + 0.0).to_string()));
-        match o.cd {
+        match cd {
             Some(t) => {
-                let steps = t.steps.saturating_sub(self.previous.steps);
-                let iterations = t.iterations.saturating_sub(self.previous.iterations);
-                row.push(if steps > 0 { (iterations as f64 / steps as f64).to_string() } else { "0".into() });
+                let d = self.difference(t);
+                row.push(if d.steps > 0 { (d.iterations as f64 / d.steps as f64).to_string() } else { "0".into() });
                 row.push(t.last.residual.to_string());
                 row.push(t.last.error.to_string());
-                row.push(t.capped.saturating_sub(self.previous.capped).to_string());
-                self.previous = t;
+                row.push(d.capped.to_string());
             }
             None => row.extend(["0", "nan", "nan", "0"].map(String::from)),
         }
-        self.file.write_all(record(&row).as_bytes())?;
-        self.file.flush()
+        self.append(record(&row).as_bytes())?;
+        if let Some(t) = cd {
+            (self.previous, self.carried) = (t, Totals::default());
+        }
+        self.rows += 1;
+        Ok(())
     }
 }
 

@@ -43,11 +43,19 @@ pub struct RunPlan {
     pub output_every: u64,
     /// Output intervals between checkpoints.
     pub checkpoint_every: Option<u64>,
+    /// Wall-clock seconds after which the next output step writes a checkpoint too.
+    pub checkpoint_seconds: f64,
     /// Stop once the kinetic energy at an output interval is below this, J.
     pub stop_kinetic_energy: Option<f64>,
     /// The run fails when an overlap exceeds this fraction of the smaller diameter.
     pub max_overlap_ratio: f64,
+    /// Grains outside the domain along an axis that does not wrap are removed at output
+    /// intervals (else they stop the run).
+    pub outflow: bool,
 }
+
+/// The default of `time.checkpoint_seconds`: a crash loses at most about five minutes of a run.
+pub const DEFAULT_CHECKPOINT_SECONDS: f64 = 300.0;
 
 /// A generated sample against its grading curve.
 #[derive(Clone, Debug)]
@@ -65,6 +73,8 @@ pub struct GradingReport {
 /// Everything a run needs, validated.
 #[derive(Clone, Debug)]
 pub struct Setup<D: Dim> {
+    /// The scene's physics, field by field, that a checkpoint records and a resume must match.
+    pub provenance: Vec<(String, String)>,
     /// Graded groups' reports (grading.csv).
     pub gradings: Vec<GradingReport>,
     /// Things worth telling the user that do not stop the run.
@@ -272,7 +282,17 @@ impl Scene {
             });
         }
 
-        // Particles: explicit, lattices, random placements, in this order of ids.
+        // Particles: explicit, lattices, random placements, in this order of ids. Their number is
+        // checked before any is made.
+        let mut total = s.particles.len() as u64;
+        for (k, l) in s.lattices.iter().enumerate() {
+            if l.counts.len() != D::DIM || l.counts.contains(&0) {
+                return Err(self.err(format!("lattice[{k}].counts"), format!("needs {} counts ≥ 1", D::DIM)));
+            }
+            total = total.saturating_add(l.counts.iter().try_fold(1u64, |n, &c| n.checked_mul(c as u64)).unwrap_or(u64::MAX));
+        }
+        total = s.randoms.iter().fold(total, |t, g| t.saturating_add(g.count as u64));
+        crate::limits::check_particles::<D>(total).map_err(|e| self.err("particle", format!("the scene asks for {e}")))?;
         let mut particles = Particles::<D>::default();
         let mut origin: Vec<String> = Vec::new();
         let density = |m: u32| materials[m as usize].density;
@@ -300,14 +320,26 @@ impl Scene {
         for (k, l) in s.lattices.iter().enumerate() {
             let f = |name: &str| format!("lattice[{k}].{name}");
             let m = material_index(&f("material"), &l.material)?;
-            if l.counts.len() != D::DIM || l.counts.contains(&0) {
-                return Err(self.err(f("counts"), format!("needs {} counts ≥ 1", D::DIM)));
-            }
             let r = positive(&f("radius"), l.radius)?;
             let v = opt_vector(&f("velocity"), &l.velocity)?;
             for x in packing::lattice::<D>(vector(&f("origin"), &l.origin)?, &l.counts, positive(&f("spacing"), l.spacing)?) {
                 particles.push(x, r, density(m), v, Default::default(), m);
                 origin.push(format!("lattice[{k}]"));
+            }
+        }
+        // Given particles in front of every wall (random ones are placed so).
+        for i in 0..particles.len() {
+            for (k, w) in walls.iter().enumerate() {
+                if w.distance(particles.position[i], 0.0) < 0.0 {
+                    return Err(self.err(
+                        format!("{}.position", origin[i]),
+                        format!(
+                            "particle {i} lies behind wall[{k}]: a wall's normal must point into the domain, towards the \
+                             particles (wall[{k}].normal = {:?})",
+                            D::to_xyz(w.normal)
+                        ),
+                    ));
+                }
             }
         }
         let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
@@ -340,6 +372,37 @@ impl Scene {
                 Some(v) => vector(&f("region_hi"), v)?,
                 None => hi,
             };
+            for a in (0..D::DIM).filter(|_| g.count > 0) {
+                if rhi[a] <= rlo[a] {
+                    return Err(self.err(f("region_hi"), format!("must exceed region_lo along axis {a} ({} ≤ {})", rhi[a], rlo[a])));
+                }
+                if rhi[a] <= lo[a] || rlo[a] >= hi[a] {
+                    return Err(self.err(
+                        f("region_lo"),
+                        format!("the region [{}, {}] lies outside the domain [{}, {}] along axis {a}", rlo[a], rhi[a], lo[a], hi[a]),
+                    ));
+                }
+            }
+            // A wall with the whole region behind it: its normal, which points into the domain,
+            // points away from the region.
+            let corners = (0..1usize << D::DIM).map(|c| {
+                let mut x = rlo;
+                for a in (0..D::DIM).filter(|a| c >> a & 1 == 1) {
+                    x[a] = rhi[a];
+                }
+                x
+            });
+            for (w, wall) in walls.iter().enumerate().filter(|_| g.count > 0) {
+                if corners.clone().all(|x| wall.distance(x, 0.0) <= 0.0) {
+                    return Err(self.err(
+                        f("region_lo"),
+                        format!(
+                            "the region lies behind wall[{w}]: its normal {:?} must point into the domain, towards the particles",
+                            D::to_xyz(wall.normal)
+                        ),
+                    ));
+                }
+            }
             let radii = match &g.grading {
                 None => packing::uniform_radii(&mut rng, g.count as usize, r_min, r_max),
                 Some(gr) => {
@@ -547,10 +610,41 @@ impl Scene {
             (None, n) => contact_time / positive("time.steps_per_contact", n.unwrap_or(50.0))?,
             (Some(_), Some(_)) => return Err(self.err("time.dt", "give dt or steps_per_contact, not both")),
         };
+        let dt_field = if s.time.dt.is_some() { "time.dt" } else { "time.steps_per_contact" };
+        // Everything derived must be a number a run can use.
+        for i in 0..particles.len() {
+            let usable = |x: f64| x.is_finite() && x > 0.0;
+            if !(usable(particles.mass(i)) && usable(particles.inv_mass[i]) && usable(particles.inv_inertia[i])) {
+                let m = particles.material[i] as usize;
+                return Err(self.err(
+                    format!("material[{m}].density"),
+                    format!(
+                        "particle {i} ({}) gets mass {:e} kg from density {:e} kg/m³ and radius {:e} m: not a finite, \
+                         positive mass with a finite inverse",
+                        origin[i],
+                        particles.mass(i),
+                        materials[m].density,
+                        particles.radius[i]
+                    ),
+                ));
+            }
+        }
+        if method == Method::Md {
+            for (name, x) in [("the contact time t_c", contact_time), ("the stability limit", stability_limit)] {
+                if !(x.is_finite() && x > 0.0) {
+                    return Err(self.err(
+                        "material",
+                        format!("{name} of the lightest, stiffest pair is {x:e} s: normal_stiffness, density and radii out of range"),
+                    ));
+                }
+            }
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(self.err(dt_field, format!("gives δt = {dt:e} s, not a usable time step")));
+        }
         if dt > stability_limit && method == Method::Md {
-            let field = if s.time.dt.is_some() { "time.dt" } else { "time.steps_per_contact" };
             return Err(self.err(
-                field,
+                dt_field,
                 format!(
                     "time step {dt:.4e} s is above the stability limit {stability_limit:.4e} s \
                      (contact time t_c = {contact_time:.4e} s; use dt ≤ t_c/10, e.g. steps_per_contact = 50)"
@@ -559,11 +653,34 @@ impl Scene {
         }
         let duration = positive("time.duration", s.time.duration)?;
         let interval = positive("time.output_interval", s.time.output_interval)?;
+        if interval > duration * (1.0 + 1e-9) {
+            return Err(self.err("time.output_interval", format!("{interval} s is longer than time.duration, {duration} s")));
+        }
         // Whole output intervals, so the last row and frame fall on the end of the run.
-        let output_every = (interval / dt).round().max(1.0) as u64;
+        let limit = crate::limits::MAX_STEPS as f64;
+        let per_output = (interval / dt).round().max(1.0);
+        let n_steps = per_output * (duration / (per_output * dt)).round().max(1.0);
+        if dt > interval * (1.0 + 1e-9) {
+            return Err(self.err(dt_field, format!("gives δt = {dt:e} s, longer than time.output_interval, {interval} s")));
+        }
+        if !(n_steps <= limit) {
+            return Err(self.err(
+                if per_output > limit { dt_field } else { "time.duration" },
+                format!(
+                    "time.duration {duration} s in steps of δt = {dt:e} s is {n_steps:.3e} steps, beyond the limit of \
+                     {limit:.3e} steps a run: raise the time step or split the run"
+                ),
+            ));
+        }
+        let output_every = per_output as u64;
         let plan = RunPlan {
-            n_steps: output_every * (duration / (output_every as f64 * dt)).round().max(1.0) as u64,
+            n_steps: n_steps as u64,
             output_every,
+            outflow: s.domain.outflow,
+            checkpoint_seconds: match s.time.checkpoint_seconds {
+                Some(x) => positive("time.checkpoint_seconds", x)?,
+                None => DEFAULT_CHECKPOINT_SECONDS,
+            },
             checkpoint_every: match s.time.checkpoint_every {
                 Some(0) => return Err(self.err("time.checkpoint_every", "must be ≥ 1")),
                 k => k,
@@ -645,7 +762,8 @@ impl Scene {
                 100.0 * resolution / skin
             ));
         }
-        Ok(Setup {
+        let mut setup = Setup {
+            provenance: vec![],
             wall_margin,
             region,
             servo,
@@ -658,8 +776,39 @@ impl Scene {
             materials,
             contact_time,
             stability_limit,
-        })
+        };
+        setup.provenance = provenance(&setup);
+        Ok(setup)
     }
+}
+
+/// The scene's physics, field by field (name, value), as a checkpoint records it: what a resumed
+/// run must share with the run that wrote it. Free to change on resume, so not in it: the
+/// duration, the output and checkpoint cadence, the stop criterion, the breakdown checks
+/// (`[check]`) and the frame format.
+fn provenance<D: Dim>(setup: &Setup<D>) -> Vec<(String, String)> {
+    let (m, p) = (&setup.model, &setup.particles);
+    let digest = |bytes: &[u8]| format!("crc32 {:08x}", crc32fast::hash(bytes));
+    let radii: Vec<u8> = p.radius.iter().flat_map(|r| r.to_le_bytes()).collect();
+    let packing = postcard::to_stdvec(&(p, &setup.history)).expect("serializing to memory");
+    let mut out: Vec<(String, String)> = vec![
+        ("dimension".into(), D::DIM.to_string()),
+        ("method".into(), format!("{:?}", m.method)),
+        ("time.integrator".into(), format!("{:?}", m.integrator)),
+        ("time.dt".into(), format!("{:?} s", m.dt)),
+        ("gravity".into(), format!("{:?} m/s²", D::to_xyz(m.gravity))),
+        ("domain".into(), format!("{:?}", m.domain)),
+        ("domain.outflow".into(), setup.plan.outflow.to_string()),
+        ("neighbor.skin".into(), format!("{:?} m", m.skin)),
+        ("the number of particles".into(), p.len().to_string()),
+        ("the particle radii".into(), digest(&radii)),
+        ("the initial packing (seed, [[particle]], [[lattice]], [[random]], [initial])".into(), digest(&packing)),
+        ("compression".into(), format!("{:?}", setup.servo)),
+        ("measure".into(), format!("wall_margin {:?} m, region {:?}", setup.wall_margin, setup.region.map(|(lo, hi)| (D::to_xyz(lo), D::to_xyz(hi))))),
+    ];
+    out.extend(setup.materials.iter().enumerate().map(|(k, x)| (format!("material[{k}]"), format!("{x:?}"))));
+    out.extend(m.walls.iter().enumerate().map(|(k, w)| (format!("wall[{k}]"), format!("{w:?}"))));
+    out
 }
 
 /// What a contact dynamics setting risks: a Jacobi relaxation beyond what Gershgorin's bound

@@ -131,6 +131,10 @@ pub struct DomainSpec {
     pub hi: Vec<f64>,
     /// One flag per axis; default none periodic.
     pub periodic: Option<Vec<bool>>,
+    /// Remove grains that leave the domain along an axis that does not wrap (checked at output
+    /// intervals), instead of stopping the run; default false.
+    #[serde(default)]
+    pub outflow: bool,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -239,8 +243,12 @@ pub struct TimeSpec {
     pub duration: f64,
     /// Time between rows of series.csv and frames, s.
     pub output_interval: f64,
-    /// A checkpoint every this many output intervals (one is always written at the end).
+    /// A checkpoint every this many output intervals (one is always written at the start and at
+    /// the end).
     pub checkpoint_every: Option<u64>,
+    /// A checkpoint at the first output interval after this many wall-clock seconds since the
+    /// last one; default 300.
+    pub checkpoint_seconds: Option<f64>,
     /// Stop at the first output interval whose kinetic energy (translational + rotational, J) is
     /// below this: deposition "until the grains are at rest".
     pub stop_kinetic_energy: Option<f64>,

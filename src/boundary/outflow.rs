@@ -1,0 +1,79 @@
+//! Outflow: grains that left the domain along an axis that does not wrap, removed with their
+//! contact history (`[domain] outflow = true`); the others keep their ids.
+
+use crate::cpu::History;
+use crate::math::Dim;
+use crate::state::Particles;
+
+/// The grains that stay (a mask over the particles): those inside the domain along every axis
+/// that does not wrap.
+pub fn inside<D: Dim>(domain: &super::Domain<D>, p: &Particles<D>) -> Vec<bool> {
+    p.position.iter().map(|x| (0..D::DIM).all(|a| domain.periodic[a] || (domain.lo[a] <= x[a] && x[a] <= domain.hi[a]))).collect()
+}
+
+/// The particles and the history without the grains `keep` leaves out; pairs and wall contacts
+/// of a removed grain go with it.
+pub fn remove<D: Dim>(p: &Particles<D>, h: &History<D>, keep: &[bool]) -> (Particles<D>, History<D>) {
+    let mut index = vec![u32::MAX; p.len()];
+    let mut q = Particles::<D>::default();
+    for i in (0..p.len()).filter(|&i| keep[i]) {
+        index[i] = q.len() as u32;
+        q.id.push(p.id[i]);
+        q.position.push(p.position[i]);
+        q.velocity.push(p.velocity[i]);
+        q.velocity_half.push(p.velocity_half[i]);
+        q.angular_velocity.push(p.angular_velocity[i]);
+        q.angular_velocity_half.push(p.angular_velocity_half[i]);
+        q.radius.push(p.radius[i]);
+        q.inv_mass.push(p.inv_mass[i]);
+        q.inv_inertia.push(p.inv_inertia[i]);
+        q.material.push(p.material[i]);
+        q.force.push(p.force[i]);
+        q.torque.push(p.torque[i]);
+    }
+    let mut g = History { cd_floor: h.cd_floor, ..Default::default() };
+    for (&[i, j], &s) in h.pairs.iter().zip(&h.pair_spring) {
+        let (a, b) = (index[i as usize], index[j as usize]);
+        if a != u32::MAX && b != u32::MAX {
+            g.pairs.push([a, b]);
+            g.pair_spring.push(s);
+        }
+    }
+    for (&[i, w], &s) in h.wall_pairs.iter().zip(&h.wall_spring) {
+        if index[i as usize] != u32::MAX {
+            g.wall_pairs.push([index[i as usize], w]);
+            g.wall_spring.push(s);
+        }
+    }
+    (q, g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::Domain;
+    use crate::math::D2;
+    use glam::DVec2;
+
+    #[test]
+    fn removal_keeps_the_others_ids_and_contacts() {
+        let domain = Domain::<D2> { lo: DVec2::ZERO, hi: DVec2::new(1.0, 1.0), periodic: [true, false, false] };
+        let mut p = Particles::<D2>::default();
+        for x in [[0.5, 0.5], [0.5, 1.5], [1.5, 0.2], [0.2, -0.1]] {
+            p.push(DVec2::from(x), 0.1, 1.0, DVec2::ZERO, Default::default(), 0);
+        }
+        let keep = inside(&domain, &p);
+        assert_eq!(keep, [true, false, true, false], "x wraps, y does not");
+        let h = History::<D2> {
+            pairs: vec![[0, 1], [0, 2], [2, 3]],
+            pair_spring: vec![DVec2::X, DVec2::Y, DVec2::ONE],
+            wall_pairs: vec![[1, 0], [2, 1]],
+            wall_spring: vec![DVec2::X, DVec2::Y],
+            cd_floor: 0.5,
+        };
+        let (q, g) = remove(&p, &h, &keep);
+        assert_eq!(q.id, [0, 2]);
+        assert_eq!((g.pairs, g.pair_spring), (vec![[0, 1]], vec![DVec2::Y]));
+        assert_eq!((g.wall_pairs, g.wall_spring, g.cd_floor), (vec![[1, 1]], vec![DVec2::Y], 0.5));
+    }
+}
