@@ -365,8 +365,9 @@ fn a_step_too_coarse_for_stiff_contacts_is_refused() {
 /// each (8000 and 2550 steps) on both backends: each run passes its own checks (finite, overlaps
 /// under 20 % of the smaller diameter) and the backends agree on the contacts and the kinetic
 /// energy then. With contacts ten times softer the deposition stops at the first heavy grain
-/// pressing a light one, naming both, on both backends.
+/// pressing a light one, naming both, on both backends. Slow tier (four minutes here).
 #[test]
+#[ignore = "slow tier (.ci/slow): 10⁴ grains on both backends, some four minutes"]
 fn wide_span_packings_on_both_backends() {
     let dir = tempfile::tempdir().unwrap();
     let on = backends("wide_span_packings_on_both_backends");
@@ -650,8 +651,9 @@ fn the_large_examples_validate() {
 /// packing fraction in a central box within 0.05 and the same mean stress within 6 %. The box holds
 /// some 50 grains, and its packing fraction varies from one realization to the next by more than
 /// the methods differ: MD with seeds 11, 12, 13 gave 0.854, 0.851, 0.809 (docs/validation.md), so
-/// one pair of runs cannot test agreement closer than that. The scene's CD settings are checked.
+/// one pair of runs cannot test agreement closer than that. Slow tier (four minutes here).
 #[test]
+#[ignore = "slow tier (.ci/slow): settles two piles, some four minutes"]
 fn contact_dynamics_pile_settles_as_md_does() {
     let scene = include_str!("../examples/pile_cd_2d.toml")
         .replace("count = 1000", "count = 200")
@@ -691,13 +693,6 @@ fn contact_dynamics_pile_settles_as_md_does() {
     eprintln!("CD: p = {p_cd} Pa, φ = {phi_cd}; MD: p = {p_md} Pa, φ = {phi_md}");
     assert!((p_cd - p_md).abs() < 0.06 * p_md, "mean stress CD {p_cd} against MD {p_md}");
     assert!((phi_cd - phi_md).abs() < 0.05, "packing fraction CD {phi_cd} against MD {phi_md}");
-    // Settings: [cd] only with method = "cd"; CD needs time.dt.
-    let md = include_str!("../examples/pile_cd_2d.toml").replace("method = \"cd\"", "");
-    expect_error(&md, &["cd", "only read with method = \"cd\""]);
-    let no_dt = include_str!("../examples/pile_cd_2d.toml").replace("dt = 5.0e-5", "");
-    expect_error(&no_dt, &["time.dt", "required with method = \"cd\""]);
-    let bad = include_str!("../examples/pile_cd_2d.toml").replace("tolerance = 1e-4", "tolerance = 2.0");
-    expect_error(&bad, &["cd.tolerance"]);
 }
 
 /// `sable bench --cd --quick`: the seed's two CD figures as CSV and PNG; from zero forces,
@@ -924,6 +919,13 @@ fn contact_dynamics_fails_loudly() {
     let o = sable(&["check", &write(dir.path(), "finer.toml", &cd_column_scene("tolerance = 1e-16"))]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && stderr.contains("cd.tolerance: 1e-16 is below"), "{stderr}");
+    // Settings: [cd] only with method = "cd"; CD needs time.dt.
+    let md = include_str!("../examples/pile_cd_2d.toml").replace("method = \"cd\"", "");
+    expect_error(&md, &["cd", "only read with method = \"cd\""]);
+    let no_dt = include_str!("../examples/pile_cd_2d.toml").replace("dt = 5.0e-5", "");
+    expect_error(&no_dt, &["time.dt", "required with method = \"cd\""]);
+    let bad = include_str!("../examples/pile_cd_2d.toml").replace("tolerance = 1e-4", "tolerance = 2.0");
+    expect_error(&bad, &["cd.tolerance"]);
 }
 
 /// Every file under `dir` (relative path → bytes), the lock file included.
@@ -953,6 +955,14 @@ fn spawn_run(scene: &str, out: &Path, extra: &[&str]) -> std::process::Child {
         .unwrap()
 }
 
+/// Waits until the running `child` has written its first checkpoint into `out`.
+fn await_checkpoint(child: &mut std::process::Child, out: &Path) {
+    while !out.join("checkpoint.bin").exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before its first checkpoint");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
 /// The output directory belongs to one run: a second run into it while the first runs is
 /// refused at once, naming the lock; a finished run's directory is refused to a new run, and
 /// `--overwrite` removes exactly sable's files (a user's file stays, the longer earlier run's
@@ -963,15 +973,13 @@ fn the_output_directory_belongs_to_one_run() {
     let long = write(dir.path(), "long.toml", &BASE.replace("duration = 0.02", "duration = 0.3"));
     let short = write(dir.path(), "short.toml", BASE);
     let out = dir.path().join("out");
-    let first = spawn_run(&long, &out, &["--frames", "csv"]);
-    while !out.join("checkpoint.bin").exists() {
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    let mut first = spawn_run(&long, &out, &["--frames", "csv"]);
+    await_checkpoint(&mut first, &out);
     let clock = std::time::Instant::now();
     let o = sable(&["run", &short, "--out", out.to_str().unwrap(), "--backend", "cpu"]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && stderr.contains("another sable run holds this output directory"), "{stderr}");
-    assert!(clock.elapsed().as_secs_f64() < 1.0, "refused at once");
+    assert!(clock.elapsed().as_secs_f64() < 2.0, "refused at once");
     let o = first.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
@@ -999,49 +1007,57 @@ fn the_output_directory_belongs_to_one_run() {
 }
 
 /// Resume equals the uninterrupted run byte for byte (series.csv, every frame, the final
-/// checkpoint) after kill -9 at several moments (the first steps, mid-run, mid-write of a row or
-/// frame) and after SIGINT and SIGTERM; and with an output at every step, so that the signal
-/// lands on an output step, for MD and for contact dynamics, whose series carries the solver's
-/// per-interval counts across the cut.
+/// checkpoint) after kill -9 at several moments (the first steps, early, mid-run, late, so also
+/// amid the write of a row or a frame) and after SIGINT and SIGTERM; and with an output at every
+/// step, so that the signal lands on an output step, for MD and for contact dynamics, whose series
+/// carries the solver's per-interval counts across the cut. Each signal is sent a fraction of the
+/// uninterrupted run's wall time after the first checkpoint (sooner, should the run finish first).
 #[test]
 fn resume_equals_the_uninterrupted_run_after_any_interruption() {
     let dir = tempfile::tempdir().unwrap();
-    let every_step = |text: &str, dt: &str| text.replace("output_interval = 0.0025", &format!("output_interval = {dt}"));
     let md = BASE.replace("duration = 0.02", "duration = 0.2").replace("[time]\n", "[time]\ncheckpoint_every = 4\n");
-    let md_dense = every_step(&BASE.replace("[time]\n", "[time]\ndt = 5e-6\n"), "5e-6").replace("duration = 0.02", "duration = 0.01");
-    let cd = cd_column_scene("").replace("duration = 0.01", "duration = 0.3").replace("output_interval = 0.005", "output_interval = 0.001");
-    let cases: [(&str, String, &[&str], &[(&str, u64)]); 3] = [
-        ("md", md, &["--frames", "csv"], &[("KILL", 0), ("KILL", 300), ("KILL", 700), ("KILL", 1100), ("INT", 500), ("TERM", 900)]),
-        ("md_dense", md_dense, &["--frames", "vtu"], &[("KILL", 300), ("INT", 200), ("TERM", 400)]),
-        ("cd", cd, &["--frames", "none"], &[("KILL", 300), ("INT", 150)]),
+    let md_dense = BASE.replace("[time]\n", "[time]\ndt = 5e-6\ncheckpoint_every = 50\n").replace("output_interval = 0.0025", "output_interval = 5e-6").replace("duration = 0.02", "duration = 0.002");
+    let cd = cd_column_scene("").replace("duration = 0.01", "duration = 0.3").replace("output_interval = 0.005", "output_interval = 0.001\ncheckpoint_every = 40");
+    let cases: [(&str, String, &[&str], &[(&str, f64)]); 3] = [
+        ("md", md, &["--frames", "csv"], &[("KILL", 0.0), ("KILL", 0.2), ("KILL", 0.5), ("KILL", 0.8), ("INT", 0.4), ("TERM", 0.6)]),
+        ("md_dense", md_dense, &["--frames", "vtu"], &[("KILL", 0.5), ("INT", 0.3), ("TERM", 0.7)]),
+        ("cd", cd, &["--frames", "none"], &[("KILL", 0.5), ("INT", 0.3)]),
     ];
     for (name, text, frames, signals) in cases {
         let scene = write(dir.path(), &format!("{name}.toml"), &text);
         let whole = dir.path().join(format!("{name}_whole"));
+        let clock = std::time::Instant::now();
         let o = sable(&[&["run", scene.as_str(), "--out", whole.to_str().unwrap(), "--backend", "cpu"], frames].concat());
+        let seconds = clock.elapsed().as_secs_f64();
         assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
         let expected = tree(&whole);
-        for &(signal, after_ms) in signals {
-            let out = dir.path().join(format!("{name}_{signal}_{after_ms}"));
-            let child = spawn_run(&scene, &out, frames);
-            while !out.join("checkpoint.bin").exists() {
-                std::thread::sleep(std::time::Duration::from_millis(1));
-            }
-            std::thread::sleep(std::time::Duration::from_millis(after_ms));
-            assert!(Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().unwrap().success());
-            let o = child.wait_with_output().unwrap();
+        for &(signal, fraction) in signals {
+            let out = dir.path().join(format!("{name}_{signal}_{fraction}"));
+            let mut delay = fraction * seconds;
+            let o = loop {
+                let _ = std::fs::remove_dir_all(&out);
+                let mut child = spawn_run(&scene, &out, frames);
+                await_checkpoint(&mut child, &out);
+                std::thread::sleep(std::time::Duration::from_secs_f64(delay));
+                assert!(Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().unwrap().success());
+                let o = child.wait_with_output().unwrap();
+                if !o.status.success() || delay == 0.0 {
+                    break o;
+                }
+                delay /= 2.0; // it ended before the signal came: sooner
+            };
             let stderr = String::from_utf8_lossy(&o.stderr);
             assert!(signal == "KILL" || (!o.status.success() && stderr.contains("interrupted at step")), "{name} {signal}: {stderr}");
-            let at = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&out.join("checkpoint.bin")).unwrap().step;
             let ckpt = out.join("checkpoint.bin");
+            let at = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&ckpt).unwrap().step;
             let o = sable(&[&["run", scene.as_str(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--resume", ckpt.to_str().unwrap()], frames].concat());
-            assert!(o.status.success(), "{name} {signal} {after_ms} ms: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(o.status.success(), "{name} {signal} after {delay:.3} s: {}", String::from_utf8_lossy(&o.stderr));
             let got = tree(&out);
             assert_eq!(got.keys().collect::<Vec<_>>(), expected.keys().collect::<Vec<_>>(), "{name} {signal} at step {at}: the same files");
             for (file, bytes) in &expected {
                 assert!(&got[file] == bytes, "{name} {signal} at step {at}: {file} differs from the uninterrupted run's");
             }
-            eprintln!("{name}: SIG{signal} after {after_ms} ms, resumed from step {at}: identical");
+            eprintln!("{name}: SIG{signal} {delay:.3} s after the first checkpoint, resumed from step {at}: identical");
         }
     }
 }

@@ -15,6 +15,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sable::boundary::Wall;
 use sable::cpu::CpuEngine;
+use sable::engine::Backend;
 use sable::gpu::GpuEngine;
 use sable::material::{Material, RestitutionMapping};
 use sable::math::{Dim, D2, D3};
@@ -406,17 +407,9 @@ fn cd_jacobi_matches_cpu_twin() {
     }
 }
 
-/// A 2D pile of 400 frictional disks settled by MD (examples/pour_2d.toml), then held by contact
-/// dynamics (ε_f = 10⁻⁴, warm started step to step): on the CPU by Gauss–Seidel for 2000 steps
-/// (the walls carry the pile's weight to 10⁻³, the floor about 102 % of it as the side walls'
-/// friction holds grains down on stress MD locked in; at rest; no overlap grows), on the GPU by
-/// Jacobi for 10 steps (weight to 1 %, no overlap grows); and frictionless, the grains'
-/// resultants of one step by GPU Jacobi and by Gauss–Seidel, grain by grain.
-#[test]
-fn cd_pile_holds_on_both_backends() {
-    if !gpu_available("cd_pile_holds_on_both_backends") {
-        return;
-    }
+/// The 2D pile of 400 frictional disks of examples/pour_2d.toml settled by MD, at rest and rounded
+/// to f32; its setup and weight (N).
+fn settled_pile() -> (sable::scene::Setup<D2>, Particles<D2>, f64) {
     let s = sable::scene::Scene::parse(include_str!("../examples/pour_2d.toml"), std::path::Path::new("pour_2d.toml"))
         .unwrap()
         .build::<D2>()
@@ -434,44 +427,69 @@ fn cd_pile_holds_on_both_backends() {
     }
     let p = f32_rounded(&p);
     let weight: f64 = (0..p.len()).map(|i| p.mass(i) * 9.81).sum();
-    let cd = |solver| {
-        let mut m = with_cd(s.model.clone(), 1e-4, 20_000, 1e-4);
-        if let sable::model::Method::Cd(c) = &mut m.method {
-            c.solver = solver;
-        }
-        m
-    };
-    let hold = |e: &mut dyn sable::engine::Engine<D2>, steps: usize, tolerance: f64, ke: f64| {
-        e.compute_forces().unwrap();
-        let start = e.observe().unwrap().max_overlap_ratio;
-        for _ in 0..steps {
-            e.integrate().unwrap();
-            e.compute_forces().unwrap();
-        }
-        let o = e.observe().unwrap();
-        let t = o.cd.unwrap();
-        let carried = -o.wall_force.iter().map(|f| f[1]).sum::<f64>();
-        eprintln!(
-            "{}: {steps} steps, {:.0} iterations per step, last {:?}; walls' vertical force / weight {:.5}, ke {:.2e} J, max overlap {start:.4e} → {:.4e}",
-            e.backend(),
-            t.iterations as f64 / t.steps as f64,
-            t.last,
-            carried / weight,
-            o.ke_trans + o.ke_rot,
-            o.max_overlap_ratio
-        );
-        assert!((carried / weight - 1.0).abs() < tolerance, "the walls carry the pile: {carried} N of {weight} N");
-        assert!(o.max_overlap_ratio <= start * 1.001, "overlaps grow");
-        assert!(o.ke_trans + o.ke_rot < ke, "the pile stays at rest");
-    };
-    hold(&mut CpuEngine::new(cd(sable::cd::Solver::GaussSeidel), p.clone()), 2000, 1e-3, 1e-9);
-    hold(&mut GpuEngine::new(cd(sable::cd::Solver::Jacobi), p.clone()).unwrap(), 10, 1e-2, 1e-4);
+    (s, p, weight)
+}
 
+/// The pile held by contact dynamics (ε_f = 10⁻⁴, at most `cap` iterations a step, warm started
+/// step to step) for `steps` steps by `solver`: the walls carry its weight to `tolerance`, no
+/// overlap grows, and its kinetic energy stays below `ke` (J).
+fn hold_pile(pile: &(sable::scene::Setup<D2>, Particles<D2>, f64), backend: Backend, solver: sable::cd::Solver, cap: u32, steps: usize, tolerance: f64, ke: f64) {
+    let (s, p, weight) = (&pile.0, pile.1.clone(), pile.2);
+    let mut m = with_cd(s.model.clone(), 1e-4, cap, 1e-4);
+    if let sable::model::Method::Cd(c) = &mut m.method {
+        c.solver = solver;
+    }
+    let mut e = sable::engine::make_engine(backend, m, p, 0, &Default::default()).unwrap();
+    e.compute_forces().unwrap();
+    let start = e.observe().unwrap().max_overlap_ratio;
+    for _ in 0..steps {
+        e.integrate().unwrap();
+        e.compute_forces().unwrap();
+    }
+    let o = e.observe().unwrap();
+    let t = o.cd.unwrap();
+    let carried = -o.wall_force.iter().map(|f| f[1]).sum::<f64>();
+    eprintln!(
+        "{}: {steps} steps, {:.0} iterations per step, last {:?}; walls' vertical force / weight {:.5}, ke {:.2e} J, max overlap {start:.4e} → {:.4e}",
+        e.backend(),
+        t.iterations as f64 / t.steps as f64,
+        t.last,
+        carried / weight,
+        o.ke_trans + o.ke_rot,
+        o.max_overlap_ratio
+    );
+    assert!((carried / weight - 1.0).abs() < tolerance, "the walls carry the pile: {carried} N of {weight} N");
+    assert!(o.max_overlap_ratio <= start * 1.001, "overlaps grow");
+    assert!(o.ke_trans + o.ke_rot < ke, "the pile stays at rest");
+}
+
+/// The settled pile held on the CPU by Gauss–Seidel for 2000 steps: the walls carry the pile's
+/// weight to 10⁻³ (the floor about 102 % of it as the side walls' friction holds grains down on
+/// stress MD locked in), at rest, no overlap grows. Slow tier: minutes of Gauss–Seidel.
+#[test]
+#[ignore = "slow tier (.ci/slow): 2000 Gauss–Seidel steps of a 400-disk pile, minutes"]
+fn cd_pile_holds_on_the_cpu() {
+    hold_pile(&settled_pile(), Backend::Cpu, sable::cd::Solver::GaussSeidel, 20_000, 2000, 1e-3, 1e-9);
+}
+
+/// The settled pile held on the GPU by Jacobi for 10 steps (weight to 1 %, no overlap grows); and
+/// frictionless, the grains' resultants of one step by GPU Jacobi and by Gauss–Seidel, grain by
+/// grain. The GPU's iterations are capped at [`GPU_CAP`] a step: its f32 Jacobi stalls at a force
+/// error above what the error criterion asks (docs/validation.md), so it would run to any cap.
+#[test]
+fn cd_pile_on_the_gpu_matches_gauss_seidel() {
+    const GPU_CAP: u32 = 3000;
+    if !gpu_available("cd_pile_on_the_gpu_matches_gauss_seidel") {
+        return;
+    }
+    let pile = settled_pile();
+    hold_pile(&pile, Backend::Gpu, sable::cd::Solver::Jacobi, GPU_CAP, 10, 1e-2, 1e-4);
+    let (s, p) = (&pile.0, &pile.1);
     // Frictionless, one step from rest and zero forces: U⁺ is the unique minimiser of a strictly
     // convex problem, so each grain's resultant is unique although its contact forces need not
     // be. GPU Jacobi with momentum at ε_f = 10⁻⁵ against Gauss–Seidel at 10⁻⁸.
-    let frictionless = |solver, tolerance| {
-        let mut m = with_cd(s.model.clone(), 1e-4, 20_000, tolerance);
+    let frictionless = |solver, tolerance, cap| {
+        let mut m = with_cd(s.model.clone(), 1e-4, cap, tolerance);
         m.pairs.entries.iter_mut().for_each(|e| e.friction = 0.0);
         m.friction = false;
         if let sable::model::Method::Cd(c) = &mut m.method {
@@ -479,9 +497,9 @@ fn cd_pile_holds_on_both_backends() {
         }
         m
     };
-    let mut gs = CpuEngine::new(frictionless(sable::cd::Solver::GaussSeidel, 1e-8), p.clone());
+    let mut gs = CpuEngine::new(frictionless(sable::cd::Solver::GaussSeidel, 1e-8, 20_000), p.clone());
     gs.compute_forces();
-    let mut gpu = GpuEngine::new(frictionless(sable::cd::Solver::Jacobi, 1e-5), p.clone()).unwrap();
+    let mut gpu = GpuEngine::new(frictionless(sable::cd::Solver::Jacobi, 1e-5, GPU_CAP), p.clone()).unwrap();
     gpu.compute_forces().unwrap();
     let g = gpu.snapshot().unwrap();
     let worst = (0..p.len()).map(|i| D2::norm(g.force[i] - gs.particles.force[i]) / (p.mass(i) * 9.81)).fold(0.0, f64::max);
