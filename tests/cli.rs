@@ -305,8 +305,9 @@ fn a_runaway_energy_fails_loudly_and_keeps_the_last_good_state() {
 /// box, t_c/50): nothing can change its energy E = kinetic + elastic, and leap-frog does not
 /// drift. Over 10⁶ steps on the CPU, and the first 10⁵ on the GPU, max |E − E₀|/E₀ stays below
 /// 10⁻² (the fluctuation (ωδt)² ≈ 4·10⁻³ of the energy held in contacts), and the first and last
-/// thirds agree (no drift).
+/// thirds agree (no drift). Slow tier (a minute and a half here).
 #[test]
+#[ignore = "slow tier (.ci/slow): 10⁶ steps on the CPU and 10⁵ on the GPU"]
 fn an_elastic_gas_keeps_its_energy_over_a_million_steps() {
     let dir = tempfile::tempdir().unwrap();
     let scene = include_str!("../examples/hard/elastic_gas_2d.toml");
