@@ -66,9 +66,8 @@ pub fn breakdown<D: Dim>(s: &Checked<D>) -> Option<(String, String)> {
     }
     // A grain outside the domain along an axis that does not wrap has escaped its walls: the
     // packing fraction and the stress would go on averaging over a box it left.
-    let keep = crate::boundary::outflow::inside(s.domain, p);
-    let axis = |i: usize| (0..D::DIM).find(|&a| !s.domain.periodic[a] && !(s.domain.lo[a] <= p.position[i][a] && p.position[i][a] <= s.domain.hi[a]));
-    if let Some((i, a)) = (0..p.len()).filter(|&i| !keep[i]).find_map(|i| axis(i).map(|a| (i, a))) {
+    let escaped = |i: usize| crate::boundary::outflow::escaped_axis(s.domain, p.position[i]).map(|a| (i, a));
+    if let Some((i, a)) = (0..p.len()).find_map(escaped) {
         let v: Vec<String> = (0..D::DIM).map(|a| format!("{:.4e}", p.velocity_half[i][a])).collect();
         return Some((
             format!("{} left the domain along axis {a}, at velocity ({}) m/s", named(p, i), v.join(", ")),

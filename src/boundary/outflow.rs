@@ -5,31 +5,43 @@ use crate::cpu::History;
 use crate::math::Dim;
 use crate::state::Particles;
 
+/// The first axis that does not wrap along which `x` lies outside the domain, if any.
+pub fn escaped_axis<D: Dim>(domain: &super::Domain<D>, x: D::Vector) -> Option<usize> {
+    (0..D::DIM).find(|&a| !domain.periodic[a] && !(domain.lo[a] <= x[a] && x[a] <= domain.hi[a]))
+}
+
 /// The grains that stay (a mask over the particles): those inside the domain along every axis
 /// that does not wrap.
 pub fn inside<D: Dim>(domain: &super::Domain<D>, p: &Particles<D>) -> Vec<bool> {
-    p.position.iter().map(|x| (0..D::DIM).all(|a| domain.periodic[a] || (domain.lo[a] <= x[a] && x[a] <= domain.hi[a]))).collect()
+    p.position.iter().map(|&x| escaped_axis(domain, x).is_none()).collect()
+}
+
+/// The entries of `v` that `keep` keeps.
+fn kept<T: Clone>(v: &[T], keep: &[bool]) -> Vec<T> {
+    v.iter().zip(keep).filter(|(_, &k)| k).map(|(x, _)| x.clone()).collect()
 }
 
 /// The particles and the history without the grains `keep` leaves out; pairs and wall contacts
 /// of a removed grain go with it.
 pub fn remove<D: Dim>(p: &Particles<D>, h: &History<D>, keep: &[bool]) -> (Particles<D>, History<D>) {
+    let q = Particles::<D> {
+        id: kept(&p.id, keep),
+        position: kept(&p.position, keep),
+        velocity: kept(&p.velocity, keep),
+        velocity_half: kept(&p.velocity_half, keep),
+        angular_velocity: kept(&p.angular_velocity, keep),
+        angular_velocity_half: kept(&p.angular_velocity_half, keep),
+        radius: kept(&p.radius, keep),
+        inv_mass: kept(&p.inv_mass, keep),
+        inv_inertia: kept(&p.inv_inertia, keep),
+        material: kept(&p.material, keep),
+        force: kept(&p.force, keep),
+        torque: kept(&p.torque, keep),
+    };
+    // Old index → new, u32::MAX for a removed grain.
     let mut index = vec![u32::MAX; p.len()];
-    let mut q = Particles::<D>::default();
-    for i in (0..p.len()).filter(|&i| keep[i]) {
-        index[i] = q.len() as u32;
-        q.id.push(p.id[i]);
-        q.position.push(p.position[i]);
-        q.velocity.push(p.velocity[i]);
-        q.velocity_half.push(p.velocity_half[i]);
-        q.angular_velocity.push(p.angular_velocity[i]);
-        q.angular_velocity_half.push(p.angular_velocity_half[i]);
-        q.radius.push(p.radius[i]);
-        q.inv_mass.push(p.inv_mass[i]);
-        q.inv_inertia.push(p.inv_inertia[i]);
-        q.material.push(p.material[i]);
-        q.force.push(p.force[i]);
-        q.torque.push(p.torque[i]);
+    for (n, i) in (0..p.len()).filter(|&i| keep[i]).enumerate() {
+        index[i] = n as u32;
     }
     let mut g = History { cd_floor: h.cd_floor, ..Default::default() };
     for (&[i, j], &s) in h.pairs.iter().zip(&h.pair_spring) {
