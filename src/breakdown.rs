@@ -3,7 +3,8 @@
 //! overlap beyond the scene's limit.
 
 use crate::boundary::{Domain, Wall};
-use crate::cpu::{ContactState, Observation};
+use crate::contacts::ContactState;
+use crate::observation::Observation;
 use crate::math::Dim;
 use crate::state::Particles;
 
@@ -163,7 +164,7 @@ fn overlap<D: Dim>(s: &Checked<D>) -> (String, String) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cpu::neighbors::NeighborList;
+    use crate::neighbor::list::NeighborList;
     use crate::math::D2;
 
     fn v(x: f64, y: f64) -> <D2 as Dim>::Vector {

@@ -1,7 +1,10 @@
 //! What the run loop needs of a backend, the CPU reference ([`CpuEngine`]) or the GPU
 //! ([`GpuEngine`]), and how one is picked.
 
-use crate::cpu::{Contact, ContactState, CpuEngine, History, Observation};
+use crate::contacts::{Contact, ContactState};
+use crate::cpu::CpuEngine;
+use crate::history::History;
+use crate::observation::Observation;
 use crate::gpu::context::{GpuContext, GpuError};
 use crate::gpu::GpuEngine;
 use crate::math::Dim;

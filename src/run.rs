@@ -83,9 +83,9 @@ fn differences(made_from: &[(String, String)], scene: &[(String, String)]) -> Ve
 /// What went wrong in a state, if anything, against the scene's limits: (what, likely cause).
 fn judge<D: Dim>(
     m: &crate::model::Model<D>,
-    o: &crate::cpu::Observation<D>,
+    o: &crate::observation::Observation<D>,
     p: &crate::state::Particles<D>,
-    contacts: &crate::cpu::ContactState<D>,
+    contacts: &crate::contacts::ContactState<D>,
     max_overlap: f64,
     energy: Option<&EnergyBudget<D>>,
 ) -> Option<(String, String)> {

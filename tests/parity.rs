@@ -389,7 +389,7 @@ fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration
     // grain's weight.
     let weight = (0..g.len()).map(|i| cpu.particles.mass(i) * 9.81).sum::<f64>() / g.len() as f64;
     let scale = cpu.contacts().iter().map(|c| c.normal_force).fold(weight, f64::max);
-    let loaded = |c: Vec<sable::cpu::Contact>| c.into_iter().filter(|c| c.normal_force > 1e-6 * scale).count();
+    let loaded = |c: Vec<sable::contacts::Contact>| c.into_iter().filter(|c| c.normal_force > 1e-6 * scale).count();
     let (c, q) = (loaded(cpu.contacts()), loaded(gpu.contacts().unwrap()));
     assert!((c as f64 - q as f64).abs() <= 0.02 * c as f64, "contacts {c} and {q}");
 }

@@ -4,7 +4,8 @@ mod common;
 
 use common::*;
 use sable::cpu::reduce::velocities_at;
-use sable::cpu::{CpuEngine, History};
+use sable::cpu::CpuEngine;
+use sable::history::History;
 use sable::engine::{make_engine, Backend, Engine};
 use sable::material::{NormalDamping, PairTable, RestitutionMapping};
 use sable::model::Model;
@@ -906,7 +907,7 @@ fn a_wide_span_packing_released_stays_bounded() {
         let mut e = engine(backend, model, p);
         e.compute_forces().unwrap();
         let start = e.observe().unwrap();
-        let energy = |o: &sable::cpu::Observation<D2>| o.ke_trans + o.ke_rot + o.elastic_energy;
+        let energy = |o: &sable::observation::Observation<D2>| o.ke_trans + o.ke_rot + o.elastic_energy;
         let (e0, overlap0) = (energy(&start), start.max_overlap_ratio);
         let mut worst = 0.0f64;
         for _ in 0..10 {

@@ -1,5 +1,6 @@
 //! Every WGSL kernel and variant parses, validates and translates to SPIR-V with naga, without a
-//! GPU; the pairing rule holds; the host structs match the WGSL layouts.
+//! GPU; each kernel's bindings (name, access) are the WGSL's; the pairing rule holds; the host
+//! structs match the WGSL layouts member by member.
 
 use sable::gpu::kernels::{self, module_source, Variant};
 use std::path::Path;
@@ -34,12 +35,33 @@ fn every_kernel_and_variant_validates() {
             naga::back::spv::write_vec(&m, &i, &naga::back::spv::Options::default(), None)
                 .unwrap_or_else(|e| panic!("{} {v:?}: SPIR-V: {e}", spec.name));
         }
-        // Every binding the spec declares is declared by the shader, in order.
-        let mut bindings: Vec<u32> =
-            module.global_variables.iter().filter_map(|(_, g)| g.binding.as_ref().map(|b| b.binding)).collect();
-        bindings.sort_unstable();
-        assert_eq!(bindings, (0..spec.bindings.len() as u32).collect::<Vec<_>>(), "{}: bindings", spec.name);
+        bindings_match(spec, &module);
     }
+}
+
+/// Each `@binding(k)` of the WGSL is binding k of the spec: the same name and the same access.
+fn bindings_match(spec: &kernels::KernelSpec, module: &naga::Module) {
+    use kernels::Access;
+    use naga::{AddressSpace, StorageAccess};
+    let mut found: Vec<(u32, String, Access)> = module
+        .global_variables
+        .iter()
+        .filter_map(|(_, g)| {
+            let b = g.binding.as_ref()?;
+            assert_eq!(b.group, 0, "{}: {:?} is not in group 0", spec.name, g.name);
+            let access = match g.space {
+                AddressSpace::Uniform => Access::Uniform,
+                AddressSpace::Storage { access } if access.contains(StorageAccess::STORE) => Access::ReadWrite,
+                AddressSpace::Storage { .. } => Access::Read,
+                other => panic!("{}: {:?} in {other:?}", spec.name, g.name),
+            };
+            Some((b.binding, g.name.clone().unwrap_or_default(), access))
+        })
+        .collect();
+    found.sort_by_key(|f| f.0);
+    let declared: Vec<(u32, String, Access)> =
+        spec.bindings.iter().enumerate().map(|(k, b)| (k as u32, b.name.to_string(), b.access)).collect();
+    assert_eq!(found, declared, "{}: the spec's bindings against the WGSL's", spec.name);
 }
 
 #[test]
@@ -67,24 +89,34 @@ fn pairing_rule_holds() {
 
 #[test]
 fn host_structs_match_wgsl_layouts() {
-    use sable::gpu::layout::{Level, PairParams, Params, ScanInfo, Wall};
-    let mut expected = vec![
-        ("Params", std::mem::size_of::<Params>()),
-        ("Wall", std::mem::size_of::<Wall>()),
-        ("Level", std::mem::size_of::<Level>()),
-        ("PairParams", std::mem::size_of::<PairParams>()),
-    ];
-    let check = |module: &naga::Module, expected: &[(&str, usize)]| {
+    use sable::gpu::layout::{CdInfo, Level, PairParams, Params, ScanInfo, Wall};
+    type Fields = &'static [(&'static str, usize)];
+    let check = |spec: &kernels::KernelSpec, expected: &[(&str, usize, Fields)]| {
+        let module = parse(spec);
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
-        for (name, size) in expected {
-            let (h, _) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(*name)).expect(name);
-            assert_eq!(layouter[h].size as usize, *size, "{name}");
+        for &(name, size, fields) in expected {
+            let (h, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).expect(name);
+            assert_eq!(layouter[h].size as usize, size, "{name}: size");
+            let naga::TypeInner::Struct { members, .. } = &ty.inner else { panic!("{name} is not a struct") };
+            // Padding (pad, pad0, …) is checked by the size alone.
+            let named = |(name, _): &(&str, usize)| !name.starts_with("pad");
+            let wgsl: Vec<(&str, usize)> =
+                members.iter().map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize)).filter(named).collect();
+            let host: Vec<(&str, usize)> = fields.iter().copied().filter(named).collect();
+            assert_eq!(wgsl, host, "{name}: the members (name, offset) of the WGSL against the host's");
         }
     };
-    check(&parse(&kernels::forces::SPEC), &expected);
-    expected = vec![("ScanInfo", std::mem::size_of::<ScanInfo>())];
-    check(&parse(&kernels::prefix_sum::SPEC), &expected);
-    expected = vec![("CdInfo", std::mem::size_of::<sable::gpu::layout::CdInfo>())];
-    check(&parse(&kernels::cd_jacobi::SPEC), &expected);
+    let size = std::mem::size_of::<Params>();
+    check(
+        &kernels::forces::SPEC,
+        &[
+            ("Params", size, Params::FIELDS),
+            ("Wall", std::mem::size_of::<Wall>(), Wall::FIELDS),
+            ("Level", std::mem::size_of::<Level>(), Level::FIELDS),
+            ("PairParams", std::mem::size_of::<PairParams>(), PairParams::FIELDS),
+        ],
+    );
+    check(&kernels::prefix_sum::SPEC, &[("ScanInfo", std::mem::size_of::<ScanInfo>(), ScanInfo::FIELDS)]);
+    check(&kernels::cd_jacobi::SPEC, &[("CdInfo", std::mem::size_of::<CdInfo>(), CdInfo::FIELDS)]);
 }

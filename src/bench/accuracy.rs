@@ -4,7 +4,7 @@
 //! and the GPU (f32).
 
 use crate::cpu::reduce::velocities_at;
-use crate::cpu::History;
+use crate::history::History;
 use crate::engine::{make_engine, Backend};
 use crate::gpu::context::GpuError;
 use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};

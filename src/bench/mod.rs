@@ -9,7 +9,7 @@ pub mod cd;
 pub mod search;
 
 use crate::boundary::{Domain, Wall};
-use crate::cpu::History;
+use crate::history::History;
 use crate::engine::{make_engine, Backend, Engine};
 use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
 use crate::math::{Dim, D2, D3};

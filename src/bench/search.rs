@@ -5,7 +5,8 @@
 
 use super::spread;
 use crate::boundary::Domain;
-use crate::cpu::{bin_cells::bin_cells, neighbors::{neighbors, NeighborList}};
+use crate::cpu::{bin_cells::bin_cells, neighbors::neighbors};
+use crate::neighbor::list::NeighborList;
 use crate::engine::Backend;
 use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
 use crate::math::{Dim, D2, D3};

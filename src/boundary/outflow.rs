@@ -1,7 +1,7 @@
 //! Outflow: grains that left the domain along an axis that does not wrap, removed with their
 //! contact history (`[domain] outflow = true`); the others keep their ids.
 
-use crate::cpu::History;
+use crate::history::History;
 use crate::math::Dim;
 use crate::state::Particles;
 

@@ -5,7 +5,7 @@
 
 use super::local::{self, Contact};
 use crate::boundary::{Domain, Wall};
-use crate::cpu::neighbors::NeighborList;
+use crate::neighbor::list::NeighborList;
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;

@@ -15,7 +15,7 @@
 use crate::cd::local;
 use crate::cd::network::{relative_velocity, resolution, Input};
 use crate::cd::{check, checks_at, momentum, relative_change, Acceleration, CdParams, Convergence, Report};
-use crate::cpu::neighbors::NeighborList;
+use crate::neighbor::list::NeighborList;
 use crate::math::Dim;
 use rayon::prelude::*;
 

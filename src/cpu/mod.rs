@@ -15,61 +15,10 @@ use crate::math::Dim;
 use crate::model::{Integrator, Model};
 use crate::neighbor::Hierarchy;
 use crate::state::Particles;
+use crate::contacts::{contacts, Contact, ContactState};
+use crate::history::History;
+use crate::observation::Observation;
 use neighbors::NeighborList;
-pub use reduce::Observation;
-
-/// A contact as seen from outside: members by id (`second` is a wall index when `wall`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Contact {
-    pub first: u32,
-    pub second: u32,
-    pub wall: bool,
-    /// f_n, N.
-    pub normal_force: f64,
-}
-
-/// The contact network of the last force evaluation, as the measurements read it.
-#[derive(Clone, Debug)]
-pub struct ContactState<D: Dim> {
-    pub list: NeighborList<D>,
-    /// Per list slot: the force on the row's particle (zero when not touching).
-    pub slot_force: Vec<D::Vector>,
-    /// Per wall slot (i · n_walls + w): the force on the particle.
-    pub wall_force: Vec<D::Vector>,
-}
-
-impl<D: Dim> ContactState<D> {
-    /// The touching particle pairs, each once (i < j): (i, j, ℓ = x_j − x_i by minimum image,
-    /// force on i).
-    pub fn touching_pairs<'a>(
-        &'a self,
-        p: &'a Particles<D>,
-        domain: &'a crate::boundary::Domain<D>,
-    ) -> impl Iterator<Item = (usize, usize, D::Vector, D::Vector)> + 'a {
-        (0..p.len()).flat_map(move |i| {
-            self.list.row(i).filter_map(move |k| {
-                let j = self.list.partner[k] as usize;
-                let f = self.slot_force[k];
-                (j > i && f != D::zero()).then(|| (i, j, domain.minimum_image(p.position[j] - p.position[i]), f))
-            })
-        })
-    }
-}
-
-/// Tangential springs of touching contacts (contact dynamics: their forces, the warm start), as
-/// a checkpoint keeps them: particle slots (i, j), both orders, sorted; and wall slots (i, w),
-/// sorted. With Jacobi contact dynamics also the convergence floor of the last check, which the
-/// next step's first check reads.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(bound = "")]
-pub struct History<D: Dim> {
-    pub pairs: Vec<[u32; 2]>,
-    pub pair_spring: Vec<D::Vector>,
-    pub wall_pairs: Vec<[u32; 2]>,
-    pub wall_spring: Vec<D::Vector>,
-    /// N; 0 outside Jacobi contact dynamics.
-    pub cd_floor: f64,
-}
 
 /// The smooth-DEM step on the CPU: state plus the neighbour list and the last contact forces.
 pub struct CpuEngine<D: Dim> {
@@ -383,44 +332,4 @@ impl<D: Dim> CpuEngine<D> {
     pub fn history(&self) -> History<D> {
         History { cd_floor: self.cd_floor, ..History::from_parts(&self.list, &self.wall_spring, self.model.walls.len()) }
     }
-}
-
-impl<D: Dim> History<D> {
-    /// The nonzero springs of a neighbour list and of the wall slots (`n_walls` per particle).
-    pub fn from_parts(list: &NeighborList<D>, wall_spring: &[D::Vector], n_walls: usize) -> Self {
-        let (pairs, pair_spring) = list.nonzero_springs();
-        let (mut wall_pairs, mut springs) = (vec![], vec![]);
-        for (k, &s) in wall_spring.iter().enumerate() {
-            if s != D::zero() {
-                wall_pairs.push([(k / n_walls) as u32, (k % n_walls) as u32]);
-                springs.push(s);
-            }
-        }
-        History { pairs, pair_spring, wall_pairs, wall_spring: springs, cd_floor: 0.0 }
-    }
-}
-
-/// Touching contacts from a list's f_n per slot (each pair once) and the wall slots' f_n.
-pub fn contacts<D: Dim>(
-    id: &[u32],
-    list: &NeighborList<D>,
-    normal_force: &[f64],
-    wall_normal_force: &[f64],
-    n_walls: usize,
-) -> Vec<Contact> {
-    let mut out = Vec::new();
-    for i in 0..id.len() {
-        for k in list.row(i) {
-            let j = list.partner[k] as usize;
-            if j > i && normal_force[k] > 0.0 {
-                out.push(Contact { first: id[i], second: id[j], wall: false, normal_force: normal_force[k] });
-            }
-        }
-    }
-    for (k, &f) in wall_normal_force.iter().enumerate() {
-        if f > 0.0 {
-            out.push(Contact { first: id[k / n_walls], second: (k % n_walls) as u32, wall: true, normal_force: f });
-        }
-    }
-    out
 }

@@ -1,7 +1,7 @@
 //! The distribution of normal forces normalised by their mean, P(f_n/⟨f_n⟩), over the touching
 //! particle pairs (each pair once): a histogram of probability densities.
 
-use crate::cpu::ContactState;
+use crate::contacts::ContactState;
 use crate::math::Dim;
 use crate::state::Particles;
 

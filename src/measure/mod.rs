@@ -7,7 +7,7 @@ pub mod network;
 pub mod stress;
 
 use crate::boundary::{Domain, Wall};
-use crate::cpu::ContactState;
+use crate::contacts::ContactState;
 use crate::math::Dim;
 use crate::state::Particles;
 

@@ -4,7 +4,7 @@
 
 use super::stress::{principal, Tensor};
 use crate::boundary::Domain;
-use crate::cpu::ContactState;
+use crate::contacts::ContactState;
 use crate::math::Dim;
 use crate::state::Particles;
 

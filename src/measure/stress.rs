@@ -3,7 +3,7 @@
 //! p = (σ₁+σ₂+σ₃)/3, q = (σ₁−σ₃)/3, sin φ = 3q/(2p+q)).
 
 use crate::boundary::{Domain, Wall};
-use crate::cpu::ContactState;
+use crate::contacts::ContactState;
 use crate::math::Dim;
 use crate::state::Particles;
 

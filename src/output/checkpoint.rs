@@ -5,7 +5,7 @@
 //! [`crate::scene::Setup::provenance`]), so a resume with other physics is refused.
 
 use super::write_atomic;
-use crate::cpu::History;
+use crate::history::History;
 use crate::math::Dim;
 use crate::state::Particles;
 use serde::{Deserialize, Serialize};

@@ -108,7 +108,7 @@ pub fn write_network_vtu<D: Dim>(
     path: &Path,
     p: &crate::state::Particles<D>,
     domain: &crate::boundary::Domain<D>,
-    c: &crate::cpu::ContactState<D>,
+    c: &crate::contacts::ContactState<D>,
 ) -> std::io::Result<()> {
     let mut points: Vec<[f64; 3]> = p.position.iter().map(|&x| D::to_xyz(x)).collect();
     let mut lines: Vec<(usize, usize, f64, f64)> = vec![];

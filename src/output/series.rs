@@ -1,7 +1,7 @@
 //! `series.csv`: one row per output interval.
 
 use crate::cd::Totals;
-use crate::cpu::Observation;
+use crate::observation::Observation;
 use crate::measure::Measurements;
 use crate::math::Dim;
 use std::fs::{File, OpenOptions};

@@ -80,7 +80,7 @@ pub struct Setup<D: Dim> {
     /// Things worth telling the user that do not stop the run.
     pub warnings: Vec<String>,
     /// Contact springs the run starts with (from an initial packing).
-    pub history: crate::cpu::History<D>,
+    pub history: crate::history::History<D>,
     /// Walls servo-controlled to a stress.
     pub servo: Option<crate::boundary::servo::Servo>,
     /// Margin along walls left out of the packing fraction, m.
@@ -460,7 +460,7 @@ impl Scene {
                 origin.push(format!("random[{k}]"));
             }
         }
-        let mut history = crate::cpu::History::default();
+        let mut history = crate::history::History::default();
         if let Some(init) = &s.initial {
             if !particles.is_empty() {
                 return Err(self.err("initial", "give an initial packing or [[particle]], [[lattice]], [[random]], not both"));

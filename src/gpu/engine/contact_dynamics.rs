@@ -4,35 +4,45 @@
 //! same size takes every other iterate (and, with momentum, a third the relaxed solutions x).
 //! Per convergence check, one block sum per 256 particles comes back.
 
-use super::{storage_buffer, GpuEngine, WORKGROUP};
+use super::GpuEngine;
 use crate::cd::{checks_at, Acceleration, CdParams, Convergence, Report, Totals};
 use crate::gpu::context::GpuError;
-use crate::gpu::kernels::{self, Kernel, Variant};
+use crate::gpu::kernels::{self, Kernel, Variant, WORKGROUP};
 use crate::gpu::layout;
+use crate::gpu::state::{self, named_buffers, storage_buffer, BLOCK};
 use crate::math::Dim;
 use wgpu::{BindGroup, Buffer};
 
-/// Elements per block of the stats reduction. keep in sync with shaders/cd_jacobi.wgsl
-const BLOCK: u32 = 256;
+named_buffers! {
+    /// The Jacobi solve's own buffers, per particle unless said.
+    pub struct CdBuffers {
+        /// The solve's settings, `layout::CdInfo` (uniform).
+        cd,
+        /// U⁻ and ω⁻, the velocities before the impulses; U_free and ω_free, without them.
+        vel_minus,
+        omega_minus,
+        vel_free,
+        omega_free,
+        /// Contacts per particle (u32), for the relaxation ω_α = 1/max(z_i, z_j).
+        z,
+        /// Per particle, the convergence statistics; per block of 256, their sums.
+        stats,
+        partials,
+        /// The other iterate of the slot and wall slot forces.
+        slot_next,
+        wall_next,
+        /// With momentum: the relaxed solutions x of the last iteration (slots, wall slots);
+        /// else 16 bytes, never read.
+        previous,
+        wall_previous,
+    }
+}
 
 pub(super) struct CdState {
     kernel: Kernel,
     params: CdParams,
-    info: Buffer,
-    vel_minus: Buffer,
-    omega_minus: Buffer,
-    vel_free: Buffer,
-    omega_free: Buffer,
-    z: Buffer,
-    stats: Buffer,
-    partials: Buffer,
-    /// The other iterate of the slot and wall slot forces.
-    slot_next: Buffer,
-    wall_next: Buffer,
-    /// With momentum: the relaxed solutions x of the last iteration (slots, wall slots); else
-    /// 16 bytes, never read.
-    previous: Buffer,
-    wall_previous: Buffer,
+    buf: CdBuffers,
+    /// Slots `slot_next` and `previous` have room for.
     capacity: u64,
     /// The convergence floor of the last check, N.
     pub(super) floor: f64,
@@ -44,9 +54,8 @@ impl CdState {
         let n = e.n as u64;
         let zeros = |label: &str, bytes: u64| storage_buffer(&e.ctx.device, label, bytes);
         let variant = Variant { friction: e.model.friction, dim: D::DIM as u32 };
-        Self {
-            kernel: Kernel::new(&e.ctx, &kernels::cd_jacobi::SPEC, variant),
-            info: e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        let buf = CdBuffers {
+            cd: e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("cd info"),
                 size: 16,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
@@ -66,6 +75,10 @@ impl CdState {
                 "cd wall previous",
                 if params.acceleration == Acceleration::None { 16 } else { n * e.n_walls as u64 * 16 },
             ),
+        };
+        Self {
+            kernel: Kernel::new(&e.ctx, &kernels::cd_jacobi::SPEC, variant),
+            buf,
             capacity: 0,
             floor,
             totals: Totals::default(),
@@ -80,45 +93,15 @@ impl<D: Dim> GpuEngine<D> {
     fn cd_bind(&self, reversed: bool) -> BindGroup {
         let cd = self.cd.as_ref().expect("a CD engine");
         let l = &self.lists[self.current];
-        let (a, b) = ((&l.spring, &self.wall_spring), (&cd.slot_next, &cd.wall_next));
+        let (a, b) = ((&l.spring, &self.buf.wall_spring), (&cd.buf.slot_next, &cd.buf.wall_next));
         let ((f_in, w_in), (f_out, w_out)) = if reversed { (b, a) } else { (a, b) };
-        cd.kernel.bind(
-            &self.ctx,
-            &[
-                &self.params,
-                &cd.info,
-                &self.pos,
-                &self.vel,
-                &self.omega,
-                &cd.vel_minus,
-                &cd.omega_minus,
-                &cd.vel_free,
-                &cd.omega_free,
-                &self.material,
-                &self.pairs,
-                &l.row_start,
-                &l.partner,
-                f_in,
-                f_out,
-                w_in,
-                w_out,
-                &self.wall_buf,
-                &cd.z,
-                &cd.stats,
-                &cd.partials,
-                &l.slot_force,
-                &self.wall_force,
-                &self.force,
-                &self.torque,
-                &self.vel_half,
-                &self.omega_half,
-                &self.flags,
-                &cd.previous,
-                &cd.wall_previous,
-                &self.pos_lo,
-                &self.vel_half_lo,
-            ],
-        )
+        cd.kernel.bind(&self.ctx, |name| match name {
+            "force_in" => Some(f_in),
+            "force_out" => Some(f_out),
+            "wall_in" => Some(w_in),
+            "wall_out" => Some(w_out),
+            _ => cd.buf.get(name).or_else(|| self.find(self.current, name)),
+        })
     }
 
     /// The seed's steps 1–3 (r_m, the network there, the impulses and U⁺); positions stay at r_m
@@ -135,12 +118,12 @@ impl<D: Dim> GpuEngine<D> {
             tangential_restitution: params.tangential_restitution as f32,
             acceleration: (params.acceleration == Acceleration::Nesterov) as u32,
         };
-        self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").info, 0, bytemuck::cast_slice(&[info]));
+        self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").buf.cd, 0, bytemuck::cast_slice(&[info]));
         self.ensure_cd_capacity();
         // r_m, U⁻, U_free; then the displacement since the build and the largest |U⁻|.
         let first = self.binds.is_none();
         let mut enc = self.encoder();
-        enc.clear_buffer(&self.flags, 0, None);
+        enc.clear_buffer(&self.buf.flags, 0, None);
         {
             let bind = self.cd_bind(false);
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -150,7 +133,7 @@ impl<D: Dim> GpuEngine<D> {
             }
         }
         self.submit(enc);
-        let bytes = self.read_via(&self.flags_staging, &self.flags, 0, 8)?;
+        let bytes = state::read_via(&self.ctx, &self.flags_staging, &self.buf.flags, 0, 8)?;
         let word = |k: usize| f32::from_bits(u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().expect("4 bytes"))) as f64;
         let (moved, v_max) = (word(0), word(1));
         self.displacement = moved;
@@ -198,20 +181,20 @@ impl<D: Dim> GpuEngine<D> {
                 kernel.dispatch(&mut pass, "reduce_stats", &binds[0], blocks * BLOCK, BLOCK);
             }
             self.submit(enc);
-            let partials = self.read_f32x4(&self.cd.as_ref().expect("a CD engine").partials, blocks as usize)?;
+            let partials = state::read_f32x4(&self.ctx, &self.cd.as_ref().expect("a CD engine").buf.partials, blocks as usize)?;
             let stats: Vec<[f64; 4]> = partials.iter().map(|p| p.map(|x| x as f64)).collect();
             let (r, next_floor) = crate::cd::check(&stats, k);
             report = r;
             floor_now = next_floor;
             let info = layout::CdInfo { floor: next_floor as f32, ..info };
-            self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").info, 0, bytemuck::cast_slice(&[info]));
+            self.ctx.queue.write_buffer(&self.cd.as_ref().expect("a CD engine").buf.cd, 0, bytemuck::cast_slice(&[info]));
             converged = convergence.converged(&mut report, &params);
             if converged || report.worst.is_infinite() {
                 break;
             }
             if report.residual > last_residual {
                 // Restart the momentum: the next iteration is the first since the restart.
-                self.ctx.queue.write_buffer(&self.flags, 8, bytemuck::bytes_of(&1u32));
+                self.ctx.queue.write_buffer(&self.buf.flags, 8, bytemuck::bytes_of(&1u32));
             }
             last_residual = report.residual;
         }
@@ -226,10 +209,10 @@ impl<D: Dim> GpuEngine<D> {
         if accelerated {
             // The step ends on the last x, not the extrapolated y: into the last iterate's
             // buffers, then gathered once more.
-            let (slots, walls) = if last == 0 { (&cd.slot_next, &cd.wall_next) } else { (&l.spring, &self.wall_spring) };
-            enc.copy_buffer_to_buffer(&cd.previous, 0, slots, 0, l.capacity * 16);
+            let (slots, walls) = if last == 0 { (&cd.buf.slot_next, &cd.buf.wall_next) } else { (&l.spring, &self.buf.wall_spring) };
+            enc.copy_buffer_to_buffer(&cd.buf.previous, 0, slots, 0, l.capacity() * 16);
             if wall_slots > 0 {
-                enc.copy_buffer_to_buffer(&cd.wall_previous, 0, walls, 0, wall_slots * 16);
+                enc.copy_buffer_to_buffer(&cd.buf.wall_previous, 0, walls, 0, wall_slots * 16);
             }
         }
         {
@@ -241,9 +224,9 @@ impl<D: Dim> GpuEngine<D> {
         }
         if last == 0 {
             // Both iterates hold the list's capacity: copied whole, no readback of its length.
-            enc.copy_buffer_to_buffer(&cd.slot_next, 0, &l.spring, 0, l.capacity * 16);
+            enc.copy_buffer_to_buffer(&cd.buf.slot_next, 0, &l.spring, 0, l.capacity() * 16);
             if wall_slots > 0 {
-                enc.copy_buffer_to_buffer(&cd.wall_next, 0, &self.wall_spring, 0, wall_slots * 16);
+                enc.copy_buffer_to_buffer(&cd.buf.wall_next, 0, &self.buf.wall_spring, 0, wall_slots * 16);
             }
         }
         self.submit(enc);
@@ -276,12 +259,12 @@ impl<D: Dim> GpuEngine<D> {
 
     /// The second iterate holds as many slots as the current list.
     fn ensure_cd_capacity(&mut self) {
-        let capacity = self.lists[self.current].capacity;
+        let capacity = self.lists[self.current].capacity();
         let cd = self.cd.as_mut().expect("a CD engine");
         if cd.capacity < capacity {
-            cd.slot_next = storage_buffer(&self.ctx.device, "slot_next", capacity * 16);
+            cd.buf.slot_next = storage_buffer(&self.ctx.device, "slot_next", capacity * 16);
             if cd.params.acceleration != Acceleration::None {
-                cd.previous = storage_buffer(&self.ctx.device, "cd previous", capacity * 16);
+                cd.buf.previous = storage_buffer(&self.ctx.device, "cd previous", capacity * 16);
             }
             cd.capacity = capacity;
         }

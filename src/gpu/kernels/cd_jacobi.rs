@@ -1,14 +1,43 @@
 //! Host side of `shaders/cd_jacobi.wgsl` (CPU twin: `src/cpu/cd_jacobi.rs`).
 
-use super::{Access::*, KernelSpec};
+use super::{read, read_write, uniform, KernelSpec};
 
 pub const SPEC: KernelSpec = KernelSpec {
     name: "cd_jacobi",
     source: include_str!("../../../shaders/cd_jacobi.wgsl"),
     entries: &["begin", "coordination", "solve_contacts", "gather", "reduce_stats", "finish", "end"],
     bindings: &[
-        Uniform, Uniform, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, Read, Read, Read, Read,
-        ReadWrite, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite,
-        ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite,
+        uniform("params"),
+        uniform("cd"),
+        read_write("pos"),
+        read_write("vel"),
+        read_write("omega"),
+        read_write("vel_minus"),
+        read_write("omega_minus"),
+        read_write("vel_free"),
+        read_write("omega_free"),
+        read("material"),
+        read("pairs"),
+        read("row_start"),
+        read("partner"),
+        read("force_in"),
+        read_write("force_out"),
+        read("wall_in"),
+        read_write("wall_out"),
+        read("walls"),
+        read_write("z"),
+        read_write("stats"),
+        read_write("partials"),
+        read_write("slot_force"),
+        read_write("wall_force"),
+        read_write("force"),
+        read_write("torque"),
+        read_write("vel_half"),
+        read_write("omega_half"),
+        read_write("flags"),
+        read_write("previous"),
+        read_write("wall_previous"),
+        read_write("pos_lo"),
+        read_write("vel_half_lo"),
     ],
 };

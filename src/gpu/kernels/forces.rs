@@ -1,10 +1,26 @@
 //! Host side of `shaders/forces.wgsl` (CPU twin: `src/cpu/forces.rs`).
 
-use super::{Access::*, KernelSpec};
+use super::{read, read_write, uniform, KernelSpec};
 
 pub const SPEC: KernelSpec = KernelSpec {
     name: "forces",
     source: include_str!("../../../shaders/forces.wgsl"),
     entries: &["forces"],
-    bindings: &[Uniform, Read, Read, Read, Read, Read, Read, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, Read, Read],
+    bindings: &[
+        uniform("params"),
+        read("pos"),
+        read("vel"),
+        read("omega"),
+        read("material"),
+        read("pairs"),
+        read("row_start"),
+        read("partner"),
+        read_write("spring"),
+        read_write("slot_force"),
+        read_write("force"),
+        read_write("torque"),
+        read("pos_lo"),
+        read("vel_half"),
+        read("omega_half"),
+    ],
 };

@@ -1,6 +1,7 @@
 //! Host side of the WGSL kernels: one file per `shaders/<name>.wgsl`, each a [`KernelSpec`] (its
-//! source, entry points and bindings in `@binding` order). A [`Kernel`] is a spec compiled for one
-//! [`Variant`] of the scene.
+//! source, entry points and bindings by name in `@binding` order, checked against naga's reflection
+//! of the WGSL in `tests/shaders.rs`). A [`Kernel`] is a spec compiled for one [`Variant`] of the
+//! scene; its bind groups are made by name from the engine's named buffers.
 
 pub mod bin_cells;
 pub mod cd_jacobi;
@@ -14,6 +15,9 @@ pub mod walls;
 use super::context::GpuContext;
 use wgpu::{BindGroup, BindGroupLayout, Buffer, ComputePass, ComputePipeline};
 
+/// Per-element kernels' workgroup size. keep in sync with WORKGROUP in shaders/shared/common.wgsl
+pub const WORKGROUP: u32 = 64;
+
 /// How a binding is used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Access {
@@ -22,12 +26,29 @@ pub enum Access {
     ReadWrite,
 }
 
+/// One `@binding`: the WGSL variable's name and how it is used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub name: &'static str,
+    pub access: Access,
+}
+
+pub const fn uniform(name: &'static str) -> Binding {
+    Binding { name, access: Access::Uniform }
+}
+pub const fn read(name: &'static str) -> Binding {
+    Binding { name, access: Access::Read }
+}
+pub const fn read_write(name: &'static str) -> Binding {
+    Binding { name, access: Access::ReadWrite }
+}
+
 pub struct KernelSpec {
     pub name: &'static str,
     pub source: &'static str,
     pub entries: &'static [&'static str],
-    /// Binding 0 is always the step parameters.
-    pub bindings: &'static [Access],
+    /// Binding k is `@binding(k)`; binding 0 is always the step parameters.
+    pub bindings: &'static [Binding],
 }
 
 /// Every kernel, for the shader tests.
@@ -70,6 +91,7 @@ pub fn module_source(spec: &KernelSpec) -> String {
 pub struct Kernel {
     layout: BindGroupLayout,
     pipelines: Vec<(&'static str, ComputePipeline)>,
+    spec: &'static [Binding],
     name: &'static str,
     profiler: Option<std::sync::Arc<crate::gpu::profiler::Profiler>>,
 }
@@ -87,11 +109,11 @@ impl Kernel {
             .bindings
             .iter()
             .enumerate()
-            .map(|(b, a)| wgpu::BindGroupLayoutEntry {
+            .map(|(b, binding)| wgpu::BindGroupLayoutEntry {
                 binding: b as u32,
                 visibility: wgpu::ShaderStages::COMPUTE,
                 ty: wgpu::BindingType::Buffer {
-                    ty: match a {
+                    ty: match binding.access {
                         Access::Uniform => wgpu::BufferBindingType::Uniform,
                         Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
                         Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
@@ -134,15 +156,20 @@ impl Kernel {
                 (entry, p)
             })
             .collect();
-        Self { layout, pipelines, name: spec.name, profiler: ctx.profiler.clone() }
+        Self { layout, pipelines, spec: spec.bindings, name: spec.name, profiler: ctx.profiler.clone() }
     }
 
-    /// A bind group of `buffers` in binding order.
-    pub fn bind(&self, ctx: &GpuContext, buffers: &[&Buffer]) -> BindGroup {
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
+    /// A bind group of the buffers `find` gives for each binding's name (every name must resolve:
+    /// a name no buffer answers is a bug of the engine, not of the scene).
+    pub fn bind<'a>(&self, ctx: &GpuContext, find: impl Fn(&str) -> Option<&'a Buffer>) -> BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = self
+            .spec
             .iter()
             .enumerate()
-            .map(|(b, buf)| wgpu::BindGroupEntry { binding: b as u32, resource: buf.as_entire_binding() })
+            .map(|(b, binding)| {
+                let buffer = find(binding.name).unwrap_or_else(|| panic!("{}: no buffer named {}", self.name, binding.name));
+                wgpu::BindGroupEntry { binding: b as u32, resource: buffer.as_entire_binding() }
+            })
             .collect();
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &self.layout, entries: &entries })
     }

@@ -2,6 +2,8 @@
 //! of a particle and the cells to search (Ogarko & Luding's hierarchical grid: the cost follows the
 //! number of neighbours, not (d_max/d_min)^D).
 
+pub mod list;
+
 use crate::boundary::Domain;
 use crate::math::Dim;
 

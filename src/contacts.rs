@@ -1,0 +1,69 @@
+//! The contact network of a force evaluation as measurements and output read it, whichever
+//! backend computed it.
+
+use crate::math::Dim;
+use crate::neighbor::list::NeighborList;
+use crate::state::Particles;
+
+/// A contact as seen from outside: members by id (`second` is a wall index when `wall`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    pub first: u32,
+    pub second: u32,
+    pub wall: bool,
+    /// f_n, N.
+    pub normal_force: f64,
+}
+
+/// The contact network of the last force evaluation, as the measurements read it.
+#[derive(Clone, Debug)]
+pub struct ContactState<D: Dim> {
+    pub list: NeighborList<D>,
+    /// Per list slot: the force on the row's particle (zero when not touching).
+    pub slot_force: Vec<D::Vector>,
+    /// Per wall slot (i · n_walls + w): the force on the particle.
+    pub wall_force: Vec<D::Vector>,
+}
+
+impl<D: Dim> ContactState<D> {
+    /// The touching particle pairs, each once (i < j): (i, j, ℓ = x_j − x_i by minimum image,
+    /// force on i).
+    pub fn touching_pairs<'a>(
+        &'a self,
+        p: &'a Particles<D>,
+        domain: &'a crate::boundary::Domain<D>,
+    ) -> impl Iterator<Item = (usize, usize, D::Vector, D::Vector)> + 'a {
+        (0..p.len()).flat_map(move |i| {
+            self.list.row(i).filter_map(move |k| {
+                let j = self.list.partner[k] as usize;
+                let f = self.slot_force[k];
+                (j > i && f != D::zero()).then(|| (i, j, domain.minimum_image(p.position[j] - p.position[i]), f))
+            })
+        })
+    }
+}
+
+/// Touching contacts from a list's f_n per slot (each pair once) and the wall slots' f_n.
+pub fn contacts<D: Dim>(
+    id: &[u32],
+    list: &NeighborList<D>,
+    normal_force: &[f64],
+    wall_normal_force: &[f64],
+    n_walls: usize,
+) -> Vec<Contact> {
+    let mut out = Vec::new();
+    for i in 0..id.len() {
+        for k in list.row(i) {
+            let j = list.partner[k] as usize;
+            if j > i && normal_force[k] > 0.0 {
+                out.push(Contact { first: id[i], second: id[j], wall: false, normal_force: normal_force[k] });
+            }
+        }
+    }
+    for (k, &f) in wall_normal_force.iter().enumerate() {
+        if f > 0.0 {
+            out.push(Contact { first: id[k / n_walls], second: (k % n_walls) as u32, wall: true, normal_force: f });
+        }
+    }
+    out
+}

@@ -1,0 +1,396 @@
+//! The GPU's state as named buffers, each field named as the WGSL variable that binds it (the
+//! kernels' bind groups are made by these names): the particles, the scene's tables, the cell
+//! grid, the two neighbour lists; with the upload from host state, the readbacks and the memory
+//! estimate.
+
+use super::context::{GpuContext, GpuError};
+use super::layout;
+use crate::history::History;
+use crate::math::Dim;
+use crate::model::Model;
+use crate::neighbor::list::NeighborList;
+use crate::state::Particles;
+use wgpu::util::DeviceExt;
+use wgpu::{Buffer, BufferUsages};
+
+pub const STORAGE: BufferUsages = BufferUsages::STORAGE.union(BufferUsages::COPY_SRC).union(BufferUsages::COPY_DST);
+/// Elements per block of the scan and of the reduction. keep in sync with BLOCK in shaders/
+pub const BLOCK: u32 = 256;
+
+/// A struct of buffers whose field names are the WGSL names that bind them, and the lookup by name.
+macro_rules! named_buffers {
+    ($(#[$m:meta])* pub struct $name:ident { $($(#[$fm:meta])* $field:ident,)* }) => {
+        $(#[$m])*
+        pub struct $name {
+            $($(#[$fm])* pub $field: Buffer,)*
+        }
+        impl $name {
+            /// The buffer bound as `name` in the WGSL.
+            pub fn get(&self, name: &str) -> Option<&Buffer> {
+                match name {
+                    $(stringify!($field) => Some(&self.$field),)*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+pub(crate) use named_buffers;
+
+named_buffers! {
+    /// Per particle (vec4 of f32 unless said), the scene's tables and the step's scratch.
+    pub struct Buffers {
+        /// Step parameters (uniform).
+        params,
+        /// xyz, radius; with `pos_lo`, what xyz could not hold: a compensated sum.
+        pos,
+        pos_lo,
+        /// U(t) estimate, 1/m.
+        vel,
+        /// U(t + δt/2), compensated like the positions.
+        vel_half,
+        vel_half_lo,
+        /// ω(t) estimate, 1/I.
+        omega,
+        omega_half,
+        force,
+        torque,
+        /// u32 per particle.
+        material,
+        /// The pair table (`layout::PairParams`).
+        pairs,
+        /// `layout::Wall` per wall (one at least).
+        walls,
+        /// Positions at the last list build.
+        pos_ref,
+        /// u32 per particle: its cell; per cell: count, start (n_cells + 1); particles by cell.
+        cell_of,
+        cell_count,
+        cell_start,
+        cell_particles,
+        /// Two u32 per particle during a rebuild: its row's count, then fill cursor.
+        cursor,
+        /// Per wall slot (i · n_walls + w): ξ_t, and the force on the particle with f_n.
+        wall_spring,
+        wall_force,
+        /// The rebuild check's largest displacement (f32 bits) and CD's flags.
+        flags,
+        /// Per particle, the reduction's columns; per block, their sums (f32).
+        scratch,
+        partials,
+    }
+}
+
+named_buffers! {
+    /// One neighbour list in CSR form (the current one, or the one it was rebuilt from, bound
+    /// as `old_*`).
+    pub struct List {
+        /// u32, n + 1.
+        row_start,
+        /// u32 per slot.
+        partner,
+        /// Per slot: ξ_t (MD) or the contact force (CD's warm start); 16 bytes when unused.
+        spring,
+        /// Per slot: the force on the row's particle (xyz) and f_n (w).
+        slot_force,
+    }
+}
+
+pub fn vec4<D: Dim>(v: D::Vector, w: f64) -> [f32; 4] {
+    let x = D::to_xyz(v);
+    [x[0] as f32, x[1] as f32, x[2] as f32, w as f32]
+}
+fn ang4<D: Dim>(v: D::AngVector, w: f64) -> [f32; 4] {
+    let x = D::ang_to_xyz(v);
+    [x[0] as f32, x[1] as f32, x[2] as f32, w as f32]
+}
+pub fn from4<D: Dim>(v: &[f32; 4]) -> D::Vector {
+    let mut r = D::zero();
+    for a in 0..D::DIM {
+        r[a] = v[a] as f64;
+    }
+    r
+}
+/// A vector as a compensated f32 pair (hi, lo), hi + lo = v to some 2⁻⁴⁸ (`Compensated` in
+/// `shaders/shared/common.wgsl`).
+fn split4<D: Dim>(v: D::Vector, w: f64) -> ([f32; 4], [f32; 4]) {
+    let hi = vec4::<D>(v, w);
+    let x = D::to_xyz(v);
+    (hi, [(x[0] - hi[0] as f64) as f32, (x[1] - hi[1] as f64) as f32, (x[2] - hi[2] as f64) as f32, 0.0])
+}
+/// hi + lo, widened.
+fn widen4<D: Dim>(hi: &[f32; 4], lo: &[f32; 4]) -> D::Vector {
+    from4::<D>(hi) + from4::<D>(lo)
+}
+fn ang_from4<D: Dim>(v: &[f32; 4]) -> D::AngVector {
+    let s: Vec<f64> = if D::ANG_DIM == 1 { vec![v[2] as f64] } else { v[..3].iter().map(|&x| x as f64).collect() };
+    D::ang_from_slice(&s).expect("ANG_DIM components")
+}
+
+/// A zeroed storage buffer of at least `bytes` (16 at least, rounded up to a multiple of 16).
+pub fn storage_buffer(device: &wgpu::Device, label: &str, bytes: u64) -> Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16).next_multiple_of(16),
+        usage: STORAGE,
+        mapped_at_creation: false,
+    })
+}
+
+/// A buffer holding `contents` (zero-padded to 16 bytes at least).
+pub fn init_buffer(device: &wgpu::Device, label: &str, contents: &[u8], usage: BufferUsages) -> Buffer {
+    let mut padded = contents.to_vec();
+    padded.resize(contents.len().max(16).next_multiple_of(4), 0);
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: &padded, usage })
+}
+
+/// The walls as the shaders read them (at least one element: a binding is never empty).
+pub fn gpu_walls<D: Dim>(walls: &[crate::boundary::Wall<D>]) -> Vec<layout::Wall> {
+    let mut out: Vec<layout::Wall> = walls
+        .iter()
+        .map(|w| layout::Wall {
+            point: vec4::<D>(w.point, 0.0),
+            normal: vec4::<D>(w.normal, 0.0),
+            velocity: vec4::<D>(w.velocity, 0.0),
+            material: w.material,
+            pad: [0; 3],
+        })
+        .collect();
+    if out.is_empty() {
+        out.push(layout::Wall::default());
+    }
+    out
+}
+
+/// Columns of the reduction: kinetic (2), elastic energy, contacts, largest overlap ratio, then
+/// three per wall. keep in sync with shaders/reduce.wgsl
+pub fn columns(n_walls: usize) -> u32 {
+    5 + 3 * n_walls as u32
+}
+
+/// GPU bytes a scene of `n` particles and `slots` list slots needs: (total, largest single
+/// buffer). Contact dynamics adds its Jacobi buffers (the velocities before and without the
+/// impulses, the relaxation weights, the statistics, the next iterate per slot and wall slot,
+/// and with momentum the previous one too).
+pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, slots: usize) -> (u64, u64) {
+    let (n, slots, nw) = (n as u64, slots as u64, model.walls.len() as u64);
+    let spring = if model.keeps_history() { 16 } else { 0 };
+    let columns = columns(model.walls.len()) as u64;
+    let mut per_particle = 10 * 16 + 4 * 5 + 2 * 4 + 4 * columns + nw * (16 + spring);
+    // Two lists (the new and the old), each with partner, slot force and the spring.
+    let mut per_slot = 2 * (4 + 16 + spring);
+    let mut blocks = 0;
+    if let Some(cd) = model.cd() {
+        let iterates = if cd.acceleration == crate::cd::Acceleration::None { 1 } else { 2 };
+        per_particle += 4 * 16 + 4 + 16 + iterates * nw * 16;
+        per_slot += iterates * 16;
+        blocks = n.div_ceil(BLOCK as u64) * 16;
+    }
+    let largest = [n * 16, n * 4 * columns, n * nw * 16, slots * 16.max(spring)].into_iter().max().unwrap_or(0);
+    (n * per_particle + slots * per_slot + blocks, largest)
+}
+
+/// List slots allocated before the first build: room for 12 (2D) or 24 (3D) partners per
+/// particle; a list that needs more grows.
+pub fn initial_slots<D: Dim>(n: usize) -> usize {
+    n * if D::DIM == 2 { 12 } else { 24 }
+}
+
+impl List {
+    /// A list holding `list` (its springs as given, when the scene keeps them) in room for
+    /// `capacity` slots.
+    fn upload<D: Dim>(ctx: &GpuContext, list: &NeighborList<D>, friction: bool, capacity: u64) -> Self {
+        let capacity = capacity.next_multiple_of(4);
+        let dev = &ctx.device;
+        let with = |label: &str, bytes: u64, contents: &[u8]| {
+            let buf = storage_buffer(dev, label, bytes);
+            if !contents.is_empty() {
+                ctx.queue.write_buffer(&buf, 0, contents);
+            }
+            buf
+        };
+        let spring: Vec<[f32; 4]> = list.spring.iter().map(|&s| vec4::<D>(s, 0.0)).collect();
+        List {
+            row_start: init_buffer(dev, "row_start", bytemuck::cast_slice(&list.row_start), STORAGE),
+            partner: with("partner", capacity * 4, bytemuck::cast_slice(&list.partner)),
+            spring: with("spring", if friction { capacity * 16 } else { 16 }, if friction { bytemuck::cast_slice(&spring) } else { &[] }),
+            slot_force: storage_buffer(dev, "slot_force", capacity * 16),
+        }
+    }
+
+    /// Slots this list has room for (a multiple of 4, so that the partners' buffer holds exactly
+    /// that many).
+    pub fn capacity(&self) -> u64 {
+        self.partner.size() / 4
+    }
+
+    /// Room for `slots` and a half again (its contents are lost: it is about to be filled).
+    pub fn grow(&mut self, device: &wgpu::Device, slots: u64, friction: bool) {
+        let capacity = (slots + slots / 2 + 64).next_multiple_of(4);
+        self.partner = storage_buffer(device, "partner", capacity * 4);
+        self.slot_force = storage_buffer(device, "slot_force", capacity * 16);
+        if friction {
+            self.spring = storage_buffer(device, "spring", capacity * 16);
+        }
+    }
+
+    /// The list with its springs, and per slot the force and f_n.
+    pub fn read<D: Dim>(&self, ctx: &GpuContext, n: usize, friction: bool) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
+        let row_start = read_u32(ctx, &self.row_start, n + 1)?;
+        let slots = row_start[n] as usize;
+        let partner = read_u32(ctx, &self.partner, slots)?;
+        let spring = if friction { read_f32x4(ctx, &self.spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
+        let forces = read_f32x4(ctx, &self.slot_force, slots)?;
+        let normal_force = forces.iter().map(|v| v[3] as f64).collect();
+        Ok((NeighborList { row_start, partner, spring }, forces.iter().map(from4::<D>).collect(), normal_force))
+    }
+}
+
+impl Buffers {
+    /// The state of `p` (springs from `history`) on the device, and the two lists: an empty one
+    /// with room for [`initial_slots`], and the history's, which the first rebuild reads as old.
+    pub fn upload<D: Dim>(ctx: &GpuContext, model: &Model<D>, p: &Particles<D>, history: &History<D>, n_cells: u64) -> (Self, [List; 2]) {
+        let (n, nw) = (p.len(), model.walls.len());
+        let friction = model.keeps_history();
+        let dev = &ctx.device;
+        let init = |label: &str, contents: &[u8]| init_buffer(dev, label, contents, STORAGE);
+        let zeros = |label: &str, bytes: u64| storage_buffer(dev, label, bytes);
+        let (pos, pos_lo): (Vec<[f32; 4]>, Vec<[f32; 4]>) = (0..n).map(|i| split4::<D>(p.position[i], p.radius[i])).unzip();
+        let vel: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.velocity[i], p.inv_mass[i])).collect();
+        let (vel_half, vel_half_lo): (Vec<[f32; 4]>, Vec<[f32; 4]>) = (0..n).map(|i| split4::<D>(p.velocity_half[i], 0.0)).unzip();
+        let omega: Vec<[f32; 4]> = (0..n).map(|i| ang4::<D>(p.angular_velocity[i], p.inv_inertia[i])).collect();
+        let omega_half: Vec<[f32; 4]> = (0..n).map(|i| ang4::<D>(p.angular_velocity_half[i], 0.0)).collect();
+        let force: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.force[i], 0.0)).collect();
+        let torque: Vec<[f32; 4]> = (0..n).map(|i| ang4::<D>(p.torque[i], 0.0)).collect();
+        let pairs: Vec<layout::PairParams> = model.pairs.entries.iter().map(layout::PairParams::from).collect();
+        let mut wall_spring = vec![[0f32; 4]; if friction { n * nw } else { 0 }];
+        if friction {
+            for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_spring) {
+                wall_spring[i as usize * nw + w as usize] = vec4::<D>(s, 0.0);
+            }
+        }
+        let columns = columns(nw) as u64;
+        let blocks = (n as u32).div_ceil(BLOCK) as u64;
+        let old = NeighborList::<D>::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone());
+        let lists = [
+            List::upload(ctx, &NeighborList::<D>::empty(n), friction, initial_slots::<D>(n) as u64),
+            List::upload(ctx, &old, friction, (old.partner.len() as u64).max(1)),
+        ];
+        let buffers = Buffers {
+            params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),
+            pos: init("pos", bytemuck::cast_slice(&pos)),
+            pos_lo: init("pos_lo", bytemuck::cast_slice(&pos_lo)),
+            vel: init("vel", bytemuck::cast_slice(&vel)),
+            vel_half: init("vel_half", bytemuck::cast_slice(&vel_half)),
+            vel_half_lo: init("vel_half_lo", bytemuck::cast_slice(&vel_half_lo)),
+            omega: init("omega", bytemuck::cast_slice(&omega)),
+            omega_half: init("omega_half", bytemuck::cast_slice(&omega_half)),
+            force: init("force", bytemuck::cast_slice(&force)),
+            torque: init("torque", bytemuck::cast_slice(&torque)),
+            material: init("material", bytemuck::cast_slice(&p.material)),
+            pairs: init("pairs", bytemuck::cast_slice(&pairs)),
+            walls: init("walls", bytemuck::cast_slice(&gpu_walls(&model.walls))),
+            pos_ref: zeros("pos_ref", n as u64 * 16),
+            cell_of: zeros("cell_of", n as u64 * 4),
+            cell_count: zeros("cell_count", n_cells * 4),
+            cell_start: zeros("cell_start", (n_cells + 1) * 4),
+            cell_particles: zeros("cell_particles", n as u64 * 4),
+            cursor: zeros("cursor", n as u64 * 8),
+            wall_spring: init("wall_spring", bytemuck::cast_slice(&wall_spring)),
+            wall_force: zeros("wall_force", (n * nw) as u64 * 16),
+            flags: zeros("flags", 16),
+            scratch: zeros("scratch", n as u64 * columns * 4),
+            partials: zeros("partials", blocks * columns * 4),
+        };
+        (buffers, lists)
+    }
+
+    /// The particle state (f32 on the GPU, positions and U(t+δt/2) as compensated pairs, widened
+    /// to f64) over the static data of `statics`.
+    pub fn particles<D: Dim>(&self, ctx: &GpuContext, statics: &Particles<D>) -> Result<Particles<D>, GpuError> {
+        let n = statics.len();
+        let mut p = statics.clone();
+        let read = |b: &Buffer| read_f32x4(ctx, b, n);
+        let (pos, pos_lo, vel) = (read(&self.pos)?, read(&self.pos_lo)?, read(&self.vel)?);
+        let (vel_half, vel_half_lo) = (read(&self.vel_half)?, read(&self.vel_half_lo)?);
+        let (omega, omega_half) = (read(&self.omega)?, read(&self.omega_half)?);
+        let (force, torque) = (read(&self.force)?, read(&self.torque)?);
+        for i in 0..n {
+            p.position[i] = widen4::<D>(&pos[i], &pos_lo[i]);
+            p.velocity[i] = from4::<D>(&vel[i]);
+            p.velocity_half[i] = widen4::<D>(&vel_half[i], &vel_half_lo[i]);
+            p.angular_velocity[i] = ang_from4::<D>(&omega[i]);
+            p.angular_velocity_half[i] = ang_from4::<D>(&omega_half[i]);
+            p.force[i] = from4::<D>(&force[i]);
+            p.torque[i] = ang_from4::<D>(&torque[i]);
+        }
+        Ok(p)
+    }
+
+    /// Per wall slot: (ξ_t, force on the particle, f_n).
+    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, slots: usize, friction: bool) -> Result<(Vec<D::Vector>, Vec<D::Vector>, Vec<f64>), GpuError> {
+        let spring = if friction && slots > 0 { read_f32x4(ctx, &self.wall_spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
+        let wf = if slots > 0 { read_f32x4(ctx, &self.wall_force, slots)? } else { vec![] };
+        Ok((spring, wf.iter().map(from4::<D>).collect(), wf.iter().map(|v| v[3] as f64).collect()))
+    }
+}
+
+impl From<&crate::material::PairParams> for layout::PairParams {
+    fn from(q: &crate::material::PairParams) -> Self {
+        layout::PairParams {
+            normal_stiffness: q.normal_stiffness as f32,
+            tangential_stiffness: q.tangential_stiffness as f32,
+            friction: q.friction as f32,
+            damping_ratio: q.damping_ratio as f32,
+            damping_coefficient: q.damping_coefficient as f32,
+            tangential_damping_ratio: q.tangential_damping_ratio as f32,
+            restitution: q.restitution.unwrap_or(0.0) as f32,
+            pad: 0.0,
+        }
+    }
+}
+
+/// Copies `size` bytes of `buffer` from `offset` back to the host (waits for the GPU).
+pub fn read(ctx: &GpuContext, buffer: &Buffer, offset: u64, size: u64) -> Result<Vec<u8>, GpuError> {
+    let size = size.next_multiple_of(4).max(4);
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("staging"),
+        size,
+        usage: BufferUsages::MAP_READ | BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    read_via(ctx, &staging, buffer, offset, size)
+}
+
+/// [`read`] through a given staging buffer of at least `size` bytes.
+pub fn read_via(ctx: &GpuContext, staging: &Buffer, buffer: &Buffer, offset: u64, size: u64) -> Result<Vec<u8>, GpuError> {
+    let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+    enc.copy_buffer_to_buffer(buffer, offset, staging, 0, size);
+    ctx.queue.submit([enc.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, ..size, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Runtime(e.to_string()))?;
+    ctx.check()?;
+    rx.recv().map_err(|e| GpuError::Runtime(e.to_string()))?.map_err(|e| GpuError::Runtime(e.to_string()))?;
+    let data = staging.get_mapped_range(..size).map_err(|e| GpuError::Runtime(format!("{e:?}")))?.to_vec();
+    staging.unmap();
+    Ok(data)
+}
+
+pub fn read_f32x4(ctx: &GpuContext, buffer: &Buffer, count: usize) -> Result<Vec<[f32; 4]>, GpuError> {
+    let bytes = read(ctx, buffer, 0, count as u64 * 16)?;
+    Ok(bytemuck::cast_slice(&bytes[..count * 16]).to_vec())
+}
+
+/// The u32 at `index` of `buffer`.
+pub fn read_u32_at(ctx: &GpuContext, buffer: &Buffer, index: u64) -> Result<u32, GpuError> {
+    let bytes = read(ctx, buffer, index * 4, 4)?;
+    Ok(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")))
+}
+
+pub fn read_u32(ctx: &GpuContext, buffer: &Buffer, count: usize) -> Result<Vec<u32>, GpuError> {
+    let bytes = read(ctx, buffer, 0, count as u64 * 4)?;
+    Ok(bytemuck::cast_slice(&bytes[..count * 4]).to_vec())
+}

@@ -1,0 +1,64 @@
+//! The neighbour list both backends build and read: a full CSR list (each pair in both rows) with
+//! the tangential springs of its slots.
+
+use crate::math::Dim;
+
+/// Row `i` lists the partners `partner[row_start[i]..row_start[i + 1]]` of particle `i` (every
+/// j ≠ i closer than r_i + r_j + skin), in increasing order. `spring[k]` is ξ_t of slot k as seen
+/// from the row's particle (empty when no pair has friction); the slots (i, j) and (j, i) hold
+/// opposite springs, which the force law keeps exactly opposite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NeighborList<D: Dim> {
+    pub row_start: Vec<u32>,
+    pub partner: Vec<u32>,
+    pub spring: Vec<D::Vector>,
+}
+
+impl<D: Dim> NeighborList<D> {
+    pub fn empty(n_particles: usize) -> Self {
+        Self { row_start: vec![0; n_particles + 1], partner: vec![], spring: vec![] }
+    }
+    pub fn row(&self, i: usize) -> std::ops::Range<usize> {
+        self.row_start[i] as usize..self.row_start[i + 1] as usize
+    }
+    /// ξ_t of slot (i, j), zero when absent. Slots are particle ids as long as particles are never
+    /// reordered, so this matches contacts by id.
+    pub fn spring_of(&self, i: u32, j: u32) -> D::Vector {
+        if self.spring.is_empty() || i as usize + 1 >= self.row_start.len() {
+            return D::zero();
+        }
+        let row = self.row(i as usize);
+        match self.partner[row.clone()].binary_search(&j) {
+            Ok(k) => self.spring[row.start + k],
+            Err(_) => D::zero(),
+        }
+    }
+    /// The slots with a nonzero spring as (i, j) pairs sorted by i then j, with their springs:
+    /// what a checkpoint stores.
+    pub fn nonzero_springs(&self) -> (Vec<[u32; 2]>, Vec<D::Vector>) {
+        let mut pairs = vec![];
+        let mut springs = vec![];
+        for i in 0..self.row_start.len().saturating_sub(1) {
+            for k in self.row(i) {
+                if !self.spring.is_empty() && self.spring[k] != D::zero() {
+                    pairs.push([i as u32, self.partner[k]]);
+                    springs.push(self.spring[k]);
+                }
+            }
+        }
+        (pairs, springs)
+    }
+    /// A list holding exactly `pairs` (sorted by i then j) with their springs.
+    pub fn from_sorted_pairs(n_particles: usize, pairs: &[[u32; 2]], spring: Vec<D::Vector>) -> Self {
+        let mut counts = vec![0u32; n_particles];
+        for p in pairs {
+            counts[p[0] as usize] += 1;
+        }
+        let row_start = std::iter::once(0).chain(counts.iter().scan(0, |sum, &c| {
+            *sum += c;
+            Some(*sum)
+        }));
+        Self { row_start: row_start.collect(), partner: pairs.iter().map(|p| p[1]).collect(), spring }
+    }
+}
+
