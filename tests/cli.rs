@@ -637,12 +637,32 @@ fn render_draws_a_checkpoint() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("not a valid sable checkpoint"));
 }
 
+/// Every scene under `examples/`, in any folder below it, passes `sable check`, but for a scene
+/// meant to be refused, whose first line says `# expect: refused, naming <field>`: it must fail,
+/// naming it.
 #[test]
-fn the_large_examples_validate() {
-    for example in ["examples/deposition_3d.toml", "examples/compression_2d.toml", "examples/pour_3d.toml", "examples/pile_cd_2d.toml"] {
-        let path = format!("{}/{example}", env!("CARGO_MANIFEST_DIR"));
-        let o = sable(&["check", &path]);
-        assert!(o.status.success(), "{example}: {}", String::from_utf8_lossy(&o.stderr));
+fn every_example_validates() {
+    let mut dirs = vec![std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")];
+    let mut scenes = vec![];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "toml") {
+                scenes.push(path);
+            }
+        }
+    }
+    assert!(scenes.len() >= 16, "the examples are found: {scenes:?}");
+    for path in &scenes {
+        let o = sable(&["check", path.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let text = std::fs::read_to_string(path).unwrap();
+        match text.lines().next().and_then(|l| l.strip_prefix("# expect: refused, naming ")) {
+            Some(field) => assert!(!o.status.success() && stderr.contains(field), "{}: refused naming {field}: {stderr}", path.display()),
+            None => assert!(o.status.success(), "{}: {stderr}", path.display()),
+        }
     }
 }
 

@@ -882,10 +882,9 @@ fn collision_far_from_the_origin() {
         let at = |offset: f64| sable::bench::accuracy::collision_at::<D3>(backend, SEED_HALF, 50.0, Integrator::LeapFrog, offset).unwrap();
         let base = at(0.0);
         for offset in [0.2, 2.0, 20.0, 200.0] {
-            let Ok(c) = sable::bench::accuracy::collision_at::<D3>(backend, SEED_HALF, 50.0, Integrator::LeapFrog, offset) else {
-                eprintln!("{backend:?} collision at {offset} m: not resolved");
-                continue;
-            };
+            // An unresolved collision is the regression this test is about: it fails.
+            let c = sable::bench::accuracy::collision_at::<D3>(backend, SEED_HALF, 50.0, Integrator::LeapFrog, offset)
+                .unwrap_or_else(|e| panic!("{backend:?}: the collision at {offset} m is not resolved: {e}"));
             let (de, dt) = ((c.restitution - base.restitution).abs() / base.restitution, (c.contact_time - base.contact_time).abs() / base.contact_time);
             eprintln!("{backend:?} collision at {offset} m: e_n {:.6} against {:.6} at the origin ({de:.2e}), t_c off by {dt:.2e}", c.restitution, base.restitution);
             let bound = if backend == Backend::Cpu { 1e-7 } else { 1e-5 };
