@@ -1,6 +1,6 @@
-// Reductions into one series.csv row: per_particle (one invocation per particle) writes its
-// column values, sum_blocks (one workgroup per 256 particles) sums them per block (max for the
-// overlap ratio); the host adds the block totals in order, in f64.
+// Reductions into one series.csv row: sum_blocks (one workgroup per 256 particles, one
+// invocation per particle) sums each column over its block (max for the overlap ratio); the host
+// adds the block totals in order, in f64.
 // Columns: ke_trans, ke_rot, elastic_energy, n_contacts, max_overlap_ratio, then per wall the
 // force on it (x, y, z). keep in sync with src/cpu/reduce.rs
 
@@ -19,9 +19,8 @@
 @group(0) @binding(13) var<storage, read> walls: array<Wall>;
 @group(0) @binding(14) var<storage, read> wall_spring: array<vec4<f32>>;
 @group(0) @binding(15) var<storage, read> wall_force: array<vec4<f32>>;
-@group(0) @binding(16) var<storage, read_write> scratch: array<f32>;
-@group(0) @binding(17) var<storage, read_write> partials: array<f32>;
-@group(0) @binding(18) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
+@group(0) @binding(16) var<storage, read_write> partials: array<f32>;
+@group(0) @binding(17) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
 
 const MAX_COLUMN: u32 = 4u;
 
@@ -38,19 +37,16 @@ fn contact_terms(overlap: f32, k_n: f32, k_t: f32, spring2: f32, smaller_radius:
     return Terms(1.0, 0.5 * k_n * overlap * overlap + 0.5 * k_t * spring2, overlap / (2.0 * smaller_radius));
 }
 
-@compute @workgroup_size(64)
-fn per_particle(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let i = flat_index(gid, groups);
-    if (i >= params.n) {
-        return;
-    }
-    let base = i * params.n_columns;
+const BLOCK: u32 = 256u;
+var<workgroup> tile: array<f32, 256>;
+
+// Particle i's columns 0..MAX_COLUMN: kinetic energies, elastic energy and contacts of the pairs
+// it heads (j > i) and of its wall contacts, its largest overlap ratio.
+fn own_columns(i: u32) -> array<f32, 5> {
     let xi = pos[i];
     let inv_m = vel[i].w;
     let v = vel_half[i].xyz + (force[i].xyz * inv_m + params.gravity.xyz) * params.lag;
     let w = omega_half[i].xyz + torque[i].xyz * (omega[i].w * params.lag);
-    scratch[base] = 0.5 * dot(v, v) / inv_m;
-    scratch[base + 1u] = 0.5 * dot(w, w) / omega[i].w;
     var acc = Terms(0.0, 0.0, 0.0);
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
@@ -79,28 +75,30 @@ fn per_particle(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
         let overlap = xi.w - (dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz));
         let t = contact_terms(overlap, p.normal_stiffness, p.tangential_stiffness, s2, xi.w);
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
-        let fw = -wall_force[slot].xyz;
-        scratch[base + 5u + 3u * wi] = fw.x;
-        scratch[base + 6u + 3u * wi] = fw.y;
-        scratch[base + 7u + 3u * wi] = fw.z;
     }
-    scratch[base + 2u] = acc.energy;
-    scratch[base + 3u] = acc.count;
-    scratch[base + MAX_COLUMN] = acc.ratio;
+    return array<f32, 5>(0.5 * dot(v, v) / inv_m, 0.5 * dot(w, w) / omega[i].w, acc.energy, acc.count, acc.ratio);
 }
 
-const BLOCK: u32 = 256u;
-var<workgroup> tile: array<f32, 256>;
-
+// One workgroup per block of 256 particles: each column summed over the block by a tree in
+// workgroup memory (the largest overlap ratio by max); the columns of wall w are the force on
+// it, read from the wall slots.
 @compute @workgroup_size(256)
 fn sum_blocks(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>,
               @builtin(num_workgroups) groups: vec3<u32>) {
     let block = wid.x + wid.y * groups.x;
     let i = block * BLOCK + lid.x;
+    var own = array<f32, 5>(0.0, 0.0, 0.0, 0.0, 0.0);
+    if (i < params.n) {
+        own = own_columns(i);
+    }
     for (var q = 0u; q < params.n_columns; q++) {
         var v = 0.0;
         if (i < params.n) {
-            v = scratch[i * params.n_columns + q];
+            if (q <= MAX_COLUMN) {
+                v = own[q];
+            } else {
+                v = -wall_force[i * params.n_walls + (q - 5u) / 3u][(q - 5u) % 3u];
+            }
         }
         tile[lid.x] = v;
         workgroupBarrier();

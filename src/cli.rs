@@ -261,7 +261,7 @@ pub fn main() -> ExitCode {
             for r in &rows {
                 println!("{}", crate::bench::format_row(r));
             }
-            println!("(ms: median of {} repeats of {} steps after {} warm-up steps (CD: 3 steps after 2); forces include list rebuilds, integr. the rebuild check; GPU B/p: estimated GPU memory per particle)", opts.repeats, opts.steps, opts.warmup);
+            println!("(ms: median of {} repeats of {} steps after {} warm-up steps (CD: 3 steps after 2); forces include list rebuilds, integr. the rebuild check; GPU B/p: GPU memory per particle after the warm-up, allocated (GPU) or what the GPU would allocate for the same list (CPU))", opts.repeats, opts.steps, opts.warmup);
             if let Some(path) = json {
                 write_json(&path, &rows)?;
             }
@@ -375,12 +375,13 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     let bytes = n * per_particle + listed * (4 + 8 + spring);
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
     println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
-    let slots = listed.max(crate::gpu::initial_slots::<D>(n));
-    let (total, largest) = crate::gpu::memory_estimate(m, n, slots);
+    let cells = crate::neighbor::Hierarchy::new(&m.domain, &s.particles.radius, m.skin).n_cells();
+    let (total, largest) = crate::gpu::memory_estimate(m, n, cells, listed);
     println!(
-        "memory (gpu)    {:.2} MiB, largest buffer {:.2} MiB (a run fails before it starts if the adapter's \
-         binding limit is smaller)",
+        "memory (gpu)    {:.2} MiB ({:.0} B per particle) with the list at start (it grows as the packing densifies), \
+         largest buffer {:.2} MiB (a run fails if the adapter's binding limit is smaller)",
         total as f64 / (1 << 20) as f64,
+        total as f64 / n.max(1) as f64,
         largest as f64 / (1 << 20) as f64
     );
     Ok(())

@@ -36,6 +36,9 @@ pub trait Engine<D: Dim> {
     fn displacement(&self) -> f64;
     /// Contact dynamics: how the last step's solve went (none for MD).
     fn cd_report(&self) -> Option<crate::cd::Report>;
+    /// GPU bytes of this state: allocated (GPU), or what the GPU would allocate for the same
+    /// particles and list (CPU, [`crate::gpu::memory_estimate`]).
+    fn gpu_bytes(&self) -> u64;
     /// Waits until the work submitted so far is done (a no-op on the CPU), for timing.
     fn sync(&mut self) -> Result<(), GpuError> {
         Ok(())
@@ -94,6 +97,10 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn cd_report(&self) -> Option<crate::cd::Report> {
         self.model.cd().map(|_| self.cd_totals.last)
     }
+    fn gpu_bytes(&self) -> u64 {
+        let cells = crate::neighbor::Hierarchy::new(&self.model.domain, &self.particles.radius, self.model.skin).n_cells();
+        crate::gpu::memory_estimate(&self.model, self.particles.len(), cells, self.listed_pairs()).0
+    }
 }
 
 impl<D: Dim> Engine<D> for GpuEngine<D> {
@@ -138,6 +145,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn cd_report(&self) -> Option<crate::cd::Report> {
         GpuEngine::cd_report(self)
+    }
+    fn gpu_bytes(&self) -> u64 {
+        self.allocated_bytes()
     }
     fn profile(&mut self, on: bool) -> bool {
         self.profiler().map(|p| p.set_enabled(on)).is_some()

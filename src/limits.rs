@@ -19,9 +19,10 @@ pub fn machine_memory() -> Option<u64> {
 }
 
 /// The memory a run of `n` particles needs on the CPU path, bytes: the state, twice (the scene's
-/// copy and the engine's), and a neighbour list of the GPU's initial capacity with its springs.
+/// copy and the engine's), and a neighbour list with its springs of 12 (2D) or 24 (3D) partners a
+/// particle, twice a dense packing's coordination.
 pub fn run_memory<D: Dim>(n: u64) -> u64 {
-    let slots = crate::gpu::initial_slots::<D>(1) as u64;
+    let slots = if D::DIM == 2 { 12 } else { 24 };
     n.saturating_mul(2 * Particles::<D>::bytes_per_particle() as u64 + slots * (4 + 8 + 8 * D::DIM as u64))
 }
 

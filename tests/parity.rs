@@ -565,3 +565,39 @@ fn a_device_error_is_an_error_not_a_panic() {
     eprintln!("{err}");
     assert!(err.starts_with("the GPU failed"), "{err}");
 }
+
+/// The GPU memory `sable check` and `sable bench` report is what the GPU allocates: the
+/// estimate for the list's slots against the bytes of every buffer, once both lists have been
+/// built (a frictional 3D box with six walls, in MD and in CD with momentum), within 0.2 % (the
+/// uniforms and the scans' block sums are left out of both; each buffer rounds up to 16 bytes).
+#[test]
+fn the_memory_estimate_is_what_is_allocated() {
+    if !gpu_available("the_memory_estimate_is_what_is_allocated") {
+        return;
+    }
+    let (md, p, _) = packing::<D3>(false, 3000, 17);
+    let mut cd = md.clone();
+    cd.method = sable::model::Method::Cd(sable::cd::CdParams {
+        solver: sable::cd::Solver::Jacobi,
+        acceleration: sable::cd::Acceleration::Nesterov,
+        max_iterations: 20,
+        ..Default::default()
+    });
+    for model in [md, cd] {
+        let mut gpu = GpuEngine::new(model.clone(), p.clone()).unwrap();
+        gpu.compute_forces().unwrap();
+        gpu.request_rebuild();
+        gpu.compute_forces().unwrap();
+        let slots = gpu.list().unwrap().0.partner.len();
+        let cells = sable::neighbor::Hierarchy::new(&model.domain, &p.radius, gpu.model.skin).n_cells();
+        let (estimate, _) = sable::gpu::memory_estimate(&gpu.model, p.len(), cells, slots);
+        let allocated = gpu.allocated_bytes();
+        let off = (estimate as f64 - allocated as f64).abs() / allocated as f64;
+        eprintln!(
+            "{}: {slots} slots, estimate {estimate} B against {allocated} B allocated ({off:.1e}), {:.0} B per particle",
+            if model.cd().is_some() { "CD" } else { "MD" },
+            allocated as f64 / p.len() as f64
+        );
+        assert!(off < 2e-3, "the estimate is off by {off}");
+    }
+}

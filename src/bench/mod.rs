@@ -141,7 +141,6 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
     } else {
         "md".to_string()
     };
-    let gpu_bytes = crate::gpu::memory_estimate(&model, n, crate::gpu::initial_slots::<D>(n)).0 as f64 / n as f64;
     // A CD step costs some hundred MD steps: fewer of them, as many repeats.
     let (warmup, steps) = if cd { (o.warmup.min(2), o.steps.min(3)) } else { (o.warmup, o.steps) };
     let mut e: Box<dyn Engine<D>> = make_engine(backend, model, p, 0, &History::default()).map_err(|e| e.to_string())?;
@@ -198,7 +197,7 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
         ms_forces: median(&mut forces),
         ms_integrate: median(&mut integrate),
         contacts,
-        gpu_bytes_per_particle: gpu_bytes,
+        gpu_bytes_per_particle: e.gpu_bytes() as f64 / n as f64,
         kernels,
     })
 }

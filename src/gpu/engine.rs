@@ -94,7 +94,8 @@ impl<D: Dim> GpuEngine<D> {
         // A per-slot vector is kept: the spring (MD) or the contact force (CD's warm start).
         let variant = Variant { friction: model.keeps_history(), dim: D::DIM as u32 };
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
-        let (_, largest) = state::memory_estimate(&model, n, state::initial_slots::<D>(n));
+        // The list's buffers are checked as it is built.
+        let (_, largest) = state::memory_estimate(&model, n, grid.n_cells(), 0);
         let limit = ctx.limits.max_storage_buffer_binding_size as u64;
         if largest > limit {
             return Err(GpuError::TooLarge { what: "largest particle buffer".into(), n, needed: largest, limit });
@@ -266,6 +267,10 @@ impl<D: Dim> GpuEngine<D> {
             }
             self.lists[new].grow(&self.ctx.device, total, self.variant.friction);
         }
+        let capacity = self.lists[new].capacity();
+        if self.buf.slot_force.size() < capacity * 16 {
+            self.buf.slot_force = storage_buffer(&self.ctx.device, "slot_force", capacity * 16);
+        }
         let bind_neighbors = self.bind(&self.neighbors, new);
         let mut enc = self.encoder();
         {
@@ -421,12 +426,18 @@ impl<D: Dim> GpuEngine<D> {
 
     /// The current neighbour list with its springs, and per slot the force and f_n.
     pub fn list(&self) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
-        self.lists[self.current].read(&self.ctx, self.n as usize, self.variant.friction)
+        self.lists[self.current].read(&self.ctx, &self.buf.slot_force, self.n as usize, self.variant.friction)
     }
 
     /// Per wall slot: (ξ_t, force on the particle, f_n).
     fn wall_slots(&self) -> Result<(Vec<D::Vector>, Vec<D::Vector>, Vec<f64>), GpuError> {
         self.buf.wall_slots::<D>(&self.ctx, (self.n * self.n_walls) as usize, self.variant.friction)
+    }
+
+    /// GPU bytes allocated for the state, the lists and contact dynamics (the scans' block sums
+    /// and the uniforms aside: a few bytes per 256 particles).
+    pub fn allocated_bytes(&self) -> u64 {
+        self.buf.bytes() + self.lists.iter().map(List::bytes).sum::<u64>() + self.cd.as_ref().map_or(0, |cd| cd.bytes())
     }
 
     pub fn profiler(&self) -> Option<&crate::gpu::profiler::Profiler> {

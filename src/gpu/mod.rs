@@ -9,7 +9,7 @@ pub mod state;
 mod engine;
 
 pub use engine::GpuEngine;
-pub use state::{initial_slots, memory_estimate};
+pub use state::memory_estimate;
 
 /// The GPU holds positions as compensated f32 pairs hi + lo: integration and contacts keep
 /// about 2⁻⁴⁷|x| (`tests/physics.rs::collision_far_from_the_origin`: e_n to 1.2·10⁻⁶ from 10² to

@@ -25,6 +25,10 @@ macro_rules! named_buffers {
             $($(#[$fm])* pub $field: Buffer,)*
         }
         impl $name {
+            /// Bytes allocated.
+            pub fn bytes(&self) -> u64 {
+                0 $(+ self.$field.size())*
+            }
             /// The buffer bound as `name` in the WGSL.
             pub fn get(&self, name: &str) -> Option<&Buffer> {
                 match name {
@@ -73,10 +77,11 @@ named_buffers! {
         /// Per wall slot (i · n_walls + w): ξ_t, and the force on the particle with f_n.
         wall_spring,
         wall_force,
+        /// Per slot of the current list: the force on the row's particle (xyz) and f_n (w).
+        slot_force,
         /// The rebuild check's largest displacement (f32 bits) and CD's flags.
         flags,
-        /// Per particle, the reduction's columns; per block, their sums (f32).
-        scratch,
+        /// Per block of 256 particles, the reduction's column sums (f32).
         partials,
     }
 }
@@ -91,8 +96,6 @@ named_buffers! {
         partner,
         /// Per slot: ξ_t (MD) or the contact force (CD's warm start); 16 bytes when unused.
         spring,
-        /// Per slot: the force on the row's particle (xyz) and f_n (w).
-        slot_force,
     }
 }
 
@@ -168,39 +171,43 @@ pub fn columns(n_walls: usize) -> u32 {
     5 + 3 * n_walls as u32
 }
 
-/// GPU bytes a scene of `n` particles and `slots` list slots needs: (total, largest single
-/// buffer). Contact dynamics adds its Jacobi buffers (the velocities before and without the
-/// impulses, the relaxation weights, the statistics, the next iterate per slot and wall slot,
-/// and with momentum the previous one too).
-pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, slots: usize) -> (u64, u64) {
-    let (n, slots, nw) = (n as u64, slots as u64, model.walls.len() as u64);
-    let spring = if model.keeps_history() { 16 } else { 0 };
-    let columns = columns(model.walls.len()) as u64;
-    let mut per_particle = 10 * 16 + 4 * 5 + 2 * 4 + 4 * columns + nw * (16 + spring);
-    // Two lists (the new and the old), each with partner, slot force and the spring.
-    let mut per_slot = 2 * (4 + 16 + spring);
-    let mut blocks = 0;
-    if let Some(cd) = model.cd() {
-        let iterates = if cd.acceleration == crate::cd::Acceleration::None { 1 } else { 2 };
-        per_particle += 4 * 16 + 4 + 16 + iterates * nw * 16;
-        per_slot += iterates * 16;
-        blocks = n.div_ceil(BLOCK as u64) * 16;
-    }
-    let largest = [n * 16, n * 4 * columns, n * nw * 16, slots * 16.max(spring)].into_iter().max().unwrap_or(0);
-    (n * per_particle + slots * per_slot + blocks, largest)
+/// Slots a list gets room for when it needs `slots`: an eighth more, so that a packing that
+/// densifies does not regrow it at every rebuild; a multiple of 4, so that the partners' buffer
+/// holds exactly that many.
+pub fn capacity_for(slots: u64) -> u64 {
+    (slots + slots / 8 + 64).next_multiple_of(4)
 }
 
-/// List slots allocated before the first build: room for 12 (2D) or 24 (3D) partners per
-/// particle; a list that needs more grows.
-pub fn initial_slots<D: Dim>(n: usize) -> usize {
-    n * if D::DIM == 2 { 12 } else { 24 }
+/// GPU bytes a scene of `n` particles on `n_cells` cells whose list needs `slots` slots takes:
+/// (total, largest single buffer), the buffers of [`Buffers::upload`] and its lists once both
+/// have been built for `slots`. Contact dynamics adds its Jacobi buffers (the velocities before
+/// and without the impulses, the relaxation weights, the statistics, the next iterate per slot
+/// and wall slot, and with momentum the previous one too).
+pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots: usize) -> (u64, u64) {
+    let (n, nw, cells) = (n as u64, model.walls.len() as u64, n_cells as u64);
+    let capacity = capacity_for(slots as u64);
+    let spring = if model.keeps_history() { 16 } else { 0 };
+    let blocks = n.div_ceil(BLOCK as u64);
+    // Ten vec4 (pos, pos_lo, vel, vel_half, vel_half_lo, omega, omega_half, force, torque,
+    // pos_ref), five u32 (material, cell_of, cell_particles, two cursors), the wall slots.
+    let per_particle = 10 * 16 + 5 * 4 + nw * (16 + spring);
+    // Two lists (row_start, partner, spring) and one slot force, the current list's.
+    let lists = 2 * ((n + 1) * 4 + capacity * (4 + spring)) + capacity * 16;
+    let mut total = n * per_particle + lists + (2 * cells + 1) * 4 + blocks * columns(model.walls.len()) as u64 * 4;
+    if let Some(cd) = model.cd() {
+        let iterates = if cd.acceleration == crate::cd::Acceleration::None { 1 } else { 2 };
+        total += n * (4 * 16 + 4 + 16 + iterates * nw * 16) + iterates * capacity * 16 + blocks * 16;
+    }
+    let largest = [n * 16, n * nw * 16, capacity * 16].into_iter().max().unwrap_or(0);
+    (total, largest)
 }
 
 impl List {
-    /// A list holding `list` (its springs as given, when the scene keeps them) in room for
-    /// `capacity` slots.
-    fn upload<D: Dim>(ctx: &GpuContext, list: &NeighborList<D>, friction: bool, capacity: u64) -> Self {
-        let capacity = capacity.next_multiple_of(4);
+    /// A list holding `list` (its springs as given, when the scene keeps them) in room for its
+    /// slots.
+    fn upload<D: Dim>(ctx: &GpuContext, list: &NeighborList<D>, friction: bool) -> Self {
+        // At least 4, so that the partners' 16 bytes at least are all slots the springs have.
+        let capacity = (list.partner.len() as u64).max(1).next_multiple_of(4);
         let dev = &ctx.device;
         let with = |label: &str, bytes: u64, contents: &[u8]| {
             let buf = storage_buffer(dev, label, bytes);
@@ -214,7 +221,6 @@ impl List {
             row_start: init_buffer(dev, "row_start", bytemuck::cast_slice(&list.row_start), STORAGE),
             partner: with("partner", capacity * 4, bytemuck::cast_slice(&list.partner)),
             spring: with("spring", if friction { capacity * 16 } else { 16 }, if friction { bytemuck::cast_slice(&spring) } else { &[] }),
-            slot_force: storage_buffer(dev, "slot_force", capacity * 16),
         }
     }
 
@@ -224,31 +230,30 @@ impl List {
         self.partner.size() / 4
     }
 
-    /// Room for `slots` and a half again (its contents are lost: it is about to be filled).
+    /// Room for [`capacity_for`] `slots` (its contents are lost: it is about to be filled).
     pub fn grow(&mut self, device: &wgpu::Device, slots: u64, friction: bool) {
-        let capacity = (slots + slots / 2 + 64).next_multiple_of(4);
+        let capacity = capacity_for(slots);
         self.partner = storage_buffer(device, "partner", capacity * 4);
-        self.slot_force = storage_buffer(device, "slot_force", capacity * 16);
         if friction {
             self.spring = storage_buffer(device, "spring", capacity * 16);
         }
     }
 
-    /// The list with its springs, and per slot the force and f_n.
-    pub fn read<D: Dim>(&self, ctx: &GpuContext, n: usize, friction: bool) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
+    /// The list with its springs, and per slot the force and f_n (from `slot_force`).
+    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, n: usize, friction: bool) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
         let spring = if friction { read_f32x4(ctx, &self.spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
-        let forces = read_f32x4(ctx, &self.slot_force, slots)?;
+        let forces = read_f32x4(ctx, slot_force, slots)?;
         let normal_force = forces.iter().map(|v| v[3] as f64).collect();
         Ok((NeighborList { row_start, partner, spring }, forces.iter().map(from4::<D>).collect(), normal_force))
     }
 }
 
 impl Buffers {
-    /// The state of `p` (springs from `history`) on the device, and the two lists: an empty one
-    /// with room for [`initial_slots`], and the history's, which the first rebuild reads as old.
+    /// The state of `p` (springs from `history`) on the device, and the two lists: an empty one,
+    /// which the first rebuild sizes, and the history's, which it reads as old.
     pub fn upload<D: Dim>(ctx: &GpuContext, model: &Model<D>, p: &Particles<D>, history: &History<D>, n_cells: u64) -> (Self, [List; 2]) {
         let (n, nw) = (p.len(), model.walls.len());
         let friction = model.keeps_history();
@@ -272,10 +277,7 @@ impl Buffers {
         let columns = columns(nw) as u64;
         let blocks = (n as u32).div_ceil(BLOCK) as u64;
         let old = NeighborList::<D>::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone());
-        let lists = [
-            List::upload(ctx, &NeighborList::<D>::empty(n), friction, initial_slots::<D>(n) as u64),
-            List::upload(ctx, &old, friction, (old.partner.len() as u64).max(1)),
-        ];
+        let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), friction), List::upload(ctx, &old, friction)];
         let buffers = Buffers {
             params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),
             pos: init("pos", bytemuck::cast_slice(&pos)),
@@ -298,8 +300,8 @@ impl Buffers {
             cursor: zeros("cursor", n as u64 * 8),
             wall_spring: init("wall_spring", bytemuck::cast_slice(&wall_spring)),
             wall_force: zeros("wall_force", (n * nw) as u64 * 16),
+            slot_force: zeros("slot_force", 16),
             flags: zeros("flags", 16),
-            scratch: zeros("scratch", n as u64 * columns * 4),
             partials: zeros("partials", blocks * columns * 4),
         };
         (buffers, lists)

@@ -87,6 +87,12 @@ impl CdState {
     }
 }
 
+impl CdState {
+    pub(super) fn bytes(&self) -> u64 {
+        self.buf.bytes()
+    }
+}
+
 impl<D: Dim> GpuEngine<D> {
     /// Bind group with forces read from (`list spring`, wall spring) and written to the other
     /// iterate, or (`reversed`) the other way round.

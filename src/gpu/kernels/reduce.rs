@@ -5,7 +5,7 @@ use super::{read, read_write, uniform, KernelSpec};
 pub const SPEC: KernelSpec = KernelSpec {
     name: "reduce",
     source: include_str!("../../../shaders/reduce.wgsl"),
-    entries: &["per_particle", "sum_blocks"],
+    entries: &["sum_blocks"],
     bindings: &[
         uniform("params"),
         read("pos"),
@@ -23,26 +23,23 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("walls"),
         read("wall_spring"),
         read("wall_force"),
-        read_write("scratch"),
         read_write("partials"),
         read("pos_lo"),
     ],
 };
 
-use super::{Kernel, WORKGROUP};
+use super::Kernel;
 use crate::gpu::context::{GpuContext, GpuError};
 use crate::gpu::state::{self, BLOCK};
 use wgpu::{BindGroup, Buffer};
 
-/// Runs the reduction (one row of `columns` per particle, summed per block of 256 on the GPU)
-/// and adds the blocks' partial sums in block order in f64; column 4, the largest overlap
-/// ratio, is a maximum.
+/// Runs the reduction (`columns` per particle, summed per block of 256 on the GPU) and adds the
+/// blocks' partial sums in block order in f64; column 4, the largest overlap ratio, is a maximum.
 pub fn sums(ctx: &GpuContext, kernel: &Kernel, bind: &BindGroup, partials: &Buffer, n: u32, columns: u32) -> Result<Vec<f64>, GpuError> {
     let blocks = n.div_ceil(BLOCK);
     let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
-        kernel.dispatch(&mut pass, "per_particle", bind, n, WORKGROUP);
         kernel.dispatch(&mut pass, "sum_blocks", bind, blocks * BLOCK, BLOCK);
     }
     ctx.queue.submit([enc.finish()]);
