@@ -7,6 +7,16 @@
 //!   error times δt/m;
 //! - a step moves positions by rounding of |x| ε, and 1000 steps of a non-chaotic scene keep
 //!   trajectories within 10⁻⁴ of a diameter.
+//!
+//! Each kernel's parity test (`tests/shaders.rs` requires one for every kernel):
+//! - `bin_cells`: `kernels_match_cpu_twins`
+//! - `prefix_sum`: `kernels_match_cpu_twins`
+//! - `neighbors`: `kernels_match_cpu_twins`
+//! - `forces`: `kernels_match_cpu_twins`
+//! - `walls`: `kernels_match_cpu_twins`
+//! - `reduce`: `kernels_match_cpu_twins`
+//! - `integrate`: `kernels_match_cpu_twins`
+//! - `cd_jacobi`: `cd_jacobi_matches_cpu_twin`
 
 mod common;
 
@@ -69,7 +79,17 @@ fn check_kernels<D: Dim>(periodic: bool) {
     for round in 0..3 {
         cpu.compute_forces();
         gpu.compute_forces().unwrap();
-        // bin_cells + prefix_sum + neighbors: the lists are equal, slot for slot.
+        // bin_cells and prefix_sum: the same cell of every particle, the same scan of the cells'
+        // counts, the same particles in each cell in the same order.
+        let u32s = |name: &str| -> Vec<u32> { bytemuck::cast_slice(&gpu.buffer_bytes(name).unwrap().unwrap()).to_vec() };
+        let grid = sable::neighbor::Hierarchy::new(&cpu.model.domain, &cpu.particles.radius, cpu.model.skin);
+        let cells = sable::cpu::bin_cells::bin_cells(&grid, &cpu.particles.position, &cpu.particles.radius);
+        let (n, n_cells) = (cpu.particles.len(), grid.n_cells());
+        assert_eq!(cells.cell_start, u32s("cell_start")[..=n_cells], "{}D cell starts", D::DIM);
+        assert_eq!(cells.particles, u32s("cell_particles")[..n], "{}D particles by cell", D::DIM);
+        let cell_of: Vec<u32> = (0..n).map(|i| grid.cell_of(cpu.particles.position[i], cpu.particles.radius[i])).collect();
+        assert_eq!(cell_of, u32s("cell_of")[..n], "{}D cell of each particle", D::DIM);
+        // neighbors: the lists are equal, slot for slot.
         let (cl, cfn) = cpu.list();
         let (gl, _, gfn) = gpu.list().unwrap();
         assert_eq!(cl.row_start, gl.row_start, "{}D row starts", D::DIM);
@@ -91,6 +111,15 @@ fn check_kernels<D: Dim>(periodic: bool) {
         }
         for (k, (&a, &b)) in cfn.iter().zip(&gfn).enumerate() {
             assert!(close(a, b, per_contact + 1e-5 * a), "{}D f_n slot {k}: {a} vs {b}", D::DIM);
+        }
+        // walls, slot by slot: the force on the particle (a wall slot is one contact).
+        let (cw, gw) = (cpu.contact_state().wall_force, gpu.contact_state().unwrap().wall_force);
+        assert_eq!(cw.len(), gw.len());
+        let wall_contacts = cw.iter().filter(|&&f| f != D::zero()).count();
+        assert!(periodic || wall_contacts > 5, "the test must exercise wall contacts ({wall_contacts})");
+        for (k, (&c, &g)) in cw.iter().zip(&gw).enumerate() {
+            let tol = per_contact + 1e-5 * D::norm(c) + 1e-12;
+            assert!(D::norm(c - g) <= tol, "{}D wall slot {k}: {c:?} vs {g:?} (tol {tol})", D::DIM);
         }
         // reduce.
         let (co, go) = (cpu.observe(), gpu.observe().unwrap());

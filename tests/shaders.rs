@@ -84,6 +84,13 @@ fn pairing_rule_holds() {
         }
         let wgsl = std::fs::read_to_string(root.join(format!("shaders/{k}.wgsl"))).unwrap();
         assert!(wgsl.contains(&format!("keep in sync with src/cpu/{k}.rs")), "{k}.wgsl names its CPU twin");
+        // Its parity test, named in the list at the head of tests/parity.rs, exists.
+        let parity = std::fs::read_to_string(root.join("tests/parity.rs")).unwrap();
+        let test = parity
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("//! - `{k}`: `"))?.strip_suffix('`'))
+            .unwrap_or_else(|| panic!("tests/parity.rs names no parity test for kernel {k}"));
+        assert!(parity.contains(&format!("fn {test}()")), "kernel {k}: no parity test fn {test}");
     }
 }
 

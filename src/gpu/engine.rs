@@ -434,6 +434,13 @@ impl<D: Dim> GpuEngine<D> {
         self.buf.wall_slots::<D>(&self.ctx, (self.n * self.n_walls) as usize, self.variant.friction)
     }
 
+    /// The bytes of the buffer the kernels bind as `name` (the current list's for a list's
+    /// name), for the per-kernel parity tests; none for a name no buffer has.
+    pub fn buffer_bytes(&self, name: &str) -> Option<Result<Vec<u8>, GpuError>> {
+        let buffer = self.find(self.current, name)?;
+        Some(state::read(&self.ctx, buffer, 0, buffer.size()))
+    }
+
     /// GPU bytes allocated for the state, the lists and contact dynamics (the scans' block sums
     /// and the uniforms aside: a few bytes per 256 particles).
     pub fn allocated_bytes(&self) -> u64 {
