@@ -264,10 +264,10 @@ impl<D: Dim> CpuEngine<D> {
         self.step += 1;
     }
 
-    /// New wall positions and velocities (same walls, same order), from the next step on.
+    /// New wall positions and velocities (same walls, same order), from the next step on. The
+    /// list holds particle pairs only (every particle meets every wall each step): it stands.
     pub fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
         self.model.walls = walls;
-        self.built = false;
     }
 
     /// One full step.

@@ -343,11 +343,11 @@ impl<D: Dim> GpuEngine<D> {
         Ok(())
     }
 
-    /// New wall positions and velocities (same walls, same order), from the next step on.
+    /// New wall positions and velocities (same walls, same order), from the next step on. The
+    /// list holds particle pairs only (every particle meets every wall each step): it stands.
     pub fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
         self.ctx.queue.write_buffer(&self.buf.walls, 0, bytemuck::cast_slice(&gpu_walls(&walls)));
         self.model.walls = walls;
-        self.need_rebuild = true;
     }
 
     /// A new neighbour skin (m): the cell grid is sized again (its buffers grow if it needs more
