@@ -23,6 +23,8 @@ pub trait Engine<D: Dim> {
     fn observe(&mut self) -> Result<Observation<D>, GpuError>;
     /// The particle state, with the forces of the last evaluation.
     fn snapshot(&mut self) -> Result<Particles<D>, GpuError>;
+    /// The force and torque on every particle from the last evaluation.
+    fn forces(&mut self) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError>;
     fn history(&mut self) -> Result<History<D>, GpuError>;
     /// Touching contacts of the last force evaluation.
     fn contacts(&mut self) -> Result<Vec<Contact>, GpuError>;
@@ -79,6 +81,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn snapshot(&mut self) -> Result<Particles<D>, GpuError> {
         Ok(self.particles.clone())
     }
+    fn forces(&mut self) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError> {
+        Ok((self.particles.force.clone(), self.particles.torque.clone()))
+    }
     fn history(&mut self) -> Result<History<D>, GpuError> {
         Ok(CpuEngine::history(self))
     }
@@ -124,6 +129,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn snapshot(&mut self) -> Result<Particles<D>, GpuError> {
         GpuEngine::snapshot(self)
+    }
+    fn forces(&mut self) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError> {
+        GpuEngine::forces(self)
     }
     fn history(&mut self) -> Result<History<D>, GpuError> {
         GpuEngine::history(self)

@@ -348,7 +348,16 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 }
             }
             if let Some(o) = observed.filter(|_| on_output) {
-                let p = e.snapshot()?;
+                // MD leaves positions and velocities where the step started: the start's state
+                // with this evaluation's forces, one snapshot per output (CD has moved them to r_m).
+                let p = match (&start_of_step, e.model().cd()) {
+                    (Some(c), None) => {
+                        let mut p = c.particles.clone();
+                        (p.force, p.torque) = e.forces()?;
+                        p
+                    }
+                    _ => e.snapshot()?,
+                };
                 let closed = servo.is_none() && e.model().walls.iter().all(|w| w.velocity == D::zero());
                 if closed && budget.is_none() {
                     budget = Some(EnergyBudget::new(step, &o, &p, gravity, &e.model().domain));

@@ -424,6 +424,11 @@ impl<D: Dim> GpuEngine<D> {
         self.buf.particles(&self.ctx, &self.statics)
     }
 
+    /// The force and torque on every particle from the last evaluation.
+    pub fn forces(&self) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError> {
+        self.buf.forces::<D>(&self.ctx, self.n as usize)
+    }
+
     /// The current neighbour list with its springs, and per slot the force and f_n.
     pub fn list(&self) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
         self.lists[self.current].read(&self.ctx, &self.buf.slot_force, self.n as usize, self.variant.friction)

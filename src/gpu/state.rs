@@ -329,6 +329,12 @@ impl Buffers {
         Ok(p)
     }
 
+    /// The force and torque on each of the `n` particles.
+    pub fn forces<D: Dim>(&self, ctx: &GpuContext, n: usize) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError> {
+        let (force, torque) = (read_f32x4(ctx, &self.force, n)?, read_f32x4(ctx, &self.torque, n)?);
+        Ok((force.iter().map(from4::<D>).collect(), torque.iter().map(ang_from4::<D>).collect()))
+    }
+
     /// Per wall slot: (ξ_t, force on the particle, f_n).
     pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, slots: usize, friction: bool) -> Result<(Vec<D::Vector>, Vec<D::Vector>, Vec<f64>), GpuError> {
         let spring = if friction && slots > 0 { read_f32x4(ctx, &self.wall_spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
