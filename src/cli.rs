@@ -108,12 +108,13 @@ pub fn main() -> ExitCode {
                     _ => run(scene.build::<D3>()?, &opts),
                 })?;
                 println!(
-                    "sable: backend {}, {} particles, {} steps in {:.3} s: {:.3e} particle-steps/s",
+                    "sable: backend {}, {} particles, {} steps in {:.3} s: {:.3e} particle-steps/s, {} list builds",
                     summary.backend,
                     summary.n_particles,
                     summary.steps,
                     summary.wall_seconds,
-                    summary.particle_steps_per_second()
+                    summary.particle_steps_per_second(),
+                    summary.rebuilds
                 );
                 Ok(())
             })()

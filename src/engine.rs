@@ -17,6 +17,8 @@ pub trait Engine<D: Dim> {
     fn model(&self) -> &Model<D>;
     /// The step whose forces come next.
     fn step_index(&self) -> u64;
+    /// Neighbour-list builds so far.
+    fn rebuilds(&self) -> u64;
     fn compute_forces(&mut self) -> Result<(), GpuError>;
     fn integrate(&mut self) -> Result<(), GpuError>;
     /// The series row of the current step (after `compute_forces`).
@@ -66,6 +68,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     }
     fn step_index(&self) -> u64 {
         self.step
+    }
+    fn rebuilds(&self) -> u64 {
+        self.rebuilds
     }
     fn compute_forces(&mut self) -> Result<(), GpuError> {
         CpuEngine::compute_forces(self);
@@ -117,6 +122,9 @@ impl<D: Dim> Engine<D> for GpuEngine<D> {
     }
     fn step_index(&self) -> u64 {
         self.step
+    }
+    fn rebuilds(&self) -> u64 {
+        self.rebuilds
     }
     fn compute_forces(&mut self) -> Result<(), GpuError> {
         GpuEngine::compute_forces(self)

@@ -108,6 +108,8 @@ pub struct RunSummary {
     pub n_particles: usize,
     pub steps: u64,
     pub wall_seconds: f64,
+    /// Neighbour-list builds over the run.
+    pub rebuilds: u64,
 }
 
 impl RunSummary {
@@ -239,6 +241,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     };
     // The loop; a GPU failure inside it (device lost, out of memory) falls back to the last good
     // state below.
+    // List builds of the engines an outflow replaced.
+    let mut rebuilds = 0;
     let outcome = (|| -> Result<(), RunError> {
         loop {
             let step = e.step_index();
@@ -281,6 +285,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                         return Err(RunError::Input(format!("step {step}: every grain has left the domain (outflow): nothing is left to run")));
                     }
                     let backend = if e.backend().starts_with("gpu") { Backend::Gpu } else { Backend::Cpu };
+                    rebuilds += e.rebuilds();
                     e = make_engine(backend, e.model().clone(), q, step, &h)?;
                 }
             }
@@ -444,5 +449,6 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         n_particles: e.snapshot()?.len(),
         steps: e.step_index() - start,
         wall_seconds: clock.elapsed().as_secs_f64(),
+        rebuilds: rebuilds + e.rebuilds(),
     })
 }

@@ -15,7 +15,6 @@ use crate::contacts::{Contact, ContactState};
 use crate::history::History;
 use crate::math::Dim;
 use crate::model::Model;
-use crate::neighbor::list::NeighborList;
 use crate::neighbor::Hierarchy;
 use crate::observation::Observation;
 use crate::state::Particles;
@@ -96,7 +95,7 @@ impl<D: Dim> GpuEngine<D> {
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
         // The list's buffers are checked as it is built.
         let (_, largest) = state::memory_estimate(&model, n, grid.n_cells(), 0);
-        let limit = ctx.limits.max_storage_buffer_binding_size as u64;
+        let limit = ctx.limits.max_storage_buffer_binding_size;
         if largest > limit {
             return Err(GpuError::TooLarge { what: "largest particle buffer".into(), n, needed: largest, limit });
         }
@@ -260,7 +259,7 @@ impl<D: Dim> GpuEngine<D> {
         self.submit(enc);
         let total = state::read_u32_at(&self.ctx, &self.lists[new].row_start, n as u64)? as u64;
         if total > self.lists[new].capacity() {
-            let limit = self.ctx.limits.max_storage_buffer_binding_size as u64;
+            let limit = self.ctx.limits.max_storage_buffer_binding_size;
             let bytes = total * if self.variant.friction { 16 } else { 4 };
             if bytes > limit {
                 return Err(GpuError::TooLarge { what: format!("neighbour list of {total} slots"), n: n as usize, needed: bytes, limit });
@@ -425,17 +424,17 @@ impl<D: Dim> GpuEngine<D> {
     }
 
     /// The force and torque on every particle from the last evaluation.
-    pub fn forces(&self) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError> {
+    pub fn forces(&self) -> Result<state::Forces<D>, GpuError> {
         self.buf.forces::<D>(&self.ctx, self.n as usize)
     }
 
     /// The current neighbour list with its springs, and per slot the force and f_n.
-    pub fn list(&self) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
+    pub fn list(&self) -> Result<state::ListReadback<D>, GpuError> {
         self.lists[self.current].read(&self.ctx, &self.buf.slot_force, self.n as usize, self.variant.friction)
     }
 
     /// Per wall slot: (ξ_t, force on the particle, f_n).
-    fn wall_slots(&self) -> Result<(Vec<D::Vector>, Vec<D::Vector>, Vec<f64>), GpuError> {
+    fn wall_slots(&self) -> Result<state::SlotReadback<D>, GpuError> {
         self.buf.wall_slots::<D>(&self.ctx, (self.n * self.n_walls) as usize, self.variant.friction)
     }
 

@@ -99,6 +99,13 @@ named_buffers! {
     }
 }
 
+/// Per slot (or wall slot): a vector (ξ_t or the force), the force on the row's particle, f_n.
+pub type SlotReadback<D> = (Vec<<D as Dim>::Vector>, Vec<<D as Dim>::Vector>, Vec<f64>);
+/// A list with its springs, and per slot the force on the row's particle and f_n.
+pub type ListReadback<D> = (NeighborList<D>, Vec<<D as Dim>::Vector>, Vec<f64>);
+/// The force and torque on every particle.
+pub type Forces<D> = (Vec<<D as Dim>::Vector>, Vec<<D as Dim>::AngVector>);
+
 pub fn vec4<D: Dim>(v: D::Vector, w: f64) -> [f32; 4] {
     let x = D::to_xyz(v);
     [x[0] as f32, x[1] as f32, x[2] as f32, w as f32]
@@ -240,7 +247,7 @@ impl List {
     }
 
     /// The list with its springs, and per slot the force and f_n (from `slot_force`).
-    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, n: usize, friction: bool) -> Result<(NeighborList<D>, Vec<D::Vector>, Vec<f64>), GpuError> {
+    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, n: usize, friction: bool) -> Result<ListReadback<D>, GpuError> {
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
@@ -330,13 +337,13 @@ impl Buffers {
     }
 
     /// The force and torque on each of the `n` particles.
-    pub fn forces<D: Dim>(&self, ctx: &GpuContext, n: usize) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError> {
+    pub fn forces<D: Dim>(&self, ctx: &GpuContext, n: usize) -> Result<Forces<D>, GpuError> {
         let (force, torque) = (read_f32x4(ctx, &self.force, n)?, read_f32x4(ctx, &self.torque, n)?);
         Ok((force.iter().map(from4::<D>).collect(), torque.iter().map(ang_from4::<D>).collect()))
     }
 
     /// Per wall slot: (ξ_t, force on the particle, f_n).
-    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, slots: usize, friction: bool) -> Result<(Vec<D::Vector>, Vec<D::Vector>, Vec<f64>), GpuError> {
+    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, slots: usize, friction: bool) -> Result<SlotReadback<D>, GpuError> {
         let spring = if friction && slots > 0 { read_f32x4(ctx, &self.wall_spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
         let wf = if slots > 0 { read_f32x4(ctx, &self.wall_force, slots)? } else { vec![] };
         Ok((spring, wf.iter().map(from4::<D>).collect(), wf.iter().map(|v| v[3] as f64).collect()))
