@@ -1,5 +1,5 @@
 //! The smooth-DEM step on the GPU as a list of stages, the kernels of `shaders/` over the named
-//! buffers of [`super::state`], dispatched in the order of [`crate::cpu::CpuEngine`]: on a rebuild
+//! buffers of [`super::state`], dispatched in the order of the CPU engine (`src/cpu/mod.rs`): on a rebuild
 //! bin_cells, prefix_sum, neighbors; then forces, walls, integrate and the displacement check. The
 //! only readback in the step loop is the 4-byte largest displacement that decides a rebuild (and,
 //! on a rebuild, the 4-byte size of the new list).

@@ -1,5 +1,5 @@
 //! The contact dynamics step on the GPU: `shaders/cd_jacobi.wgsl` driven as
-//! [`crate::cpu::cd_jacobi::solve`] drives its CPU twin. The slot forces of the list (its
+//! `src/cpu/cd_jacobi.rs` drives its CPU twin. The slot forces of the list (its
 //! `spring` buffer, carried across rebuilds by pair) are the warm start; a second buffer of the
 //! same size takes every other iterate (and, with momentum, a third the relaxed solutions x).
 //! Per convergence check, one block sum per 256 particles comes back.
