@@ -9,6 +9,7 @@ use sable::cpu::{bin_cells, neighbors, CpuEngine};
 use sable::gpu::GpuEngine;
 use sable::math::{Dim, D2, D3};
 use sable::neighbor::Hierarchy;
+use sable::order::Order;
 
 fn sizes() -> Vec<usize> {
     std::env::var("SABLE_BENCH_N")
@@ -31,16 +32,21 @@ fn bench_dim<D: Dim>(c: &mut Criterion) {
             cpu.step();
         }
         group.bench_with_input(BenchmarkId::new("cpu/step", n), &n, |b, _| b.iter(|| cpu.step()));
-        let grid = Hierarchy::new(&model.domain, &cpu.particles.radius, model.skin);
+        // The list stage on the state in input order: binned, moved to cell order, built with
+        // its springs carried from the engine's list.
+        let p = cpu.particles();
+        let grid = Hierarchy::new(&model.domain, &p.radius, model.skin);
         group.bench_with_input(BenchmarkId::new("cpu/bin_cells", n), &n, |b, _| {
-            b.iter(|| bin_cells::bin_cells(&grid, &cpu.particles.position, &cpu.particles.radius))
+            b.iter(|| bin_cells::bin_cells(&grid, &p.position, &p.radius))
         });
-        let cells = bin_cells::bin_cells(&grid, &cpu.particles.position, &cpu.particles.radius);
+        let cells = bin_cells::bin_cells(&grid, &p.position, &p.radius);
+        let before = Order::identity(n);
+        let after = before.reordered(&cells.particles);
+        let q = p.gather(&cells.particles);
         let (list, _) = cpu.list();
-        let list = list.clone();
         group.bench_with_input(BenchmarkId::new("cpu/neighbors", n), &n, |b, _| {
             b.iter(|| {
-                neighbors::neighbors(&grid, &cells, &model.domain, &cpu.particles.position, &cpu.particles.radius, &list, true)
+                neighbors::neighbors(&grid, &cells, &model.domain, &q.position, &q.radius, &after.index, &list, &before.index, true)
             })
         });
         group.bench_with_input(BenchmarkId::new("cpu/compute_forces", n), &n, |b, _| b.iter(|| cpu.compute_forces()));

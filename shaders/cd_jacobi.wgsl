@@ -49,6 +49,8 @@ struct CdInfo {
 @group(0) @binding(29) var<storage, read_write> wall_previous: array<vec4<f32>>;
 @group(0) @binding(30) var<storage, read_write> pos_lo: array<vec4<f32>>;       // compensated positions
 @group(0) @binding(31) var<storage, read_write> vel_half_lo: array<vec4<f32>>;
+// The input index per slot: the statistics are kept in input order (src/order.rs).
+@group(0) @binding(32) var<storage, read> index: array<u32>;
 
 // One contact seen from grain i: n from i to j, f the force on j. keep in sync with src/cd/local.rs
 struct Contact {
@@ -294,7 +296,7 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         }
         s = merge_stats(s, up.stats);
     }
-    stats[i] = s;
+    stats[index[i]] = s;
 }
 
 // The resultant of particle i's slots (force_out, wall_out) as (force, torque).

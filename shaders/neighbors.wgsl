@@ -1,10 +1,12 @@
-// Verlet list with a skin, full CSR (each pair in both rows), each pair found once by a half
-// search (the own level's higher indices and every finer level):
+// Verlet list with a skin, full CSR (each pair in both rows), of particles stored in cell order
+// (reorder has moved them: cell c holds slots cell_start[c] .. cell_start[c + 1], and slot k held
+// cell_particles[k] before), each pair found once by a half search (the own level's higher slots
+// and every finer level):
 // count_neighbors (one invocation per particle: counts into both rows' cursors), [cursors copied
 // to row_start, prefix_sum, cursors cleared], fill_neighbors (one per particle: each pair written
 // into both rows through atomic cursors, in no fixed order), sort_rows (one per particle: its row
-// sorted, by insertion or, past 32 entries, heap sort; springs carried over from the old list by
-// matching partners; a pass of its own, since sorting in fill_neighbors left long rows partly
+// sorted by the partners' input index, by insertion or, past 32 entries, heap sort; springs
+// carried over from the old list, the list before the move, by matching input indices; a pass of its own, since sorting in fill_neighbors left long rows partly
 // unsorted on lavapipe), and max_displacement (one per particle) for the rebuild decision.
 // keep in sync with src/cpu/neighbors.rs
 
@@ -22,6 +24,9 @@
 // cursor[i]: row i's count (count_neighbors), then its slots written so far (fill_neighbors);
 // cursor[n + i]: the pairs particle i's own search found, written first into its row.
 @group(0) @binding(12) var<storage, read_write> cursor: array<atomic<u32>>;
+// The input index per slot, now and before the move (src/order.rs).
+@group(0) @binding(13) var<storage, read> index: array<u32>;
+@group(0) @binding(14) var<storage, read> old_index: array<u32>;
 
 // The partners of particle i in its candidate cells of its own level (higher indices only) and of
 // every finer level (within r_i + R_l + skin), each counted (!write) or written (write) into both
@@ -48,8 +53,7 @@ fn visit_candidates(i: u32, write: bool) {
                 for (var kx = rx.x; kx < rx.x + rx.y; kx++) {
                     let cx = wrap_cell(kx, level.dims.x);
                     let cell = level.dims.w + cx + level.dims.x * (cy + level.dims.y * cz);
-                    for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s++) {
-                        let j = cell_particles[s];
+                    for (var j = cell_start[cell]; j < cell_start[cell + 1u]; j++) {
                         if (l == own && j <= i) {
                             continue;
                         }
@@ -85,17 +89,20 @@ fn count_neighbors(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     visit_candidates(i, false);
 }
 
-// ξ_t of slot (i, j) in the old list, zero when absent (binary search of the sorted old row).
+// ξ_t of slot (i, j) in the old list, zero when absent: the old row of i's old slot, searched
+// for j's input index (binary search: old rows are sorted by their partners' input index).
 fn old_spring_of(i: u32, j: u32) -> vec4<f32> {
-    var a = old_row_start[i];
-    var b = old_row_start[i + 1u];
+    let was = cell_particles[i];
+    let key = index[j];
+    var a = old_row_start[was];
+    var b = old_row_start[was + 1u];
     while (a < b) {
         let m = (a + b) / 2u;
-        let v = old_partner[m];
-        if (v == j) {
+        let v = old_index[old_partner[m]];
+        if (v == key) {
             return old_spring[m];
         }
-        if (v < j) {
+        if (v < key) {
             a = m + 1u;
         } else {
             b = m;
@@ -123,10 +130,10 @@ fn sift_down(a: u32, start: u32, end: u32) {
             break;
         }
         var top = root;
-        if (partner[a + top] < partner[a + child]) {
+        if (index[partner[a + top]] < index[partner[a + child]]) {
             top = child;
         }
-        if (child + 1u < end && partner[a + top] < partner[a + child + 1u]) {
+        if (child + 1u < end && index[partner[a + top]] < index[partner[a + child + 1u]]) {
             top = child + 1u;
         }
         if (top == root) {
@@ -164,8 +171,9 @@ fn sort_rows(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     } else {
         for (var k = a + 1u; k < b; k++) {
             let v = partner[k];
+            let key = index[v];
             var m = k;
-            while (m > a && partner[m - 1u] > v) {
+            while (m > a && index[partner[m - 1u]] > key) {
                 partner[m] = partner[m - 1u];
                 m = m - 1u;
             }

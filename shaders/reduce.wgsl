@@ -21,6 +21,8 @@
 @group(0) @binding(15) var<storage, read> wall_force: array<vec4<f32>>;
 @group(0) @binding(16) var<storage, read_write> partials: array<f32>;
 @group(0) @binding(17) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
+@group(0) @binding(18) var<storage, read> index: array<u32>;       // input index per slot
+@group(0) @binding(19) var<storage, read> slot_of: array<u32>;     // slot per input index
 
 const MAX_COLUMN: u32 = 4u;
 
@@ -41,7 +43,8 @@ const BLOCK: u32 = 256u;
 var<workgroup> tile: array<f32, 256>;
 
 // Particle i's columns 0..MAX_COLUMN: kinetic energies, elastic energy and contacts of the pairs
-// it heads (j > i) and of its wall contacts, its largest overlap ratio.
+// it heads (the partner's input index above its own) and of its wall contacts, its largest
+// overlap ratio.
 fn own_columns(i: u32) -> array<f32, 5> {
     let xi = pos[i];
     let inv_m = vel[i].w;
@@ -50,7 +53,7 @@ fn own_columns(i: u32) -> array<f32, 5> {
     var acc = Terms(0.0, 0.0, 0.0);
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
-        if (j < i) {
+        if (index[j] < index[i]) {
             continue;
         }
         let xj = pos[j];
@@ -86,14 +89,17 @@ fn own_columns(i: u32) -> array<f32, 5> {
 fn sum_blocks(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>,
               @builtin(num_workgroups) groups: vec3<u32>) {
     let block = wid.x + wid.y * groups.x;
-    let i = block * BLOCK + lid.x;
+    // The block's particles in input order (src/order.rs): the sums do not see the storage order.
+    let rank = block * BLOCK + lid.x;
+    var i = 0u;
     var own = array<f32, 5>(0.0, 0.0, 0.0, 0.0, 0.0);
-    if (i < params.n) {
+    if (rank < params.n) {
+        i = slot_of[rank];
         own = own_columns(i);
     }
     for (var q = 0u; q < params.n_columns; q++) {
         var v = 0.0;
-        if (i < params.n) {
+        if (rank < params.n) {
             if (q <= MAX_COLUMN) {
                 v = own[q];
             } else {

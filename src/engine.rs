@@ -84,10 +84,10 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
         Ok(CpuEngine::observe(self))
     }
     fn snapshot(&mut self) -> Result<Particles<D>, GpuError> {
-        Ok(self.particles.clone())
+        Ok(self.particles())
     }
     fn forces(&mut self) -> Result<(Vec<D::Vector>, Vec<D::AngVector>), GpuError> {
-        Ok((self.particles.force.clone(), self.particles.torque.clone()))
+        Ok(CpuEngine::forces(self))
     }
     fn history(&mut self) -> Result<History<D>, GpuError> {
         Ok(CpuEngine::history(self))
@@ -108,8 +108,8 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
         self.model.cd().map(|_| self.cd_totals.last)
     }
     fn gpu_bytes(&self) -> u64 {
-        let cells = crate::neighbor::Hierarchy::new(&self.model.domain, &self.particles.radius, self.model.skin).n_cells();
-        crate::gpu::memory_estimate(&self.model, self.particles.len(), cells, self.listed_pairs()).0
+        let cells = self.grid().n_cells();
+        crate::gpu::memory_estimate(&self.model, self.order().index.len(), cells, self.listed_pairs()).0
     }
 }
 

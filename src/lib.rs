@@ -24,6 +24,7 @@ pub mod measure;
 pub mod model;
 pub mod neighbor;
 pub mod observation;
+pub mod order;
 pub mod output;
 pub mod run;
 pub mod scene;

@@ -3,8 +3,9 @@
 use crate::math::Dim;
 use serde::{Deserialize, Serialize};
 
-/// N particles. Index `i` is the particle's slot; `id` is its stable identity (ids survive
-/// reordering, and contact history is matched by them).
+/// N particles. Index `i` is the particle's slot; `id` is its stable identity, which output
+/// reports. Engines keep particles in cell order (see `src/order.rs`) and hand them out in the
+/// order they came in.
 ///
 /// Leap-frog keeps two velocities: `velocity_half`, U(t − lag) (lag = δt/2 once running, 0 at the
 /// first step, where it holds the initial velocity), and `velocity`, the seed's estimate
@@ -84,6 +85,25 @@ impl<D: Dim> Particles<D> {
         self.material.push(material);
         self.force.push(D::zero());
         self.torque.push(Default::default());
+    }
+    /// The particles `map` names, in its order: particle k of the result is particle `map[k]`
+    /// of these (a reordering when `map` is a permutation, a selection when it is not).
+    pub fn gather(&self, map: &[u32]) -> Self {
+        use crate::order::gather;
+        Self {
+            id: gather(map, &self.id),
+            position: gather(map, &self.position),
+            velocity: gather(map, &self.velocity),
+            velocity_half: gather(map, &self.velocity_half),
+            angular_velocity: gather(map, &self.angular_velocity),
+            angular_velocity_half: gather(map, &self.angular_velocity_half),
+            radius: gather(map, &self.radius),
+            inv_mass: gather(map, &self.inv_mass),
+            inv_inertia: gather(map, &self.inv_inertia),
+            material: gather(map, &self.material),
+            force: gather(map, &self.force),
+            torque: gather(map, &self.torque),
+        }
     }
     pub fn mass(&self, i: usize) -> f64 {
         1.0 / self.inv_mass[i]

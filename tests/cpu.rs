@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sable::boundary::{Domain, Wall};
 use sable::cpu::bin_cells::bin_cells;
-use sable::cpu::neighbors::{neighbors, NeighborList};
+use sable::cpu::neighbors;
 use sable::cpu::prefix_sum::prefix_sum;
 use sable::cpu::CpuEngine;
 use sable::material::{PairTable, RestitutionMapping};
@@ -42,8 +42,7 @@ fn check_against_brute_force<D: Dim>(domain: &Domain<D>, x: &[D::Vector], r: &[f
     let n = x.len();
     let grid = Hierarchy::new(domain, r, skin);
     assert!(grid.levels.len() >= min_levels, "{} levels", grid.levels.len());
-    let cells = bin_cells(&grid, x, r);
-    let list = neighbors(&grid, &cells, domain, x, r, &NeighborList::empty(n), false);
+    let list = neighbors::list_of(&grid, domain, x, r);
     let mut brute = vec![];
     for i in 0..n {
         for j in (0..n).filter(|&j| j != i) {
@@ -165,7 +164,7 @@ fn check_thread_independence<D: Dim>() {
             let mut e = pour::<D>();
             run_steps(&mut e, 3000);
             e.compute_forces();
-            (e.particles.clone(), e.observe())
+            (e.particles(), e.observe())
         })
     };
     let (p1, o1) = with_threads(1);
@@ -173,6 +172,40 @@ fn check_thread_independence<D: Dim>() {
     assert!(o1.n_contacts > 0, "the test must exercise contacts");
     assert!(p1 == p3, "state differs between 1 and 3 threads");
     assert_eq!(o1, o3);
+}
+
+/// Storage order is invisible (`src/order.rs`): the pour with its list rebuilt, and so its
+/// particles moved into cell order, every 7 steps gives the same state, series row and springs
+/// bit for bit as the pour that rebuilds when its skin asks, though the two store their particles
+/// differently; MD and Gauss–Seidel contact dynamics.
+fn check_storage_order_independence<D: Dim>(make: fn() -> CpuEngine<D>, steps: u64) {
+    let (mut natural, mut often) = (make(), make());
+    let mut differed = 0;
+    for k in 0..steps {
+        if k % 7 == 0 {
+            often.request_rebuild();
+        }
+        natural.step();
+        often.step();
+        differed += (natural.order() != often.order()) as u32;
+    }
+    natural.compute_forces();
+    often.compute_forces();
+    assert!(often.rebuilds > natural.rebuilds, "{} against {} builds", often.rebuilds, natural.rebuilds);
+    assert!(differed > 0, "{}D: the test must store the particles differently", D::DIM);
+    eprintln!("{}D: stored differently in {differed} of {steps} steps", D::DIM);
+    assert!(natural.order().index.windows(2).any(|w| w[0] > w[1]), "{}D: particles moved into cell order", D::DIM);
+    assert!(natural.observe().n_contacts > 0, "the test must exercise contacts");
+    assert!(natural.particles() == often.particles(), "{}D: state differs with the storage order", D::DIM);
+    assert_eq!(natural.observe(), often.observe());
+    assert!(natural.history() == often.history(), "{}D: springs differ with the storage order", D::DIM);
+}
+
+#[test]
+fn results_do_not_depend_on_storage_order() {
+    check_storage_order_independence::<D2>(pour, 3000);
+    check_storage_order_independence::<D3>(pour, 3000);
+    check_storage_order_independence::<D2>(pour_cd, 300);
 }
 
 #[test]
@@ -188,7 +221,7 @@ fn pour_cd_with<D: Dim>(solver: sable::cd::Solver) -> CpuEngine<D> {
     m.dt = 1e-4;
     // Capped or not, a step is deterministic: a few hundred iterations keep the test short.
     m.method = sable::model::Method::Cd(sable::cd::CdParams { solver, tolerance: 1e-4, max_iterations: 200, ..Default::default() });
-    CpuEngine::new(m, e.particles)
+    CpuEngine::new(m, e.particles())
 }
 fn pour_cd<D: Dim>() -> CpuEngine<D> {
     pour_cd_with(sable::cd::Solver::GaussSeidel)
@@ -204,17 +237,17 @@ fn check_resume<D: Dim>(make: fn() -> CpuEngine<D>, (before, after): (u64, u64))
     run_steps(&mut first, before);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("c.bin");
-    Checkpoint::new(first.step, first.model.dt, first.particles.clone(), first.history(), first.model.walls.clone()).save(&path).unwrap();
+    Checkpoint::new(first.step, first.model.dt, first.particles(), first.history(), first.model.walls.clone()).save(&path).unwrap();
     let c = Checkpoint::<D>::load(&path).unwrap();
     eprintln!("{}D checkpoint: {} pair springs, {} wall springs", D::DIM, c.history.pairs.len(), c.history.wall_pairs.len());
     let mut resumed = CpuEngine::with_history(first.model.clone(), c.particles, c.step, &c.history);
     run_steps(&mut resumed, after);
     assert!(!c.history.pairs.is_empty() && !c.history.wall_pairs.is_empty(), "springs must be active at the checkpoint");
-    assert!(whole.particles == resumed.particles, "{}D: resumed run differs", D::DIM);
+    assert!(whole.particles() == resumed.particles(), "{}D: resumed run differs", D::DIM);
     // And the springs: the next forces agree too.
     whole.compute_forces();
     resumed.compute_forces();
-    assert!(whole.particles == resumed.particles);
+    assert!(whole.particles() == resumed.particles());
 }
 
 #[test]
@@ -351,9 +384,10 @@ mod measurements {
         p.push(y, r, mat.density, D::zero(), Default::default(), 0);
         let mut e = CpuEngine::new(model(&mat, domain, vec![], D::zero(), 1e-6, 1e-4), p);
         e.compute_forces();
-        let m = measure(&e.particles, &e.model.domain, &[], 0.0, &e.contact_state(), 0.0, None);
+        let m = measure(&e.particles(), &e.model.domain, &[], 0.0, &e.contact_state(), 0.0, None);
         let volume = l.powi(D::DIM as i32);
-        let ov = 2.0 * r - D::norm(domain.minimum_image(e.particles.position[1] - e.particles.position[0]));
+        let x = e.particles().position;
+        let ov = 2.0 * r - D::norm(domain.minimum_image(x[1] - x[0]));
         let expected = k * ov * (2.0 * r - ov) / volume;
         assert!((m.stress[0][0] - expected).abs() < 1e-9 * expected, "{}D σxx {} vs {expected}", D::DIM, m.stress[0][0]);
         for a in 0..3 {
@@ -398,7 +432,7 @@ mod measurements {
         p.push(x, r, mat.density, D::zero(), Default::default(), 0);
         let mut e = CpuEngine::new(model(&mat, domain, vec![floor::<D>(), ceiling], D::zero(), 1e-6, 1e-4), p);
         e.compute_forces();
-        let m = measure(&e.particles, &e.model.domain, &e.model.walls, 0.0, &e.contact_state(), 0.0, None);
+        let m = measure(&e.particles(), &e.model.domain, &e.model.walls, 0.0, &e.contact_state(), 0.0, None);
         let expected = 2.0 * k * xi * (r - 0.5 * xi) / e.model.domain.volume();
         let zz = D::DIM - 1;
         assert!((m.stress[zz][zz] - expected).abs() < 1e-6 * expected, "{}D: {} vs {expected}", D::DIM, m.stress[zz][zz]);
@@ -444,7 +478,7 @@ mod measurements {
         }
         e.compute_forces();
         let o = e.observe();
-        let m = measure(&e.particles, &e.model.domain, &e.model.walls, e.time(), &e.contact_state(), 0.0, None);
+        let m = measure(&e.particles(), &e.model.domain, &e.model.walls, e.time(), &e.contact_state(), 0.0, None);
         let area = l.powi(D::DIM as i32 - 1);
         let wall_pressure = o.wall_force.iter().zip(&e.model.walls).map(|(f, w)| -D::dot(*f, w.normal) / area).sum::<f64>()
             / e.model.walls.len() as f64;

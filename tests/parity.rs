@@ -11,6 +11,7 @@
 //! Each kernel's parity test (`tests/shaders.rs` requires one for every kernel):
 //! - `bin_cells`: `kernels_match_cpu_twins`
 //! - `prefix_sum`: `kernels_match_cpu_twins`
+//! - `reorder`: `kernels_match_cpu_twins`
 //! - `neighbors`: `kernels_match_cpu_twins`
 //! - `forces`: `kernels_match_cpu_twins`
 //! - `walls`: `kernels_match_cpu_twins`
@@ -82,13 +83,25 @@ fn check_kernels<D: Dim>(periodic: bool) {
         // bin_cells and prefix_sum: the same cell of every particle, the same scan of the cells'
         // counts, the same particles in each cell in the same order.
         let u32s = |name: &str| -> Vec<u32> { bytemuck::cast_slice(&gpu.buffer_bytes(name).unwrap().unwrap()).to_vec() };
-        let grid = sable::neighbor::Hierarchy::new(&cpu.model.domain, &cpu.particles.radius, cpu.model.skin);
-        let cells = sable::cpu::bin_cells::bin_cells(&grid, &cpu.particles.position, &cpu.particles.radius);
-        let (n, n_cells) = (cpu.particles.len(), grid.n_cells());
+        let cp = cpu.particles();
+        let grid = sable::neighbor::Hierarchy::new(&cpu.model.domain, &cp.radius, cpu.model.skin);
+        let cells = sable::cpu::bin_cells::bin_cells(&grid, &cp.position, &cp.radius);
+        let (n, n_cells) = (cp.len(), grid.n_cells());
         assert_eq!(cells.cell_start, u32s("cell_start")[..=n_cells], "{}D cell starts", D::DIM);
         assert_eq!(cells.particles, u32s("cell_particles")[..n], "{}D particles by cell", D::DIM);
-        let cell_of: Vec<u32> = (0..n).map(|i| grid.cell_of(cpu.particles.position[i], cpu.particles.radius[i])).collect();
+        let cell_of: Vec<u32> = (0..n).map(|i| grid.cell_of(cp.position[i], cp.radius[i])).collect();
         assert_eq!(cell_of, u32s("cell_of")[..n], "{}D cell of each particle", D::DIM);
+        // reorder: the same cell order on both, each slot holding the same particle (its position
+        // moved exactly), the inverse in slot_of.
+        let index = &cpu.order().index;
+        assert_eq!(index, &u32s("index")[..n], "{}D input index of each slot", D::DIM);
+        assert!(index.windows(2).any(|w| w[0] > w[1]), "the test must move particles");
+        assert_eq!(cpu.order().slot_of, u32s("slot_of")[..n], "{}D slot of each particle", D::DIM);
+        let pos: Vec<[f32; 4]> = bytemuck::cast_slice(&gpu.buffer_bytes("pos").unwrap().unwrap()).to_vec();
+        for (s, &k) in index.iter().enumerate() {
+            let x = D::to_xyz(cp.position[k as usize]);
+            assert_eq!([pos[s][0], pos[s][1], pos[s][2], pos[s][3]], [x[0] as f32, x[1] as f32, x[2] as f32, cp.radius[k as usize] as f32], "{}D slot {s}", D::DIM);
+        }
         // neighbors: the lists are equal, slot for slot.
         let (cl, cfn) = cpu.list();
         let (gl, _, gfn) = gpu.list().unwrap();
@@ -97,7 +110,7 @@ fn check_kernels<D: Dim>(periodic: bool) {
         let touching = cfn.iter().filter(|&&f| f > 0.0).count();
         assert!(touching > 50, "the test must exercise contacts ({touching})");
         // forces + walls.
-        let cp = &cpu.particles;
+        let cp = &cpu.particles();
         let gp = gpu.snapshot().unwrap();
         let (d_max, l) = (0.0016, 0.02);
         let per_contact = mat.normal_stiffness * 8.0 * EPS * (d_max + l);
@@ -136,7 +149,7 @@ fn check_kernels<D: Dim>(periodic: bool) {
         cpu.integrate();
         gpu.integrate().unwrap();
         let gp = gpu.snapshot().unwrap();
-        let cp = &cpu.particles;
+        let cp = &cpu.particles();
         for i in 0..cp.len() {
             let tol = 4.0 * EPS * 0.02;
             assert!(D::norm(cp.position[i] - gp.position[i]) <= tol, "{}D position {i} after round {round}", D::DIM);
@@ -145,7 +158,7 @@ fn check_kernels<D: Dim>(periodic: bool) {
             assert!(D::norm(cp.velocity[i] - gp.velocity[i]) <= vt, "{}D velocity {i}: {:?} vs {:?}, tol {vt}, force {:?} vs {:?}", D::DIM, cp.velocity[i], gp.velocity[i], cp.force[i], gp.force[i]);
         }
         // Start the next round from identical state again.
-        let p = f32_rounded(&cpu.particles);
+        let p = f32_rounded(&cpu.particles());
         let h = cpu.history();
         let step = cpu.step;
         cpu = CpuEngine::with_history(cpu.model.clone(), p.clone(), step, &h);
@@ -217,8 +230,9 @@ fn whole_run<D: Dim>(model: Model<D>, p: Particles<D>, steps: usize) -> f64 {
         gpu.step().unwrap();
     }
     let g = gpu.snapshot().unwrap();
-    let d_min = 2.0 * cpu.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-    (0..g.len()).map(|i| D::norm(cpu.particles.position[i] - g.position[i]) / d_min).fold(0.0, f64::max)
+    let c = cpu.particles();
+    let d_min = 2.0 * c.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    (0..g.len()).map(|i| D::norm(c.position[i] - g.position[i]) / d_min).fold(0.0, f64::max)
 }
 
 fn column<D: Dim>(n: usize) -> (Model<D>, Particles<D>) {
@@ -296,19 +310,37 @@ fn gpu_runs_are_bit_identical() {
     if !gpu_available("gpu_runs_are_bit_identical") {
         return;
     }
-    let run = || {
+    // `every`: a list build (so a move into cell order) forced every that many steps; the run
+    // alongside (when given) is compared step by step for its storage order.
+    let run = |every: Option<u64>, mut beside: Option<&mut GpuEngine<D3>>| {
         let (m, p, _) = packing::<D3>(false, 600, 3);
         let mut g = GpuEngine::new(m, p).unwrap();
-        for _ in 0..200 {
+        let mut differed = 0;
+        for k in 0..200 {
+            if every.is_some_and(|e| k % e == 0) {
+                g.request_rebuild();
+            }
             g.step().unwrap();
+            if let Some(other) = beside.as_deref_mut() {
+                other.step().unwrap();
+                differed += (other.order().unwrap() != g.order().unwrap()) as u32;
+            }
         }
         g.compute_forces().unwrap();
-        (g.snapshot().unwrap(), g.history().unwrap())
+        (g.snapshot().unwrap(), g.history().unwrap(), g.observe().unwrap(), differed)
     };
-    let (a, ha) = run();
-    let (b, hb) = run();
+    let (a, ha, oa, _) = run(None, None);
+    let (b, hb, ob, _) = run(None, None);
     assert!(a == b, "particle state differs between two GPU runs");
     assert!(ha == hb, "springs differ between two GPU runs");
+    // Storage order is invisible (src/order.rs).
+    let (m, p, _) = packing::<D3>(false, 600, 3);
+    let mut natural = GpuEngine::new(m, p).unwrap();
+    let (c, hc, oc, differed) = run(Some(7), Some(&mut natural));
+    assert!(differed > 0, "the particles must be stored differently");
+    eprintln!("stored differently in {differed} of 200 steps");
+    assert!(a == c, "particle state differs with the storage order");
+    assert!(ha == hc && oa == ob && oa == oc, "springs or the series row differ with the storage order");
 }
 
 /// A chaotic scene: a frictionless 2D polydisperse pour (the frictionless kernel variants)
@@ -407,16 +439,17 @@ fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration
         gpu.step().unwrap();
     }
     let g = gpu.snapshot().unwrap();
-    let scale = cpu.particles.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max) + 9.81e-4;
-    let dv = (0..g.len()).map(|i| D::norm(cpu.particles.velocity[i] - g.velocity[i])).fold(0.0, f64::max);
-    let dx = (0..g.len()).map(|i| D::norm(cpu.particles.position[i] - g.position[i])).fold(0.0, f64::max);
+    let c = cpu.particles();
+    let scale = c.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max) + 9.81e-4;
+    let dv = (0..g.len()).map(|i| D::norm(c.velocity[i] - g.velocity[i])).fold(0.0, f64::max);
+    let dx = (0..g.len()).map(|i| D::norm(c.position[i] - g.position[i])).fold(0.0, f64::max);
     eprintln!("{}D periodic {periodic}, {acceleration:?}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m", D::DIM);
     assert!(dv < 1e-3 * scale, "velocities differ by {dv}");
     assert!(dx < 20.0 * EPS * 0.02 + 5.0 * 1e-4 * dv, "positions differ by {dx}");
     // Contacts that carry a force f32 resolves (where the network has opened, forces of some
     // 10⁻¹³ N are left on the CPU and the GPU's are 0): above 10⁻⁶ of the largest or of the mean
     // grain's weight.
-    let weight = (0..g.len()).map(|i| cpu.particles.mass(i) * 9.81).sum::<f64>() / g.len() as f64;
+    let weight = (0..g.len()).map(|i| c.mass(i) * 9.81).sum::<f64>() / g.len() as f64;
     let scale = cpu.contacts().iter().map(|c| c.normal_force).fold(weight, f64::max);
     let loaded = |c: Vec<sable::contacts::Contact>| c.into_iter().filter(|c| c.normal_force > 1e-6 * scale).count();
     let (c, q) = (loaded(cpu.contacts()), loaded(gpu.contacts().unwrap()));
@@ -447,7 +480,7 @@ fn settled_pile() -> (sable::scene::Setup<D2>, Particles<D2>, f64) {
     for _ in 0..s.plan.n_steps {
         md.step();
     }
-    let mut p = md.particles.clone();
+    let mut p = md.particles();
     for i in 0..p.len() {
         p.velocity[i] = D2::zero();
         p.velocity_half[i] = D2::zero();
@@ -531,8 +564,9 @@ fn cd_pile_on_the_gpu_matches_gauss_seidel() {
     let mut gpu = GpuEngine::new(frictionless(sable::cd::Solver::Jacobi, 1e-5, GPU_CAP), p.clone()).unwrap();
     gpu.compute_forces().unwrap();
     let g = gpu.snapshot().unwrap();
-    let worst = (0..p.len()).map(|i| D2::norm(g.force[i] - gs.particles.force[i]) / (p.mass(i) * 9.81)).fold(0.0, f64::max);
-    let mean = (0..p.len()).map(|i| D2::norm(gs.particles.force[i]) / (p.mass(i) * 9.81)).sum::<f64>() / p.len() as f64;
+    let gsf = gs.particles().force;
+    let worst = (0..p.len()).map(|i| D2::norm(g.force[i] - gsf[i]) / (p.mass(i) * 9.81)).fold(0.0, f64::max);
+    let mean = (0..p.len()).map(|i| D2::norm(gsf[i]) / (p.mass(i) * 9.81)).sum::<f64>() / p.len() as f64;
     eprintln!(
         "frictionless: Gauss–Seidel {:?}, GPU {:?}; resultants differ by {worst:.2e} of a grain's weight at most (mean resultant {mean:.3} weights)",
         gs.cd_totals.last,

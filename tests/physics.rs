@@ -391,7 +391,7 @@ fn check_cd_head_on<D: Dim>() {
     let model = cd_model(model(&mat, cube::<D>(-0.01, 0.01, false), vec![], D::zero(), dt, 1e-4), sable::cd::Solver::GaussSeidel, 1e-12);
     let mut eng = CpuEngine::new(model, p);
     eng.compute_forces();
-    let (u1, u2) = (eng.particles.velocity[0][0], eng.particles.velocity[1][0]);
+    let (u1, u2) = (eng.particles().velocity[0][0], eng.particles().velocity[1][0]);
     let impulse = m1 * m2 / (m1 + m2) * (1.0 + e) * (v1 - v2);
     assert!((u2 - u1 + e * (v2 - v1)).abs() < 1e-12, "u_n⁺ = {} against −e u_n⁻ = {}", u2 - u1, -e * (v2 - v1));
     assert!((m1 * (v1 - u1) - impulse).abs() < 1e-12 * impulse, "impulse {} against {impulse}", m1 * (v1 - u1));
@@ -406,8 +406,10 @@ fn check_cd_head_on<D: Dim>() {
     let (f1, f2) = (3.0, 1.0);
     let table = PairTable::new(std::slice::from_ref(&mat)).unwrap();
     let domain = cube::<D>(-0.01, 0.01, false);
+    let order = sable::order::Order::identity(p.len());
     let input = network::Input {
         particles: &p,
+        order: &order,
         domain: &domain,
         walls: &[],
         time: 0.0,
@@ -681,11 +683,11 @@ fn check_cd_incline<D: Dim>() {
         for _ in 0..steps {
             eng.step();
         }
-        let a = eng.particles.velocity[0][0] / (steps as f64 * dt);
+        let a = eng.particles().velocity[0][0] / (steps as f64 * dt);
         let expected = if rolls { 9.81 * theta.sin() / (1.0 + k) } else { 9.81 * (theta.sin() - mu * theta.cos()) };
         eprintln!("{}D incline tan θ = {:.3}: a = {a:.6} m/s² against {expected:.6} ({})", D::DIM, theta.tan(), if rolls { "rolling" } else { "sliding" });
         assert!((a - expected).abs() < 1e-9 * expected, "a = {a} against {expected}");
-        assert!(eng.particles.position[0][D::DIM - 1] - r > -1e-12, "stays on the floor");
+        assert!(eng.particles().position[0][D::DIM - 1] - r > -1e-12, "stays on the floor");
     }
 }
 
@@ -732,7 +734,7 @@ fn cd_jacobi_relaxation_rule_on_a_triangular_lattice() {
         }
         let mut eng = CpuEngine::new(m, p.clone());
         eng.compute_forces();
-        (eng.cd_totals.last, eng.particles.force.clone())
+        (eng.cd_totals.last, eng.particles().force.clone())
     };
     let (diverged, _) = run(Solver::Jacobi, Some(1.0), Acceleration::None);
     let (gs, reference) = run(Solver::GaussSeidel, None, Acceleration::None);
@@ -777,7 +779,7 @@ fn gear_is_more_accurate_than_leap_frog_on_a_smooth_oscillation() {
         for _ in 0..500 {
             e.step();
             let exact = r - rest - amplitude * (omega * e.time()).cos();
-            worst = worst.max((e.particles.position[0][2] - exact).abs() / amplitude);
+            worst = worst.max((e.particles().position[0][2] - exact).abs() / amplitude);
         }
         worst
     };

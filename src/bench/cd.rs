@@ -34,7 +34,7 @@ pub fn pile() -> (Model<D2>, Particles<D2>) {
     for _ in 0..s.plan.n_steps {
         md.step();
     }
-    let mut p = md.particles;
+    let mut p = md.particles();
     for i in 0..p.len() {
         p.velocity[i] = D2::zero();
         p.velocity_half[i] = D2::zero();
@@ -81,11 +81,11 @@ pub fn iterations_study(model: &Model<D2>, p: &Particles<D2>, tolerances: &[f64]
 pub fn force_evolution(model: &Model<D2>, p: &Particles<D2>, counts: &[u32]) -> Vec<(u32, Vec<(f64, f64)>)> {
     let gs = |tolerance, max_iterations| CdParams { tolerance, max_iterations, ..Default::default() };
     let converged = solve(model, p, gs(1e-6, 20_000));
-    let mean = normal_force_distribution(&converged.particles, &model.domain, &converged.contact_state(), 0.1, 5.0).mean;
+    let mean = normal_force_distribution(&converged.particles(), &model.domain, &converged.contact_state(), 0.1, 5.0).mean;
     let mut out = vec![];
     for &k in counts.iter().chain(std::iter::once(&0)) {
         let e = if k == 0 { solve(model, p, gs(1e-6, 20_000)) } else { solve(model, p, gs(1e-12, k)) };
-        let d = normal_force_distribution(&e.particles, &model.domain, &e.contact_state(), 0.1, 5.0);
+        let d = normal_force_distribution(&e.particles(), &model.domain, &e.contact_state(), 0.1, 5.0);
         // Re-binned against the converged mean: x scales by ⟨f⟩_k / ⟨f⟩_conv, densities inversely.
         let s = if mean > 0.0 { d.mean / mean } else { 1.0 };
         out.push((k, d.edges.iter().zip(&d.density).map(|(&x, &y)| ((x + 0.5 * d.width) * s, y / s)).collect()));

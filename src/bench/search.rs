@@ -5,7 +5,7 @@
 
 use super::spread;
 use crate::boundary::Domain;
-use crate::cpu::{bin_cells::bin_cells, neighbors::neighbors};
+use crate::cpu::neighbors::list_of;
 use crate::neighbor::list::NeighborList;
 use crate::engine::Backend;
 use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
@@ -112,12 +112,10 @@ fn time_case<D: Dim>(n: usize, span: f64, backend: Backend, uniform: bool, repea
             backend_name = e.backend();
         }
         _ => {
-            let empty = NeighborList::empty(p.len());
-            let mut list = empty.clone();
+            let mut list = NeighborList::<D>::empty(p.len());
             for _ in 0..repeats + 1 {
                 let t = Instant::now();
-                let cells = bin_cells(&grid, &p.position, &p.radius);
-                list = neighbors(&grid, &cells, &model.domain, &p.position, &p.radius, &empty, false);
+                list = list_of(&grid, &model.domain, &p.position, &p.radius);
                 times.push(t.elapsed().as_secs_f64() * 1e3);
             }
             times.remove(0);

@@ -16,28 +16,11 @@ pub fn inside<D: Dim>(domain: &super::Domain<D>, p: &Particles<D>) -> Vec<bool> 
     p.position.iter().map(|&x| escaped_axis(domain, x).is_none()).collect()
 }
 
-/// The entries of `v` that `keep` keeps.
-fn kept<T: Clone>(v: &[T], keep: &[bool]) -> Vec<T> {
-    v.iter().zip(keep).filter(|(_, &k)| k).map(|(x, _)| x.clone()).collect()
-}
-
 /// The particles and the history without the grains `keep` leaves out; pairs and wall contacts
 /// of a removed grain go with it.
 pub fn remove<D: Dim>(p: &Particles<D>, h: &History<D>, keep: &[bool]) -> (Particles<D>, History<D>) {
-    let q = Particles::<D> {
-        id: kept(&p.id, keep),
-        position: kept(&p.position, keep),
-        velocity: kept(&p.velocity, keep),
-        velocity_half: kept(&p.velocity_half, keep),
-        angular_velocity: kept(&p.angular_velocity, keep),
-        angular_velocity_half: kept(&p.angular_velocity_half, keep),
-        radius: kept(&p.radius, keep),
-        inv_mass: kept(&p.inv_mass, keep),
-        inv_inertia: kept(&p.inv_inertia, keep),
-        material: kept(&p.material, keep),
-        force: kept(&p.force, keep),
-        torque: kept(&p.torque, keep),
-    };
+    let kept: Vec<u32> = (0..p.len() as u32).filter(|&i| keep[i as usize]).collect();
+    let q = p.gather(&kept);
     // Old index → new, u32::MAX for a removed grain.
     let mut index = vec![u32::MAX; p.len()];
     for (n, i) in (0..p.len()).filter(|&i| keep[i]).enumerate() {

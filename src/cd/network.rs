@@ -8,12 +8,15 @@ use crate::boundary::{Domain, Wall};
 use crate::neighbor::list::NeighborList;
 use crate::material::PairTable;
 use crate::math::Dim;
+use crate::order::Order;
 use crate::state::Particles;
 
 /// What the network is built from: the grains at r_m with their velocities U⁻ at the start of
 /// the step, the boundaries at the half-step time.
 pub struct Input<'a, D: Dim> {
     pub particles: &'a Particles<D>,
+    /// Where each particle is stored: sums and sweeps go in input order (`src/order.rs`).
+    pub order: &'a Order,
     pub domain: &'a Domain<D>,
     pub walls: &'a [Wall<D>],
     /// t + δt/2, s.
@@ -173,22 +176,25 @@ impl<D: Dim> Input<'_, D> {
     }
 }
 
-/// The network for Gauss–Seidel: each listed pair once (i < j, in list order), then each eligible
-/// wall contact; with the list slot (pair) or wall slot (i · n_walls + w) of each.
+/// The network for Gauss–Seidel: each listed pair once (from the lower input index, in input
+/// order), then each eligible wall contact; with the list slot (pair) or wall slot
+/// (i · n_walls + w) of each.
 pub fn build<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> (Vec<Contact<D>>, Vec<usize>) {
-    let n = input.particles.len();
     let nw = input.walls.len();
+    let index = &input.order.index;
     let (mut contacts, mut slots) = (vec![], vec![]);
-    for i in 0..n {
+    for &i in &input.order.slot_of {
+        let i = i as usize;
         for k in list.row(i) {
             let j = list.partner[k] as usize;
-            if j > i {
+            if index[j] > index[i] {
                 contacts.push(input.pair(i, j));
                 slots.push(k);
             }
         }
     }
-    for i in 0..n {
+    for &i in &input.order.slot_of {
+        let i = i as usize;
         for w in 0..nw {
             let c = input.wall(i, w);
             if input.wall_eligible(&c) {

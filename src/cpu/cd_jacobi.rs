@@ -190,7 +190,7 @@ pub fn solve<D: Dim>(
         std::mem::swap(force.1, &mut next.1);
         gather(input, list, (&free.0, &free.1), (force.0, force.1), v, w);
         if checks_at(k, params) {
-            (report, *floor) = check(&stats, k);
+            (report, *floor) = check(&input.order.export(&stats), k);
             converged = convergence.converged(&mut report, params);
             if converged || report.worst.is_infinite() {
                 break;

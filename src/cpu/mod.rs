@@ -8,6 +8,7 @@ pub mod gear;
 pub mod integrate;
 pub mod neighbors;
 pub mod prefix_sum;
+pub mod reorder;
 pub mod reduce;
 pub mod walls;
 
@@ -18,12 +19,16 @@ use crate::state::Particles;
 use crate::contacts::{contacts, Contact, ContactState};
 use crate::history::History;
 use crate::observation::Observation;
+use crate::order::{gather, Order};
 use neighbors::NeighborList;
 
-/// The smooth-DEM step on the CPU: state plus the neighbour list and the last contact forces.
+/// The smooth-DEM step on the CPU: state plus the neighbour list and the last contact forces,
+/// stored in cell order and handed out in input order (`src/order.rs`).
 pub struct CpuEngine<D: Dim> {
     pub model: Model<D>,
-    pub particles: Particles<D>,
+    /// In storage order ([`Self::particles`] gives them in input order).
+    particles: Particles<D>,
+    order: Order,
     /// Index of the step whose forces are computed next.
     pub step: u64,
     /// Neighbour-list rebuilds so far.
@@ -67,6 +72,7 @@ impl<D: Dim> CpuEngine<D> {
         }
         Self {
             list: NeighborList::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone()),
+            order: Order::identity(n),
             model,
             particles,
             step,
@@ -110,13 +116,35 @@ impl<D: Dim> CpuEngine<D> {
                 return;
             }
         }
+        let cells = bin_cells::bin_cells(&self.grid, &self.particles.position, &self.particles.radius);
+        let old_index = self.reorder(&cells.particles);
         let (m, p) = (&self.model, &self.particles);
-        let cells = bin_cells::bin_cells(&self.grid, &p.position, &p.radius);
-        self.list = neighbors::neighbors(&self.grid, &cells, &m.domain, &p.position, &p.radius, &self.list, m.keeps_history());
+        self.list = neighbors::neighbors(
+            &self.grid,
+            &cells,
+            &m.domain,
+            &p.position,
+            &p.radius,
+            &self.order.index,
+            &self.list,
+            &old_index,
+            m.keeps_history(),
+        );
         self.position_at_build = p.position.clone();
         self.time_at_build = t;
         self.built = true;
         self.rebuilds += 1;
+    }
+
+    /// Stage reorder: the particles into the cell order of `map` (slot k takes old slot
+    /// `map[k]`), with what is carried per particle (wall springs, Gear's derivatives); returns
+    /// the input index per slot before the move, by which the springs are matched.
+    fn reorder(&mut self, map: &[u32]) -> Vec<u32> {
+        if !self.gear.translation.is_empty() {
+            self.gear.translation = gather(map, &self.gear.translation);
+            self.gear.rotation = gather(map, &self.gear.rotation);
+        }
+        reorder::reorder(map, &mut self.particles, &mut self.wall_spring, self.model.walls.len(), &mut self.order)
     }
 
     /// Contact forces at the current step: list, particle pairs, walls. With contact dynamics,
@@ -184,6 +212,7 @@ impl<D: Dim> CpuEngine<D> {
         let m = &self.model;
         let input = network::Input {
             particles: &p,
+            order: &self.order,
             domain: &m.domain,
             walls: &m.walls,
             time: t_mid,
@@ -215,7 +244,9 @@ impl<D: Dim> CpuEngine<D> {
                     slot_force[k] = -fc;
                     let (i, j) = (c.i, c.j as usize);
                     let row = self.list.row(j);
-                    let twin = row.start + self.list.partner[row].binary_search(&i).expect("the list is symmetric");
+                    let key = self.order.index[i as usize];
+                    let twin = row.start
+                        + self.list.partner[row].binary_search_by_key(&key, |&p| self.order.index[p as usize]).expect("the list is symmetric");
                     slot_force[twin] = fc;
                 }
                 report
@@ -288,6 +319,7 @@ impl<D: Dim> CpuEngine<D> {
                 gravity: m.gravity,
                 lag: m.velocity_lag(self.step),
                 list: &self.list,
+                order: &self.order,
                 wall_spring: &self.wall_spring,
                 wall_force: &self.wall_force,
                 step: self.step,
@@ -303,24 +335,52 @@ impl<D: Dim> CpuEngine<D> {
         Observation { n_contacts: pairs + walls, elastic_energy: 0.0, cd: Some(self.cd_totals), ..o }
     }
 
-    /// U(t) and ω(t) of every particle (after [`Self::compute_forces`]).
+    /// The particles in input order.
+    pub fn particles(&self) -> Particles<D> {
+        self.particles.gather(&self.order.slot_of)
+    }
+
+    /// The force and torque on every particle from the last evaluation (input order).
+    pub fn forces(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
+        (self.order.export(&self.particles.force), self.order.export(&self.particles.torque))
+    }
+
+    /// The cell grid the list is built on.
+    pub fn grid(&self) -> &Hierarchy<D> {
+        &self.grid
+    }
+
+    /// Where each particle is stored.
+    pub fn order(&self) -> &Order {
+        &self.order
+    }
+
+    /// U(t) and ω(t) of every particle in input order (after [`Self::compute_forces`]).
     pub fn velocities_at_step(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-        reduce::velocities_at(&self.particles, self.model.gravity, self.model.velocity_lag(self.step))
+        let (v, w) = reduce::velocities_at(&self.particles, self.model.gravity, self.model.velocity_lag(self.step));
+        (self.order.export(&v), self.order.export(&w))
     }
 
     /// Touching contacts of the last force evaluation (each particle pair once).
     pub fn contacts(&self) -> Vec<Contact> {
-        contacts(&self.particles.id, &self.list, &self.normal_force, &self.wall_normal_force, self.model.walls.len())
+        let (list, normal_force) = self.list();
+        let nw = self.model.walls.len();
+        let id = self.order.export(&self.particles.id);
+        contacts(&id, &list, &normal_force, &self.order.export_rows(&self.wall_normal_force, nw), nw)
     }
 
-    /// The list with the force of every slot and wall slot, for measurements.
+    /// The list with the force of every slot and wall slot, for measurements (input order).
     pub fn contact_state(&self) -> ContactState<D> {
-        ContactState { list: self.list.clone(), slot_force: self.slot_force.clone(), wall_force: self.wall_force.clone() }
+        let (list, slots) = self.order.export_list(&self.list);
+        let slot_force = if self.slot_force.is_empty() { vec![] } else { gather(&slots, &self.slot_force) };
+        ContactState { list, slot_force, wall_force: self.order.export_rows(&self.wall_force, self.model.walls.len()) }
     }
 
-    /// The neighbour list and f_n per slot of the last evaluation.
-    pub fn list(&self) -> (&NeighborList<D>, &[f64]) {
-        (&self.list, &self.normal_force)
+    /// The neighbour list and f_n per slot of the last evaluation (input order).
+    pub fn list(&self) -> (NeighborList<D>, Vec<f64>) {
+        let (list, slots) = self.order.export_list(&self.list);
+        let normal_force = if self.normal_force.is_empty() { vec![] } else { gather(&slots, &self.normal_force) };
+        (list, normal_force)
     }
 
     /// Slots in the neighbour list (touching or within the skin), both orders.
@@ -328,8 +388,16 @@ impl<D: Dim> CpuEngine<D> {
         self.list.partner.len()
     }
 
-    /// The tangential springs worth keeping, for a checkpoint.
+    /// Makes the next [`Self::compute_forces`] rebuild the list (for tests).
+    pub fn request_rebuild(&mut self) {
+        self.built = false;
+    }
+
+    /// The tangential springs worth keeping, for a checkpoint (input order).
     pub fn history(&self) -> History<D> {
-        History { cd_floor: self.cd_floor, ..History::from_parts(&self.list, &self.wall_spring, self.model.walls.len()) }
+        let (list, _) = self.order.export_list(&self.list);
+        let nw = self.model.walls.len();
+        let wall_spring = self.order.export_rows(&self.wall_spring, nw);
+        History { cd_floor: self.cd_floor, ..History::from_parts(&list, &wall_spring, nw) }
     }
 }

@@ -1,20 +1,24 @@
 //! Verlet list with a skin: a full CSR list (each pair in both rows), with the tangential springs
 //! carried over from the previous list.
 
-use super::bin_cells::CellList;
+use super::bin_cells::{bin_cells, CellList};
 pub use crate::neighbor::list::NeighborList;
 use super::prefix_sum::prefix_sum;
 use crate::boundary::Domain;
 use crate::math::Dim;
 use crate::neighbor::Hierarchy;
+use crate::order::Order;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
-/// Builds the list: each particle finds the partners in its candidate cells (own and finer
-/// levels, higher indices only in its own) within r_i + r_j + skin, minimum image on periodic
+/// Builds the list of particles stored in cell order (`reorder` has moved them: cell c holds the
+/// slots `cells.cell_start[c]..cells.cell_start[c + 1]`, and `cells.particles[k]` is the slot
+/// that k held before). Each particle finds the partners in its candidate cells (own and finer
+/// levels, higher slots only in its own) within r_i + r_j + skin, minimum image on periodic
 /// axes, so each pair is found once; the pairs are counted into both rows, scanned, scattered
-/// through atomic cursors and each row sorted (the GPU's algorithm); springs taken from `old` by
-/// matching pairs.
+/// through atomic cursors and each row sorted by the partners' input index `index` (the GPU's
+/// algorithm); springs taken from `old`, the list before the move, by matching input indices
+/// (`old_index`, the input index per slot before the move).
 #[allow(clippy::too_many_arguments)]
 pub fn neighbors<D: Dim>(
     grid: &Hierarchy<D>,
@@ -22,7 +26,9 @@ pub fn neighbors<D: Dim>(
     domain: &Domain<D>,
     position: &[D::Vector],
     radius: &[f64],
+    index: &[u32],
     old: &NeighborList<D>,
+    old_index: &[u32],
     friction: bool,
 ) -> NeighborList<D> {
     let n = position.len();
@@ -33,7 +39,7 @@ pub fn neighbors<D: Dim>(
             let (xi, ri) = (position[i], radius[i]);
             grid.for_each_candidate_cell(xi, ri, |c, own| {
                 let (a, b) = (cells.cell_start[c as usize], cells.cell_start[c as usize + 1]);
-                for &j in &cells.particles[a as usize..b as usize] {
+                for j in a..b {
                     if own && j as usize <= i {
                         continue;
                     }
@@ -68,19 +74,45 @@ pub fn neighbors<D: Dim>(
         rows.push(row);
         rest = tail;
     }
-    rows.into_par_iter().for_each(|row| row.sort_unstable());
+    rows.into_par_iter().for_each(|row| row.sort_unstable_by_key(|&j| index[j as usize]));
     let spring = if friction {
         (0..n)
             .into_par_iter()
             .flat_map_iter(|i| {
                 let r = row_start[i] as usize..row_start[i + 1] as usize;
-                partner[r].iter().map(move |&j| old.spring_of(i as u32, j))
+                let was = cells.particles[i] as usize;
+                partner[r].iter().map(move |&j| carried(old, old_index, was, index[j as usize]))
             })
             .collect()
     } else {
         vec![]
     };
     NeighborList { row_start, partner, spring }
+}
+
+/// ξ_t of the old list's slot from old slot `was` to the partner of input index `key`, zero when
+/// absent (binary search: the old row is sorted by its partners' input index).
+fn carried<D: Dim>(old: &NeighborList<D>, old_index: &[u32], was: usize, key: u32) -> D::Vector {
+    if old.spring.is_empty() || was + 1 >= old.row_start.len() {
+        return D::zero();
+    }
+    let row = old.row(was);
+    match old.partner[row.clone()].binary_search_by_key(&key, |&p| old_index[p as usize]) {
+        Ok(k) => old.spring[row.start + k],
+        Err(_) => D::zero(),
+    }
+}
+
+/// The list of particles as they are given (not moved): binned, built in cell order and handed
+/// back in the given order, as the engines hand theirs out.
+pub fn list_of<D: Dim>(grid: &Hierarchy<D>, domain: &Domain<D>, position: &[D::Vector], radius: &[f64]) -> NeighborList<D> {
+    use crate::order::gather;
+    let cells = bin_cells(grid, position, radius);
+    let order = Order::identity(position.len()).reordered(&cells.particles);
+    let (x, r) = (gather(&cells.particles, position), gather(&cells.particles, radius));
+    let empty = NeighborList::empty(position.len());
+    let list = neighbors(grid, &cells, domain, &x, &r, &order.index, &empty, &order.index, false);
+    order.export_list(&list).0
 }
 
 /// Largest displacement (m) of a particle since `reference`, minimum image on periodic axes:

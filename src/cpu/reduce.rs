@@ -1,8 +1,10 @@
 //! Reductions over particles and contacts into the quantities of one `series.csv` row. Partial
-//! sums over fixed-size chunks, added in chunk order: the result does not depend on the threads.
+//! sums over fixed-size chunks of the particles in input order, added in chunk order: the result
+//! depends neither on the threads nor on the storage order.
 
 use super::neighbors::NeighborList;
 use crate::observation::Observation;
+use crate::order::Order;
 use crate::boundary::{Domain, Wall};
 use crate::material::PairTable;
 use crate::math::Dim;
@@ -33,6 +35,7 @@ pub struct ReduceInput<'a, D: Dim> {
     pub gravity: D::Vector,
     pub lag: f64,
     pub list: &'a NeighborList<D>,
+    pub order: &'a Order,
     /// ξ_t per wall slot (empty when frictionless).
     pub wall_spring: &'a [D::Vector],
     /// Force of each wall slot on its particle.
@@ -56,24 +59,29 @@ fn merge(a: (usize, f64, f64), b: (usize, f64, f64)) -> (usize, f64, f64) {
 }
 
 pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
-    let ke_trans = chunked_sum(p.len(), |i| {
+    let (index, slot_of) = (&q.order.index, &q.order.slot_of);
+    let ke_trans = chunked_sum(p.len(), |k| {
+        let i = slot_of[k] as usize;
         let v = velocity_at(p, q.gravity, q.lag, i);
         0.5 * D::dot(v, v) / p.inv_mass[i]
     });
-    let ke_rot = chunked_sum(p.len(), |i| {
+    let ke_rot = chunked_sum(p.len(), |k| {
+        let i = slot_of[k] as usize;
         let w = angular_velocity_at(p, q.lag, i);
         0.5 * D::ang_dot(w, w) / p.inv_inertia[i]
     });
     let spring2 = |s: &[D::Vector], k: usize| if s.is_empty() { 0.0 } else { D::dot(s[k], s[k]) };
     let nw = q.walls.len();
-    // Per particle: its pairs with a larger partner (each pair once) and its wall slots.
-    let per_particle: Vec<(usize, f64, f64)> = (0..p.len())
-        .into_par_iter()
-        .map(|i| {
+    // Per particle in input order: its pairs with a partner of larger input index (each pair
+    // once) and its wall slots.
+    let per_particle: Vec<(usize, f64, f64)> = slot_of
+        .par_iter()
+        .map(|&i| {
+            let i = i as usize;
             let mut acc = (0, 0.0, 0.0);
             for k in q.list.row(i) {
                 let j = q.list.partner[k] as usize;
-                if j < i {
+                if index[j] < index[i] {
                     continue;
                 }
                 let d = D::norm(q.domain.minimum_image(p.position[j] - p.position[i]));
@@ -104,7 +112,7 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
     let (n_contacts, elastic_energy, max_overlap_ratio) =
         per_particle.chunks(CHUNK).map(|c| c.iter().fold((0, 0.0, 0.0), |a, &b| merge(a, b))).fold((0, 0.0, 0.0), merge);
     let wall_force = (0..nw)
-        .map(|w| -chunked_sum(p.len(), |i| Sum::<D>(q.wall_force[i * nw + w])).0)
+        .map(|w| -chunked_sum(p.len(), |k| Sum::<D>(q.wall_force[slot_of[k] as usize * nw + w])).0)
         .collect();
     Observation {
         step: q.step,

@@ -1,6 +1,7 @@
 //! The smooth-DEM step on the GPU as a list of stages, the kernels of `shaders/` over the named
 //! buffers of [`super::state`], dispatched in the order of the CPU engine (`src/cpu/mod.rs`): on a rebuild
-//! bin_cells, prefix_sum, neighbors; then forces, walls, integrate and the displacement check. The
+//! bin_cells, prefix_sum, reorder (into cell order), neighbors; then forces, walls, integrate and
+//! the displacement check. Readbacks come in input order (`src/order.rs`). The
 //! only readback in the step loop is the 4-byte largest displacement that decides a rebuild (and,
 //! on a rebuild, the 4-byte size of the new list).
 
@@ -17,6 +18,7 @@ use crate::math::Dim;
 use crate::model::Model;
 use crate::neighbor::Hierarchy;
 use crate::observation::Observation;
+use crate::order::Order;
 use crate::state::Particles;
 use wgpu::{BindGroup, Buffer, BufferUsages};
 
@@ -41,6 +43,7 @@ pub struct GpuEngine<D: Dim> {
     variant: Variant,
     bin: Kernel,
     scan: Kernel,
+    reorder: Kernel,
     neighbors: Kernel,
     forces: Kernel,
     walls: Kernel,
@@ -120,6 +123,7 @@ impl<D: Dim> GpuEngine<D> {
             reduce: kernel(&kernels::reduce::SPEC),
             bin,
             scan,
+            reorder: kernel(&kernels::reorder::SPEC),
             flags_staging: ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("flags staging"),
                 size: 16,
@@ -164,12 +168,13 @@ impl<D: Dim> GpuEngine<D> {
         self.model.time(self.step)
     }
 
-    /// The buffer bound as `name` by a kernel that reads list `l` (and the other list as `old_*`).
+    /// The buffer bound as `name` by a kernel that reads list `l` (and the other list as `old_*`;
+    /// `old_index` is the state's own).
     fn find(&self, l: usize, name: &str) -> Option<&Buffer> {
-        match name.strip_prefix("old_") {
+        self.buf.get(name).or_else(|| match name.strip_prefix("old_") {
             Some(old) => self.lists[1 - l].get(old),
-            None => self.buf.get(name).or_else(|| self.lists[l].get(name)),
-        }
+            None => self.lists[l].get(name),
+        })
     }
 
     /// `kernel`'s bind group over list `l`.
@@ -221,15 +226,52 @@ impl<D: Dim> GpuEngine<D> {
         self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None })
     }
 
-    /// Stages bin_cells, prefix_sum and neighbors: bins the particles and builds the new list into
-    /// the other slot, carrying springs over from the current one.
+    /// Stage reorder: every per-particle array the step carries (and `carried`, contact
+    /// dynamics' velocities of this step) moved into the cell order bin_cells found, each
+    /// gathered into a scratch buffer the step overwrites anyway (`force`, `wall_force`,
+    /// `cursor`) and copied back; then the input index (from `old_index`, where the caller has
+    /// put it), and its inverse.
+    fn record_reorder(&self, enc: &mut wgpu::CommandEncoder, carried: &[&Buffer]) {
+        let n = self.n as u64;
+        let b = &self.buf;
+        let bind = |s4: &Buffer, d4: &Buffer, s1: &Buffer, d1: &Buffer| {
+            self.reorder.bind(&self.ctx, |name| match name {
+                "source" => Some(s4),
+                "destination" => Some(d4),
+                "source_u32" => Some(s1),
+                "destination_u32" => Some(d1),
+                _ => self.find(self.current, name),
+            })
+        };
+        let run = |enc: &mut wgpu::CommandEncoder, entry: &str, bind: &BindGroup, count: u64| {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            self.reorder.dispatch(&mut pass, entry, bind, count as u32, WORKGROUP);
+        };
+        let fields = [&b.pos, &b.pos_lo, &b.vel, &b.vel_half, &b.vel_half_lo, &b.omega, &b.omega_half];
+        for field in fields.into_iter().chain(carried.iter().copied()) {
+            run(enc, "gather", &bind(field, &b.force, &b.material, &b.cursor), n);
+            enc.copy_buffer_to_buffer(&b.force, 0, field, 0, n * 16);
+        }
+        let wall_slots = n * self.n_walls as u64;
+        if wall_slots > 0 && b.wall_spring.size() >= wall_slots * 16 {
+            run(enc, "gather_wall_slots", &bind(&b.wall_spring, &b.wall_force, &b.material, &b.cursor), wall_slots);
+            enc.copy_buffer_to_buffer(&b.wall_force, 0, &b.wall_spring, 0, wall_slots * 16);
+        }
+        run(enc, "gather_u32", &bind(&b.pos, &b.force, &b.material, &b.cursor), n);
+        enc.copy_buffer_to_buffer(&b.cursor, 0, &b.material, 0, n * 4);
+        enc.clear_buffer(&b.cursor, 0, None);
+        run(enc, "gather_u32", &bind(&b.pos, &b.force, &b.old_index, &b.index), n);
+        run(enc, "invert", &bind(&b.pos, &b.force, &b.index, &b.slot_of), n);
+    }
+
+    /// Stages bin_cells, prefix_sum, reorder and neighbors: bins the particles, moves them into
+    /// cell order and builds the new list into the other slot, carrying springs over from the
+    /// current one.
     fn rebuild(&mut self) -> Result<(), GpuError> {
         let (new, n) = (1 - self.current, self.n);
         let bind_bin = self.bind(&self.bin, new);
-        let bind_neighbors = self.bind(&self.neighbors, new);
         let n_cells = self.grid.n_cells() as u64;
         let mut enc = self.encoder();
-        enc.copy_buffer_to_buffer(&self.buf.pos, 0, &self.buf.pos_ref, 0, n as u64 * 16);
         enc.clear_buffer(&self.buf.cell_count, 0, None);
         enc.clear_buffer(&self.buf.cell_start, 0, None);
         enc.clear_buffer(&self.lists[new].row_start, 0, None);
@@ -248,6 +290,14 @@ impl<D: Dim> GpuEngine<D> {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.bin.dispatch(&mut pass, "scatter", &bind_bin, n, WORKGROUP);
             self.bin.dispatch(&mut pass, "sort_cells", &bind_bin, n_cells as u32, WORKGROUP);
+        }
+        std::mem::swap(&mut self.buf.index, &mut self.buf.old_index);
+        let carried = self.cd.as_ref().map(|cd| cd.carried()).unwrap_or_default();
+        self.record_reorder(&mut enc, &carried);
+        enc.copy_buffer_to_buffer(&self.buf.pos, 0, &self.buf.pos_ref, 0, n as u64 * 16);
+        let bind_neighbors = self.bind(&self.neighbors, new);
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
             self.neighbors.dispatch(&mut pass, "count_neighbors", &bind_neighbors, n, WORKGROUP);
         }
         enc.copy_buffer_to_buffer(&self.buf.cursor, 0, &self.lists[new].row_start, 0, n as u64 * 4);
@@ -428,14 +478,19 @@ impl<D: Dim> GpuEngine<D> {
         self.buf.forces::<D>(&self.ctx, self.n as usize)
     }
 
-    /// The current neighbour list with its springs, and per slot the force and f_n.
-    pub fn list(&self) -> Result<state::ListReadback<D>, GpuError> {
-        self.lists[self.current].read(&self.ctx, &self.buf.slot_force, self.n as usize, self.variant.friction)
+    /// Where each particle is stored.
+    pub fn order(&self) -> Result<Order, GpuError> {
+        self.buf.order(&self.ctx, self.n as usize)
     }
 
-    /// Per wall slot: (ξ_t, force on the particle, f_n).
+    /// The current neighbour list with its springs, and per slot the force and f_n (input order).
+    pub fn list(&self) -> Result<state::ListReadback<D>, GpuError> {
+        self.lists[self.current].read(&self.ctx, &self.buf.slot_force, &self.order()?, self.variant.friction)
+    }
+
+    /// Per wall slot: (ξ_t, force on the particle, f_n) (input order).
     fn wall_slots(&self) -> Result<state::SlotReadback<D>, GpuError> {
-        self.buf.wall_slots::<D>(&self.ctx, (self.n * self.n_walls) as usize, self.variant.friction)
+        self.buf.wall_slots::<D>(&self.ctx, &self.order()?, self.n_walls as usize, self.variant.friction)
     }
 
     /// The bytes of the buffer the kernels bind as `name` (the current list's for a list's

@@ -9,6 +9,7 @@ use crate::history::History;
 use crate::math::Dim;
 use crate::model::Model;
 use crate::neighbor::list::NeighborList;
+use crate::order::Order;
 use crate::state::Particles;
 use wgpu::util::DeviceExt;
 use wgpu::{Buffer, BufferUsages};
@@ -74,6 +75,11 @@ named_buffers! {
         cell_particles,
         /// Two u32 per particle during a rebuild: its row's count, then fill cursor.
         cursor,
+        /// u32 per particle: the input index of each slot, now and before the last move into
+        /// cell order; the slot of each input index (`src/order.rs`).
+        index,
+        old_index,
+        slot_of,
         /// Per wall slot (i · n_walls + w): ξ_t, and the force on the particle with f_n.
         wall_spring,
         wall_force,
@@ -196,8 +202,9 @@ pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots
     let spring = if model.keeps_history() { 16 } else { 0 };
     let blocks = n.div_ceil(BLOCK as u64);
     // Ten vec4 (pos, pos_lo, vel, vel_half, vel_half_lo, omega, omega_half, force, torque,
-    // pos_ref), five u32 (material, cell_of, cell_particles, two cursors), the wall slots.
-    let per_particle = 10 * 16 + 5 * 4 + nw * (16 + spring);
+    // pos_ref), eight u32 (material, cell_of, cell_particles, two cursors, index, old_index,
+    // slot_of), the wall slots.
+    let per_particle = 10 * 16 + 8 * 4 + nw * (16 + spring);
     // Two lists (row_start, partner, spring) and one slot force, the current list's.
     let lists = 2 * ((n + 1) * 4 + capacity * (4 + spring)) + capacity * 16;
     let mut total = n * per_particle + lists + (2 * cells + 1) * 4 + blocks * columns(model.walls.len()) as u64 * 4;
@@ -246,15 +253,18 @@ impl List {
         }
     }
 
-    /// The list with its springs, and per slot the force and f_n (from `slot_force`).
-    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, n: usize, friction: bool) -> Result<ListReadback<D>, GpuError> {
+    /// The list with its springs, and per slot the force and f_n (from `slot_force`), in input
+    /// order.
+    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, order: &Order, friction: bool) -> Result<ListReadback<D>, GpuError> {
+        let n = order.index.len();
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
         let spring = if friction { read_f32x4(ctx, &self.spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
-        let forces = read_f32x4(ctx, slot_force, slots)?;
+        let (list, moved) = order.export_list(&NeighborList { row_start, partner, spring });
+        let forces = crate::order::gather(&moved, &read_f32x4(ctx, slot_force, slots)?);
         let normal_force = forces.iter().map(|v| v[3] as f64).collect();
-        Ok((NeighborList { row_start, partner, spring }, forces.iter().map(from4::<D>).collect(), normal_force))
+        Ok((list, forces.iter().map(from4::<D>).collect(), normal_force))
     }
 }
 
@@ -285,6 +295,8 @@ impl Buffers {
         let blocks = (n as u32).div_ceil(BLOCK) as u64;
         let old = NeighborList::<D>::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone());
         let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), friction), List::upload(ctx, &old, friction)];
+        // Stored in input order until the first list build.
+        let identity: Vec<u32> = (0..n as u32).collect();
         let buffers = Buffers {
             params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),
             pos: init("pos", bytemuck::cast_slice(&pos)),
@@ -305,6 +317,9 @@ impl Buffers {
             cell_start: zeros("cell_start", (n_cells + 1) * 4),
             cell_particles: zeros("cell_particles", n as u64 * 4),
             cursor: zeros("cursor", n as u64 * 8),
+            index: init("index", bytemuck::cast_slice(&identity)),
+            old_index: init("old_index", bytemuck::cast_slice(&identity)),
+            slot_of: init("slot_of", bytemuck::cast_slice(&identity)),
             wall_spring: init("wall_spring", bytemuck::cast_slice(&wall_spring)),
             wall_force: zeros("wall_force", (n * nw) as u64 * 16),
             slot_force: zeros("slot_force", 16),
@@ -314,12 +329,18 @@ impl Buffers {
         (buffers, lists)
     }
 
-    /// The particle state (f32 on the GPU, positions and U(t+δt/2) as compensated pairs, widened
-    /// to f64) over the static data of `statics`.
+    /// Where each particle is stored.
+    pub fn order(&self, ctx: &GpuContext, n: usize) -> Result<Order, GpuError> {
+        Ok(Order::from_index(read_u32(ctx, &self.index, n)?))
+    }
+
+    /// The particle state in input order (f32 on the GPU, positions and U(t+δt/2) as
+    /// compensated pairs, widened to f64) over the static data of `statics` (input order).
     pub fn particles<D: Dim>(&self, ctx: &GpuContext, statics: &Particles<D>) -> Result<Particles<D>, GpuError> {
         let n = statics.len();
+        let order = self.order(ctx, n)?;
         let mut p = statics.clone();
-        let read = |b: &Buffer| read_f32x4(ctx, b, n);
+        let read = |b: &Buffer| -> Result<Vec<[f32; 4]>, GpuError> { Ok(order.export(&read_f32x4(ctx, b, n)?)) };
         let (pos, pos_lo, vel) = (read(&self.pos)?, read(&self.pos_lo)?, read(&self.vel)?);
         let (vel_half, vel_half_lo) = (read(&self.vel_half)?, read(&self.vel_half_lo)?);
         let (omega, omega_half) = (read(&self.omega)?, read(&self.omega_half)?);
@@ -336,16 +357,19 @@ impl Buffers {
         Ok(p)
     }
 
-    /// The force and torque on each of the `n` particles.
+    /// The force and torque on each of the `n` particles, in input order.
     pub fn forces<D: Dim>(&self, ctx: &GpuContext, n: usize) -> Result<Forces<D>, GpuError> {
+        let order = self.order(ctx, n)?;
         let (force, torque) = (read_f32x4(ctx, &self.force, n)?, read_f32x4(ctx, &self.torque, n)?);
-        Ok((force.iter().map(from4::<D>).collect(), torque.iter().map(ang_from4::<D>).collect()))
+        Ok((order.export(&force).iter().map(from4::<D>).collect(), order.export(&torque).iter().map(ang_from4::<D>).collect()))
     }
 
-    /// Per wall slot: (ξ_t, force on the particle, f_n).
-    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, slots: usize, friction: bool) -> Result<SlotReadback<D>, GpuError> {
-        let spring = if friction && slots > 0 { read_f32x4(ctx, &self.wall_spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
-        let wf = if slots > 0 { read_f32x4(ctx, &self.wall_force, slots)? } else { vec![] };
+    /// Per wall slot in input order: (ξ_t, force on the particle, f_n).
+    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, order: &Order, n_walls: usize, friction: bool) -> Result<SlotReadback<D>, GpuError> {
+        let slots = order.index.len() * n_walls;
+        let read = |b: &Buffer| -> Result<Vec<[f32; 4]>, GpuError> { Ok(order.export_rows(&read_f32x4(ctx, b, slots)?, n_walls)) };
+        let spring = if friction && slots > 0 { read(&self.wall_spring)?.iter().map(from4::<D>).collect() } else { vec![] };
+        let wf = if slots > 0 { read(&self.wall_force)? } else { vec![] };
         Ok((spring, wf.iter().map(from4::<D>).collect(), wf.iter().map(|v| v[3] as f64).collect()))
     }
 }

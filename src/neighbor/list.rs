@@ -4,7 +4,9 @@
 use crate::math::Dim;
 
 /// Row `i` lists the partners `partner[row_start[i]..row_start[i + 1]]` of particle `i` (every
-/// j ≠ i closer than r_i + r_j + skin), in increasing order. `spring[k]` is ξ_t of slot k as seen
+/// j ≠ i closer than r_i + r_j + skin), in increasing input index (`src/order.rs`: in the
+/// engines' cell order the partners are slots, sorted by their input index; as handed out both
+/// are input indices). `spring[k]` is ξ_t of slot k as seen
 /// from the row's particle (empty when no pair has friction); the slots (i, j) and (j, i) hold
 /// opposite springs, which the force law keeps exactly opposite.
 #[derive(Clone, Debug, PartialEq)]
@@ -20,18 +22,6 @@ impl<D: Dim> NeighborList<D> {
     }
     pub fn row(&self, i: usize) -> std::ops::Range<usize> {
         self.row_start[i] as usize..self.row_start[i + 1] as usize
-    }
-    /// ξ_t of slot (i, j), zero when absent. Slots are particle ids as long as particles are never
-    /// reordered, so this matches contacts by id.
-    pub fn spring_of(&self, i: u32, j: u32) -> D::Vector {
-        if self.spring.is_empty() || i as usize + 1 >= self.row_start.len() {
-            return D::zero();
-        }
-        let row = self.row(i as usize);
-        match self.partner[row.clone()].binary_search(&j) {
-            Ok(k) => self.spring[row.start + k],
-            Err(_) => D::zero(),
-        }
     }
     /// The slots with a nonzero spring as (i, j) pairs sorted by i then j, with their springs:
     /// what a checkpoint stores.

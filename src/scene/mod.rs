@@ -6,7 +6,7 @@ pub mod packing;
 pub mod schema;
 
 use crate::boundary::{Domain, Wall};
-use crate::cpu::{bin_cells::bin_cells, neighbors};
+use crate::cpu::neighbors;
 use crate::material::{self, Material, NormalDamping, PairTable};
 use crate::math::Dim;
 use crate::model::{Method, Model};
@@ -527,16 +527,7 @@ impl Scene {
             None => 1e-3,
         };
         let grid = Hierarchy::new(&domain, &particles.radius, 0.0);
-        let cells = bin_cells(&grid, &particles.position, &particles.radius);
-        let touching = neighbors::neighbors(
-            &grid,
-            &cells,
-            &domain,
-            &particles.position,
-            &particles.radius,
-            &neighbors::NeighborList::empty(particles.len()),
-            false,
-        );
+        let touching = neighbors::list_of(&grid, &domain, &particles.position, &particles.radius);
         // A prepared packing is a physical state: its overlaps are not checked.
         let checked = if s.initial.is_some() { 0 } else { particles.len() };
         for (i, j) in (0..checked).flat_map(|i| touching.row(i).map(move |k| (i, k))) {

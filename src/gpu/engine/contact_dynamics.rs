@@ -91,6 +91,13 @@ impl CdState {
     pub(super) fn bytes(&self) -> u64 {
         self.buf.bytes()
     }
+
+    /// The per-particle buffers the step has filled before its list build, which the move into
+    /// cell order carries.
+    pub(super) fn carried(&self) -> Vec<&Buffer> {
+        let b = &self.buf;
+        vec![&b.vel_minus, &b.omega_minus, &b.vel_free, &b.omega_free]
+    }
 }
 
 impl<D: Dim> GpuEngine<D> {

@@ -39,5 +39,6 @@ pub const SPEC: KernelSpec = KernelSpec {
         read_write("wall_previous"),
         read_write("pos_lo"),
         read_write("vel_half_lo"),
+        read("index"),
     ],
 };

@@ -10,6 +10,7 @@ pub mod integrate;
 pub mod neighbors;
 pub mod prefix_sum;
 pub mod reduce;
+pub mod reorder;
 pub mod walls;
 
 use super::context::GpuContext;
@@ -55,6 +56,7 @@ pub struct KernelSpec {
 pub const ALL: &[&KernelSpec] = &[
     &bin_cells::SPEC,
     &prefix_sum::SPEC,
+    &reorder::SPEC,
     &neighbors::SPEC,
     &forces::SPEC,
     &walls::SPEC,

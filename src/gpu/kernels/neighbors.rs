@@ -20,5 +20,7 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("pos_ref"),
         read_write("flags"),
         read_write("cursor"),
+        read("index"),
+        read("old_index"),
     ],
 };

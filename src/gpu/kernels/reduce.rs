@@ -25,6 +25,8 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("wall_force"),
         read_write("partials"),
         read("pos_lo"),
+        read("index"),
+        read("slot_of"),
     ],
 };
 
