@@ -169,8 +169,12 @@ impl<D: Dim> GpuEngine<D> {
     }
 
     /// The buffer bound as `name` by a kernel that reads list `l` (and the other list as `old_*`;
-    /// `old_index` is the state's own).
+    /// `old_index` is the state's own). With springs, the slot forces of list `l` live in the
+    /// other list's spring buffer, idle between builds.
     fn find(&self, l: usize, name: &str) -> Option<&Buffer> {
+        if name == "slot_force" && self.variant.friction {
+            return Some(&self.lists[1 - l].spring);
+        }
         self.buf.get(name).or_else(|| match name.strip_prefix("old_") {
             Some(old) => self.lists[1 - l].get(old),
             None => self.lists[l].get(name),
@@ -316,10 +320,6 @@ impl<D: Dim> GpuEngine<D> {
             }
             self.lists[new].grow(&self.ctx.device, total, self.variant.friction);
         }
-        let capacity = self.lists[new].capacity();
-        if self.buf.slot_force.size() < capacity * 16 {
-            self.buf.slot_force = storage_buffer(&self.ctx.device, "slot_force", capacity * 16);
-        }
         let bind_neighbors = self.bind(&self.neighbors, new);
         let mut enc = self.encoder();
         {
@@ -329,6 +329,13 @@ impl<D: Dim> GpuEngine<D> {
         }
         self.submit(enc);
         self.current = new;
+        // The slot forces' room: with springs, the idle list's spring buffer (dead until the next
+        // build reads it as the new list's), else a buffer of their own.
+        let bytes = self.lists[new].capacity() * 16;
+        let room = if self.variant.friction { &mut self.lists[1 - new].spring } else { &mut self.buf.slot_force };
+        if room.size() < bytes {
+            *room = storage_buffer(&self.ctx.device, if self.variant.friction { "spring" } else { "slot_force" }, bytes);
+        }
         self.binds = Some(self.step_binds());
         self.time_at_build = self.time();
         self.rebuilds += 1;
@@ -485,7 +492,8 @@ impl<D: Dim> GpuEngine<D> {
 
     /// The current neighbour list with its springs, and per slot the force and f_n (input order).
     pub fn list(&self) -> Result<state::ListReadback<D>, GpuError> {
-        self.lists[self.current].read(&self.ctx, &self.buf.slot_force, &self.order()?, self.variant.friction)
+        let slot_force = self.find(self.current, "slot_force").expect("a slot force buffer");
+        self.lists[self.current].read(&self.ctx, slot_force, &self.order()?, self.variant.friction)
     }
 
     /// Per wall slot: (ξ_t, force on the particle, f_n) (input order).

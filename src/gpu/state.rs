@@ -83,7 +83,8 @@ named_buffers! {
         /// Per wall slot (i · n_walls + w): ξ_t, and the force on the particle with f_n.
         wall_spring,
         wall_force,
-        /// Per slot of the current list: the force on the row's particle (xyz) and f_n (w).
+        /// Per slot of the current list: the force on the row's particle (xyz) and f_n (w); with
+        /// springs, in the idle list's spring buffer instead (16 bytes here).
         slot_force,
         /// The rebuild check's largest displacement (f32 bits) and CD's flags.
         flags,
@@ -205,8 +206,10 @@ pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots
     // pos_ref), eight u32 (material, cell_of, cell_particles, two cursors, index, old_index,
     // slot_of), the wall slots.
     let per_particle = 10 * 16 + 8 * 4 + nw * (16 + spring);
-    // Two lists (row_start, partner, spring) and one slot force, the current list's.
-    let lists = 2 * ((n + 1) * 4 + capacity * (4 + spring)) + capacity * 16;
+    // Two lists (row_start, partner, spring) and one slot force, the current list's: with
+    // springs, in the idle list's spring buffer.
+    let slot_force = if spring > 0 { 0 } else { capacity * 16 };
+    let lists = 2 * ((n + 1) * 4 + capacity * (4 + spring)) + slot_force;
     let mut total = n * per_particle + lists + (2 * cells + 1) * 4 + blocks * columns(model.walls.len()) as u64 * 4;
     if let Some(cd) = model.cd() {
         let iterates = if cd.acceleration == crate::cd::Acceleration::None { 1 } else { 2 };
