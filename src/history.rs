@@ -5,7 +5,7 @@ use crate::math::Dim;
 use crate::neighbor::list::NeighborList;
 
 /// Tangential springs of touching contacts (contact dynamics: their forces, the warm start), as
-/// a checkpoint keeps them: particle slots (i, j), both orders, sorted; and wall slots (i, w),
+/// a checkpoint keeps them: particles by input index (i, j), both orders, sorted; and wall slots (i, w),
 /// sorted. With Jacobi contact dynamics also the convergence floor of the last check, which the
 /// next step's first check reads.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
