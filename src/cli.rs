@@ -51,6 +51,10 @@ enum Command {
         /// Particle counts, comma separated (default 1000,10000,100000; --quick: 1000,10000).
         #[arg(long, value_delimiter = ',')]
         sizes: Option<Vec<usize>>,
+        /// The standard scenes to time, comma separated (default: all of deposition-3d-friction,
+        /// deposition-3d-frictionless, packing-2d-friction, packing-2d-cd).
+        #[arg(long, value_delimiter = ',')]
+        scenes: Option<Vec<String>>,
         /// Also write the rows as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -127,7 +131,7 @@ pub fn main() -> ExitCode {
             }
             Ok(())
         })(),
-        Command::Bench { backend, sizes, json, quick, accuracy, search, cd, out } => (|| -> Result<(), RunError> {
+        Command::Bench { backend, sizes, scenes, json, quick, accuracy, search, cd, out } => (|| -> Result<(), RunError> {
             let backends = match backend.as_str() {
                 "cpu" => vec![Backend::Cpu],
                 "gpu" => vec![Backend::Gpu],
@@ -249,8 +253,14 @@ pub fn main() -> ExitCode {
                 }
                 return Ok(());
             }
+            let names: Vec<&str> = crate::bench::SCENES.iter().map(|s| s.0).collect();
+            let scenes = scenes.unwrap_or_else(|| names.iter().map(|s| s.to_string()).collect());
+            if let Some(bad) = scenes.iter().find(|s| !names.contains(&s.as_str())) {
+                return Err(RunError::Input(format!("--scenes: no standard scene is called {bad:?} (there are {})", names.join(", "))));
+            }
             let opts = crate::bench::BenchOptions {
                 backends,
+                scenes,
                 sizes: sizes.unwrap_or_else(|| if quick { vec![1_000, 10_000] } else { vec![1_000, 10_000, 100_000] }),
                 warmup: if quick { 5 } else { 20 },
                 steps: if quick { 5 } else { 20 },

@@ -564,6 +564,14 @@ fn bench_prints_a_table_and_json() {
     let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(rows.len(), 4);
     assert!(rows.iter().all(|r| r["particle_steps_per_second"].as_f64().unwrap() > 0.0 && r["n"] == 300));
+    // --scenes picks some; an unknown name is refused with the list.
+    let o = sable(&["bench", "--quick", "--backend", "cpu", "--sizes", "300", "--scenes", "packing-2d-friction", "--json", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(rows.len() == 1 && rows[0]["scene"] == "packing-2d-friction");
+    let o = sable(&["bench", "--quick", "--backend", "cpu", "--scenes", "pour"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("\"pour\"") && stderr.contains("packing-2d-cd"), "{stderr}");
     // Neighbour search against span: monodisperse, 0.9, 0.97, and the uniform grid for the wide two.
     let o = sable(&["bench", "--search", "--quick", "--backend", "cpu", "--sizes", "3000", "--json", json.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

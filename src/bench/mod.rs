@@ -112,6 +112,8 @@ pub struct BenchRow {
 
 pub struct BenchOptions {
     pub backends: Vec<Backend>,
+    /// Names from [`SCENES`].
+    pub scenes: Vec<String>,
     pub sizes: Vec<usize>,
     pub warmup: usize,
     pub steps: usize,
@@ -202,11 +204,11 @@ fn time_case<D: Dim>(scene: &str, (friction, gravity, cd): (bool, bool, bool), n
     })
 }
 
-/// Runs every standard scene at every size on every backend; a case that cannot run (no GPU,
+/// Runs the chosen standard scenes at every size on every backend; a case that cannot run (no GPU,
 /// too large) is reported on stderr and skipped.
 pub fn run(o: &BenchOptions) -> Vec<BenchRow> {
     let mut rows = vec![];
-    for &(scene, dim, friction, gravity, cd) in SCENES {
+    for &(scene, dim, friction, gravity, cd) in SCENES.iter().filter(|s| o.scenes.iter().any(|name| name == s.0)) {
         for &n in &o.sizes {
             for &backend in &o.backends {
                 let r = if dim == 2 {
