@@ -1,5 +1,6 @@
-// Particle–wall contact forces: one invocation per particle visits every wall (an infinite-mass
-// partner at its imposed velocity) and adds to the particle's force and torque. Slot i·W + w.
+// Particle–wall contact forces: one invocation per particle visits the walls it can reach (an
+// infinite-mass partner at its imposed velocity) and adds to the particle's force and torque.
+// Slot i·W + w; a slot of a wall out of reach stays zero.
 // keep in sync with src/cpu/walls.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -15,6 +16,39 @@
 @group(0) @binding(11) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
 @group(0) @binding(12) var<storage, read> vel_half: array<vec4<f32>>;    // U(t − δt/2): moved the positions
 @group(0) @binding(13) var<storage, read> omega_half: array<vec4<f32>>;
+@group(0) @binding(14) var<storage, read_write> wall_reach: array<u32>;   // bit w: wall w in reach
+
+// Wall w is out of i's reach (never when there are more walls than bits).
+fn out_of_reach(i: u32, w: u32) -> bool {
+    return params.n_walls <= 32u && ((wall_reach[i] >> w) & 1u) == 0u;
+}
+
+// At a list build: the walls each particle can reach before the next one, those within r + skin
+// of it now (the rebuild criterion keeps a particle and a wall plane from closing more than
+// skin/2 between builds). The others' springs are zeroed, and every slot's force, which the move
+// into cell order left in the old order: walls_main writes those in reach again.
+@compute @workgroup_size(64)
+fn reach(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let xi = pos[i];
+    var bits = 0u;
+    for (var w = 0u; w < params.n_walls; w++) {
+        let slot = i * params.n_walls + w;
+        let wall = walls[w];
+        let point = wall.point.xyz + wall.velocity.xyz * params.time;
+        let gap = dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz) - xi.w;
+        wall_force[slot] = vec4<f32>(0.0);
+        if (gap < params.skin) {
+            bits = bits | (1u << min(w, 31u));
+        } else if (FRICTION && params.n_walls <= 32u) {
+            wall_spring[slot] = vec4<f32>(0.0);
+        }
+    }
+    wall_reach[i] = bits;
+}
 
 @compute @workgroup_size(64)
 fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -28,6 +62,9 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     var f = force[i].xyz;
     var tq = torque[i].xyz;
     for (var w = 0u; w < params.n_walls; w++) {
+        if (out_of_reach(i, w)) {
+            continue;
+        }
         let slot = i * params.n_walls + w;
         let wall = walls[w];
         let point = wall.point.xyz + wall.velocity.xyz * params.time;

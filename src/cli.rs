@@ -40,6 +40,10 @@ enum Command {
         /// Worker threads of the CPU path (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Print where the run's time went: each stage of the step (the CPU's wall clock, the
+        /// GPU's timestamps) and the rest (outputs, checkpoints, the host).
+        #[arg(long)]
+        profile: bool,
     },
     /// Validate a scene and print what its run will be.
     Check { scene: PathBuf },
@@ -94,10 +98,10 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, frames, resume, backend, threads, overwrite } => {
+        Command::Run { scene, out, frames, resume, backend, threads, overwrite, profile } => {
             (|| -> Result<(), RunError> {
                 let scene = Scene::load(&scene)?;
-                let opts = RunOptions { out, frames, resume, backend, overwrite };
+                let opts = RunOptions { out, frames, resume, backend, overwrite, profile };
                 // SIGINT/SIGTERM: checkpoint at the next step and stop cleanly.
                 ctrlc::set_handler(|| crate::run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed))
                     .map_err(|e| RunError::Input(format!("cannot install the signal handler: {e}")))?;
@@ -120,6 +124,9 @@ pub fn main() -> ExitCode {
                     summary.particle_steps_per_second(),
                     summary.rebuilds
                 );
+                if profile {
+                    print!("{}", summary.profile_table());
+                }
                 Ok(())
             })()
         }

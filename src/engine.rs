@@ -47,16 +47,13 @@ pub trait Engine<D: Dim> {
     fn sync(&mut self) -> Result<(), GpuError> {
         Ok(())
     }
-    /// Switches GPU timestamps around every dispatch on or off; false where there are none (the
-    /// CPU, or an adapter without timestamps inside passes).
-    fn profile(&mut self, _on: bool) -> bool {
-        false
-    }
-    /// GPU time per kernel entry ("kernel/entry", ms) since profiling was switched on or last
-    /// read, and the dispatches left untimed (the window holds 2048).
-    fn kernel_times(&mut self) -> Result<(Vec<(String, f64)>, u64), GpuError> {
-        Ok((vec![], 0))
-    }
+    /// Switches the time per stage on or off: GPU timestamps around every dispatch, or the CPU
+    /// stages' wall clock; false where there are none (an adapter without timestamps inside
+    /// passes).
+    fn profile(&mut self, on: bool) -> bool;
+    /// Time per stage (ms; the GPU's as "kernel/entry") since profiling was switched on or last
+    /// read, and the GPU dispatches left untimed (its window holds 2048).
+    fn kernel_times(&mut self) -> Result<(Vec<(String, f64)>, u64), GpuError>;
 }
 
 impl<D: Dim> Engine<D> for CpuEngine<D> {
@@ -82,6 +79,13 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     }
     fn observe(&mut self) -> Result<Observation<D>, GpuError> {
         Ok(CpuEngine::observe(self))
+    }
+    fn profile(&mut self, on: bool) -> bool {
+        self.stopwatch.set_enabled(on);
+        true
+    }
+    fn kernel_times(&mut self) -> Result<(Vec<(String, f64)>, u64), GpuError> {
+        Ok((self.stopwatch.take(), 0))
     }
     fn snapshot(&mut self) -> Result<Particles<D>, GpuError> {
         Ok(self.particles())

@@ -56,10 +56,15 @@ impl<D: Dim> Model<D> {
     pub fn time(&self, step: u64) -> f64 {
         step as f64 * self.dt
     }
-    /// The largest distance (m) a wall plane moves along its normal in `elapsed` seconds: part of
-    /// the neighbour-list rebuild criterion.
-    pub fn wall_displacement(&self, elapsed: f64) -> f64 {
-        self.walls.iter().map(|w| D::dot(w.velocity, w.normal).abs() * elapsed).fold(0.0, f64::max)
+    /// Each wall plane's offset along its normal at time t, m.
+    pub fn wall_offsets(&self, t: f64) -> Vec<f64> {
+        self.walls.iter().map(|w| D::dot(w.point_at(t), w.normal)).collect()
+    }
+    /// The largest distance (m) a wall plane has moved along its normal since it was at
+    /// `offsets_at_build` ([`Self::wall_offsets`] at the list build), servo walls' changes of speed
+    /// included: part of the neighbour-list rebuild criterion.
+    pub fn wall_displacement(&self, offsets_at_build: &[f64], t: f64) -> f64 {
+        self.wall_offsets(t).iter().zip(offsets_at_build).map(|(h, h0)| (h - h0).abs()).fold(0.0, f64::max)
     }
     /// The contact dynamics parameters when the method is CD.
     pub fn cd(&self) -> Option<&crate::cd::CdParams> {

@@ -99,6 +99,8 @@ pub struct RunOptions {
     pub backend: Backend,
     /// Remove the files an earlier run left in `out` (and only those) before starting.
     pub overwrite: bool,
+    /// Time each stage over the run ([`RunSummary::stages`]).
+    pub profile: bool,
 }
 
 /// What a finished run reports.
@@ -110,11 +112,40 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Neighbour-list builds over the run.
     pub rebuilds: u64,
+    /// With `profile`: seconds per stage over the run, in the order they first ran.
+    pub stages: Vec<(String, f64)>,
 }
 
 impl RunSummary {
     pub fn particle_steps_per_second(&self) -> f64 {
         self.n_particles as f64 * self.steps as f64 / self.wall_seconds.max(1e-12)
+    }
+
+    /// The stages' share of the run, one line each, then the rest of the wall clock (outputs,
+    /// checkpoints, readbacks, the host's waits).
+    pub fn profile_table(&self) -> String {
+        let per = |s: f64| 1e9 * s / (self.n_particles as f64 * self.steps.max(1) as f64);
+        let mut out = format!("{:<28} {:>10} {:>7} {:>22}\n", "stage", "s", "%", "ns per particle-step");
+        let mut line = |name: &str, s: f64| {
+            out += &format!("{name:<28} {s:>10.3} {:>7.1} {:>22.1}\n", 100.0 * s / self.wall_seconds.max(1e-12), per(s));
+        };
+        for (name, s) in &self.stages {
+            line(name, *s);
+        }
+        let staged: f64 = self.stages.iter().map(|(_, s)| s).sum();
+        line("other (outputs, host)", self.wall_seconds - staged);
+        line("run", self.wall_seconds);
+        out
+    }
+}
+
+/// Adds `times` (ms per stage) to `stages` (s per stage).
+fn add_stage_times(stages: &mut Vec<(String, f64)>, times: Vec<(String, f64)>) {
+    for (name, ms) in times {
+        match stages.iter_mut().find(|(s, _)| *s == name) {
+            Some((_, total)) => *total += 1e-3 * ms,
+            None => stages.push((name, 1e-3 * ms)),
+        }
     }
 }
 
@@ -200,6 +231,10 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     }
     let claim = claim(opts)?;
     let (mut e, carried) = engine(setup, opts.resume.as_deref(), opts.backend)?;
+    if opts.profile && !e.profile(true) {
+        eprintln!("sable: --profile: this adapter has no timestamps inside passes; only the run's total is timed");
+    }
+    let mut stages: Vec<(String, f64)> = vec![];
     let start = e.step_index();
     let (dt, gravity) = (e.model().dt, e.model().gravity);
     let dir = OutputDir::claim(&opts.out, claim)?;
@@ -286,7 +321,11 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     }
                     let backend = if e.backend().starts_with("gpu") { Backend::Gpu } else { Backend::Cpu };
                     rebuilds += e.rebuilds();
+                    if opts.profile {
+                        add_stage_times(&mut stages, e.kernel_times()?.0);
+                    }
                     e = make_engine(backend, e.model().clone(), q, step, &h)?;
+                    e.profile(opts.profile);
                 }
             }
             // Each output step keeps the state it starts from: to end there (stop criterion), or to
@@ -433,6 +472,11 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 break;
             }
             e.integrate()?;
+            // The GPU's timestamp window holds some 400 steps.
+            if opts.profile && step % 256 == 0 {
+                let (times, _) = e.kernel_times()?;
+                add_stage_times(&mut stages, times);
+            }
         }
         Ok(())
     })();
@@ -444,11 +488,20 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let wall_seconds = clock.elapsed().as_secs_f64();
+    if opts.profile {
+        let (times, untimed) = e.kernel_times()?;
+        add_stage_times(&mut stages, times);
+        if untimed > 0 {
+            eprintln!("sable: --profile: {untimed} dispatches were left untimed (the timestamp window was full)");
+        }
+    }
     Ok(RunSummary {
         backend: e.backend(),
         n_particles: e.snapshot()?.len(),
         steps: e.step_index() - start,
-        wall_seconds: clock.elapsed().as_secs_f64(),
+        wall_seconds,
         rebuilds: rebuilds + e.rebuilds(),
+        stages,
     })
 }

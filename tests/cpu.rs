@@ -175,9 +175,10 @@ fn check_thread_independence<D: Dim>() {
 }
 
 /// Storage order is invisible (`src/order.rs`): the pour with its list rebuilt, and so its
-/// particles moved into cell order, every 7 steps gives the same state, series row and springs
-/// bit for bit as the pour that rebuilds when its skin asks, though the two store their particles
-/// differently; MD and Gauss–Seidel contact dynamics.
+/// particles moved into cell order and the walls in each one's reach found again, every 7 steps
+/// gives the same state, series row and springs (wall springs included) bit for bit as the pour
+/// that rebuilds when its skin asks, though the two store their particles differently; MD and
+/// Gauss–Seidel contact dynamics.
 fn check_storage_order_independence<D: Dim>(make: fn() -> CpuEngine<D>, steps: u64) {
     let (mut natural, mut often) = (make(), make());
     let mut differed = 0;
@@ -196,6 +197,7 @@ fn check_storage_order_independence<D: Dim>(make: fn() -> CpuEngine<D>, steps: u
     eprintln!("{}D: stored differently in {differed} of {steps} steps", D::DIM);
     assert!(natural.order().index.windows(2).any(|w| w[0] > w[1]), "{}D: particles moved into cell order", D::DIM);
     assert!(natural.observe().n_contacts > 0, "the test must exercise contacts");
+    assert!(!natural.history().wall_pairs.is_empty(), "the test must exercise wall contacts");
     assert!(natural.particles() == often.particles(), "{}D: state differs with the storage order", D::DIM);
     assert_eq!(natural.observe(), often.observe());
     assert!(natural.history() == often.history(), "{}D: springs differ with the storage order", D::DIM);

@@ -102,6 +102,12 @@ fn check_kernels<D: Dim>(periodic: bool) {
             let x = D::to_xyz(cp.position[k as usize]);
             assert_eq!([pos[s][0], pos[s][1], pos[s][2], pos[s][3]], [x[0] as f32, x[1] as f32, x[2] as f32, cp.radius[k as usize] as f32], "{}D slot {s}", D::DIM);
         }
+        // walls' reach: the same walls in reach of each slot's particle, some out of reach.
+        if !periodic {
+            let all = (1u32 << cpu.model.walls.len()) - 1;
+            assert_eq!(cpu.wall_reach(), &u32s("wall_reach")[..n], "{}D walls in reach", D::DIM);
+            assert!(cpu.wall_reach().iter().any(|&b| b != all && b != 0), "the test must leave walls out of reach");
+        }
         // neighbors: the lists are equal, slot for slot.
         let (cl, cfn) = cpu.list();
         let (gl, _, gfn) = gpu.list().unwrap();

@@ -949,7 +949,7 @@ fn a_blow_up_between_outputs_is_caught_at_once() {
         let mut s = hard_scene::<D3>("heavy_impact_3d.toml");
         s.model.dt = 1e6 * s.stability_limit;
         let first_output = s.plan.output_every;
-        let opts = sable::run::RunOptions { out: dir.path().to_path_buf(), frames: sable::output::frames::FrameFormat::None, resume: None, backend, overwrite: false };
+        let opts = sable::run::RunOptions { out: dir.path().to_path_buf(), frames: sable::output::frames::FrameFormat::None, resume: None, backend, overwrite: false, profile: false };
         match sable::run::run(s, &opts) {
             Err(sable::run::RunError::Unstable { step, what, good, .. }) => {
                 eprintln!("{backend:?}: stopped at step {step}: {what} (last good state: step {good})");

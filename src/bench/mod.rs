@@ -105,8 +105,8 @@ pub struct BenchRow {
     pub ms_integrate: f64,
     pub contacts: usize,
     pub gpu_bytes_per_particle: f64,
-    /// GPU time per kernel entry, ms per step, from timestamps over extra steps (empty on the
-    /// CPU or without timestamps), largest first.
+    /// Time per stage, ms per step, over extra steps (GPU timestamps per kernel entry, or the
+    /// CPU stages' wall clock; empty without timestamps), largest first.
     pub kernels: Vec<(String, f64)>,
 }
 
@@ -242,7 +242,8 @@ pub fn format_row(r: &BenchRow) -> String {
     } else {
         let total: f64 = r.kernels.iter().map(|k| k.1).sum();
         let top: Vec<String> = r.kernels.iter().take(6).map(|(k, ms)| format!("{k} {ms:.3}")).collect();
-        format!("\n{:>30}GPU timestamps, ms/step: {total:.3} in kernels: {}", "", top.join(", "))
+        let (clock, of) = if r.backend.starts_with("cpu") { ("CPU wall clock", "stages") } else { ("GPU timestamps", "kernels") };
+        format!("\n{:>30}{clock}, ms/step: {total:.3} in {of}: {}", "", top.join(", "))
     };
     format!(
         "{:<28} {:>2} {:>8} {:<12} {:>12.3e} {:>12.3e} {:>9.3} {:>8.3}..{:<8.3} {:>9.3} {:>9.3} {:>8.0}  {}{}",

@@ -104,7 +104,7 @@ pub fn solve_contacts<D: Dim>(
 type Rows<'a, V> = Vec<(&'a mut [V], &'a mut [V])>;
 
 fn by_particle<'a, D: Dim>(list: &NeighborList<D>, walls: usize, slots: (&'a mut [D::Vector], &'a mut [D::Vector])) -> Rows<'a, D::Vector> {
-    let rows = crate::cpu::forces::split_rows(slots.0, &list.row_start);
+    let rows = crate::cpu::chunks::split_rows(slots.0, &list.row_start);
     let n = rows.len();
     let wall_rows: Vec<&mut [D::Vector]> = if walls == 0 { (0..n).map(|_| &mut [][..]).collect() } else { slots.1.chunks_mut(walls).collect() };
     rows.into_iter().zip(wall_rows).collect()

@@ -2,10 +2,14 @@
 //! In f64 here; the GPU twin (`shaders/integrate.wgsl`) carries r and U(t + δt/2) as compensated
 //! f32 sums, which f64 does not need.
 
+use super::chunks::CHUNK;
 use crate::boundary::Domain;
 use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
+
+/// A chunk's ω(t + δt/2) and ω(t) (empty without rotation).
+type Spins<'a, D> = (&'a mut [<D as Dim>::AngVector], &'a mut [<D as Dim>::AngVector]);
 
 /// One step per particle, from the gathered force F(t) and torque:
 /// U(t + δt/2) = U(t − δt/2) + a(t) δt (a half kick δt/2 at the first step, `lag` = 0),
@@ -20,29 +24,30 @@ pub fn integrate<D: Dim>(
     rotation: bool,
 ) {
     let kick = 0.5 * dt + lag;
-    let (force, inv_mass) = (&p.force, &p.inv_mass);
+    let (force, inv_mass, torque, inv_inertia) = (&p.force, &p.inv_mass, &p.torque, &p.inv_inertia);
+    let spins: Vec<Spins<D>> = if rotation {
+        p.angular_velocity_half.chunks_mut(CHUNK).zip(p.angular_velocity.chunks_mut(CHUNK)).collect()
+    } else {
+        (0..p.position.len().div_ceil(CHUNK)).map(|_| (&mut [][..], &mut [][..])).collect()
+    };
     p.position
-        .par_iter_mut()
-        .zip(p.velocity_half.par_iter_mut())
-        .zip(p.velocity.par_iter_mut())
+        .par_chunks_mut(CHUNK)
+        .zip(p.velocity_half.par_chunks_mut(CHUNK))
+        .zip(p.velocity.par_chunks_mut(CHUNK))
+        .zip(spins)
         .enumerate()
-        .for_each(|(i, ((x, vh), v))| {
-            let a = force[i] * inv_mass[i] + gravity;
-            *vh += a * kick;
-            *x = domain.wrap(*x + *vh * dt);
-            *v = *vh + a * (0.5 * dt);
-        });
-    if !rotation {
-        return;
-    }
-    let (torque, inv_inertia) = (&p.torque, &p.inv_inertia);
-    p.angular_velocity_half
-        .par_iter_mut()
-        .zip(p.angular_velocity.par_iter_mut())
-        .enumerate()
-        .for_each(|(i, (wh, w))| {
-            let alpha = torque[i] * inv_inertia[i];
-            *wh += alpha * kick;
-            *w = *wh + alpha * (0.5 * dt);
+        .for_each(|(c, (((x, vh), v), (wh, w)))| {
+            let first = c * CHUNK;
+            for (l, ((x, vh), v)) in x.iter_mut().zip(vh.iter_mut()).zip(v.iter_mut()).enumerate() {
+                let a = force[first + l] * inv_mass[first + l] + gravity;
+                *vh += a * kick;
+                *x = domain.wrap(*x + *vh * dt);
+                *v = *vh + a * (0.5 * dt);
+            }
+            for (l, (wh, w)) in wh.iter_mut().zip(w.iter_mut()).enumerate() {
+                let alpha = torque[first + l] * inv_inertia[first + l];
+                *wh += alpha * kick;
+                *w = *wh + alpha * (0.5 * dt);
+            }
         });
 }

@@ -3,6 +3,7 @@
 
 pub mod bin_cells;
 pub mod cd_jacobi;
+pub mod chunks;
 pub mod forces;
 pub mod gear;
 pub mod integrate;
@@ -10,6 +11,7 @@ pub mod neighbors;
 pub mod prefix_sum;
 pub mod reorder;
 pub mod reduce;
+pub mod stopwatch;
 pub mod walls;
 
 use crate::math::Dim;
@@ -42,8 +44,11 @@ pub struct CpuEngine<D: Dim> {
     wall_spring: Vec<D::Vector>,
     wall_force: Vec<D::Vector>,
     wall_normal_force: Vec<f64>,
+    /// MD: per particle, the walls it can reach until the next build (`walls::reach`).
+    wall_reach: Vec<u32>,
     position_at_build: Vec<D::Vector>,
-    time_at_build: f64,
+    /// Each wall plane's offset along its normal at the build, m.
+    wall_offsets_at_build: Vec<f64>,
     built: bool,
     /// The largest displacement since the build at the last check, m.
     pub(crate) displacement: f64,
@@ -56,6 +61,8 @@ pub struct CpuEngine<D: Dim> {
     gear: gear::GearState<D>,
     /// Contact dynamics: the solves so far.
     pub cd_totals: crate::cd::Totals,
+    /// Time per stage, when switched on.
+    pub stopwatch: stopwatch::Stopwatch,
 }
 
 impl<D: Dim> CpuEngine<D> {
@@ -83,14 +90,16 @@ impl<D: Dim> CpuEngine<D> {
             wall_spring,
             wall_force: vec![],
             wall_normal_force: vec![],
+            wall_reach: vec![],
             position_at_build: vec![],
-            time_at_build: 0.0,
+            wall_offsets_at_build: vec![],
             built: false,
             lookahead: 0.0,
             displacement: 0.0,
             cd_floor: history.cd_floor,
             gear: Default::default(),
             cd_totals: Default::default(),
+            stopwatch: Default::default(),
         }
     }
 
@@ -106,18 +115,25 @@ impl<D: Dim> CpuEngine<D> {
     fn update_list(&mut self) {
         let t = self.time();
         if self.built {
+            let t0 = self.stopwatch.start();
             let moved = neighbors::max_displacement(
                 &self.model.domain,
                 &self.particles.position,
                 &self.position_at_build,
             );
+            self.stopwatch.stop("max_displacement", t0);
             self.displacement = moved;
-            if moved + self.model.wall_displacement(t - self.time_at_build) + self.lookahead <= 0.5 * self.model.skin {
+            if moved + self.model.wall_displacement(&self.wall_offsets_at_build, t) + self.lookahead <= 0.5 * self.model.skin {
                 return;
             }
         }
+        let t0 = self.stopwatch.start();
         let cells = bin_cells::bin_cells(&self.grid, &self.particles.position, &self.particles.radius);
+        self.stopwatch.stop("bin_cells", t0);
+        let t0 = self.stopwatch.start();
         let old_index = self.reorder(&cells.particles);
+        self.stopwatch.stop("reorder", t0);
+        let t0 = self.stopwatch.start();
         let (m, p) = (&self.model, &self.particles);
         self.list = neighbors::neighbors(
             &self.grid,
@@ -131,9 +147,34 @@ impl<D: Dim> CpuEngine<D> {
             m.keeps_history(),
         );
         self.position_at_build = p.position.clone();
-        self.time_at_build = t;
+        if m.cd().is_none() {
+            self.reach_walls(t);
+        }
+        self.stopwatch.stop("neighbors", t0);
+        self.wall_offsets_at_build = self.model.wall_offsets(t);
         self.built = true;
         self.rebuilds += 1;
+    }
+
+    /// The walls each particle can reach until the next build. The slots of the others are
+    /// zeroed (what the walls stage would write for a pair apart), and the per-slot forces,
+    /// which the move into cell order left in the old order, too: the walls stage writes those
+    /// in reach again before they are read.
+    fn reach_walls(&mut self, t: f64) {
+        let nw = self.model.walls.len();
+        self.wall_reach = walls::reach(&self.particles, &self.model.walls, t, self.model.skin);
+        self.wall_force.fill(D::zero());
+        self.wall_normal_force.fill(0.0);
+        if self.wall_reach.is_empty() || self.wall_spring.is_empty() {
+            return;
+        }
+        for (springs, &reach) in self.wall_spring.chunks_mut(nw).zip(&self.wall_reach) {
+            for (k, s) in springs.iter_mut().enumerate() {
+                if reach >> k & 1 == 0 {
+                    *s = D::zero();
+                }
+            }
+        }
     }
 
     /// Stage reorder: the particles into the cell order of `map` (slot k takes old slot
@@ -158,6 +199,7 @@ impl<D: Dim> CpuEngine<D> {
         let t = self.time();
         let m = &self.model;
         let increment = m.spring_increment(self.step);
+        let t0 = self.stopwatch.start();
         forces::forces(
             &mut self.particles,
             &m.domain,
@@ -168,6 +210,8 @@ impl<D: Dim> CpuEngine<D> {
             &mut self.slot_force,
             &mut self.normal_force,
         );
+        self.stopwatch.stop("forces", t0);
+        let t0 = self.stopwatch.start();
         walls::walls(
             &mut self.particles,
             &m.walls,
@@ -175,10 +219,12 @@ impl<D: Dim> CpuEngine<D> {
             m.friction,
             increment,
             t,
+            &self.wall_reach,
             &mut self.wall_spring,
             &mut self.wall_force,
             &mut self.wall_normal_force,
         );
+        self.stopwatch.stop("walls", t0);
     }
 
     /// The contact dynamics step up to U⁺ (seed: "A typical scheme"); the positions are left at
@@ -224,6 +270,7 @@ impl<D: Dim> CpuEngine<D> {
         };
         let mut v: Vec<D::Vector> = p.velocity.iter().map(|&v| v + m.gravity * dt).collect();
         let mut w = p.angular_velocity.clone();
+        let t0 = self.stopwatch.start();
         let report = match cd.solver {
             Solver::Jacobi => {
                 cd_jacobi::solve(&input, &self.list, (&mut slot_force, &mut wall_force), &mut v, &mut w, cd, &mut self.cd_floor)
@@ -252,6 +299,7 @@ impl<D: Dim> CpuEngine<D> {
                 report
             }
         };
+        self.stopwatch.stop(if cd.solver == Solver::Jacobi { "cd_jacobi" } else { "gauss_seidel" }, t0);
         // Resultants, f_n per slot, and the forces kept for the next step's warm start.
         self.normal_force = vec![0.0; slots];
         self.wall_normal_force = vec![0.0; n * nw];
@@ -288,15 +336,18 @@ impl<D: Dim> CpuEngine<D> {
             return;
         }
         let m = &self.model;
+        let t0 = self.stopwatch.start();
         match m.integrator {
             Integrator::LeapFrog => integrate::integrate(&mut self.particles, &m.domain, m.gravity, m.dt, m.velocity_lag(self.step), m.friction),
             Integrator::Gear => gear::correct_and_predict(&mut self.particles, &mut self.gear, &m.domain, m.gravity, m.dt, m.friction),
         }
+        self.stopwatch.stop("integrate", t0);
         self.step += 1;
     }
 
     /// New wall positions and velocities (same walls, same order), from the next step on. The
-    /// list holds particle pairs only (every particle meets every wall each step): it stands.
+    /// list and the walls' reach stand unless a plane has moved past the rebuild criterion,
+    /// which the next force evaluation checks.
     pub fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
         self.model.walls = walls;
     }
@@ -310,6 +361,7 @@ impl<D: Dim> CpuEngine<D> {
     /// The series quantities at the current step (after [`Self::compute_forces`]).
     pub fn observe(&self) -> Observation<D> {
         let m = &self.model;
+        let t0 = self.stopwatch.start();
         let o = reduce::reduce(
             &self.particles,
             &reduce::ReduceInput {
@@ -326,6 +378,7 @@ impl<D: Dim> CpuEngine<D> {
                 time: self.time(),
             },
         );
+        self.stopwatch.stop("reduce", t0);
         if m.cd().is_none() {
             return o;
         }
@@ -348,6 +401,11 @@ impl<D: Dim> CpuEngine<D> {
     /// The cell grid the list is built on.
     pub fn grid(&self) -> &Hierarchy<D> {
         &self.grid
+    }
+
+    /// MD: per slot, the walls its particle can reach until the next build (bit w; empty: all).
+    pub fn wall_reach(&self) -> &[u32] {
+        &self.wall_reach
     }
 
     /// Where each particle is stored.

@@ -64,7 +64,8 @@ pub struct GpuEngine<D: Dim> {
     /// The largest displacement since the build at the last check, m (not finite once a
     /// position is not).
     pub(crate) displacement: f64,
-    time_at_build: f64,
+    /// Each wall plane's offset along its normal at the build, m.
+    pub(crate) wall_offsets_at_build: Vec<f64>,
     /// Contact dynamics: its kernel, buffers and solve totals (none for MD).
     cd: Option<contact_dynamics::CdState>,
 }
@@ -139,7 +140,7 @@ impl<D: Dim> GpuEngine<D> {
             binds: None,
             need_rebuild: true,
             displacement: 0.0,
-            time_at_build: 0.0,
+            wall_offsets_at_build: vec![],
             cd: None,
             statics: p,
             ctx,
@@ -270,7 +271,7 @@ impl<D: Dim> GpuEngine<D> {
 
     /// Stages bin_cells, prefix_sum, reorder and neighbors: bins the particles, moves them into
     /// cell order and builds the new list into the other slot, carrying springs over from the
-    /// current one.
+    /// current one; in MD, then the walls each particle can reach (walls' entry `reach`).
     fn rebuild(&mut self) -> Result<(), GpuError> {
         let (new, n) = (1 - self.current, self.n);
         let bind_bin = self.bind(&self.bin, new);
@@ -326,6 +327,9 @@ impl<D: Dim> GpuEngine<D> {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.neighbors.dispatch(&mut pass, "fill_neighbors", &bind_neighbors, n, WORKGROUP);
             self.neighbors.dispatch(&mut pass, "sort_rows", &bind_neighbors, n, WORKGROUP);
+            if self.cd.is_none() && self.n_walls > 0 {
+                self.walls.dispatch(&mut pass, "reach", &self.bind(&self.walls, new), n, WORKGROUP);
+            }
         }
         self.submit(enc);
         self.current = new;
@@ -337,7 +341,7 @@ impl<D: Dim> GpuEngine<D> {
             *room = storage_buffer(&self.ctx.device, if self.variant.friction { "spring" } else { "slot_force" }, bytes);
         }
         self.binds = Some(self.step_binds());
-        self.time_at_build = self.time();
+        self.wall_offsets_at_build = self.model.wall_offsets(self.time());
         self.rebuilds += 1;
         Ok(())
     }
@@ -395,15 +399,17 @@ impl<D: Dim> GpuEngine<D> {
         let bytes = state::read_via(&self.ctx, &self.flags_staging, &self.buf.flags, 0, 4)?;
         let moved = f32::from_bits(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes"))) as f64;
         self.displacement = moved;
-        self.need_rebuild = moved + self.model.wall_displacement(self.time() - self.time_at_build) > 0.5 * self.model.skin;
+        self.need_rebuild = moved + self.model.wall_displacement(&self.wall_offsets_at_build, self.time()) > 0.5 * self.model.skin;
         Ok(())
     }
 
     /// New wall positions and velocities (same walls, same order), from the next step on. The
-    /// list holds particle pairs only (every particle meets every wall each step): it stands.
+    /// list and the walls' reach stand unless a plane has moved past the rebuild criterion.
     pub fn set_walls(&mut self, walls: Vec<crate::boundary::Wall<D>>) {
         self.ctx.queue.write_buffer(&self.buf.walls, 0, bytemuck::cast_slice(&gpu_walls(&walls)));
         self.model.walls = walls;
+        let moved = self.displacement + self.model.wall_displacement(&self.wall_offsets_at_build, self.time());
+        self.need_rebuild |= moved > 0.5 * self.model.skin;
     }
 
     /// A new neighbour skin (m): the cell grid is sized again (its buffers grow if it needs more

@@ -83,6 +83,8 @@ named_buffers! {
         /// Per wall slot (i · n_walls + w): ξ_t, and the force on the particle with f_n.
         wall_spring,
         wall_force,
+        /// u32 per particle: the walls it can reach until the next list build (bit w).
+        wall_reach,
         /// Per slot of the current list: the force on the row's particle (xyz) and f_n (w); with
         /// springs, in the idle list's spring buffer instead (16 bytes here).
         slot_force,
@@ -203,9 +205,9 @@ pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots
     let spring = if model.keeps_history() { 16 } else { 0 };
     let blocks = n.div_ceil(BLOCK as u64);
     // Ten vec4 (pos, pos_lo, vel, vel_half, vel_half_lo, omega, omega_half, force, torque,
-    // pos_ref), eight u32 (material, cell_of, cell_particles, two cursors, index, old_index,
-    // slot_of), the wall slots.
-    let per_particle = 10 * 16 + 8 * 4 + nw * (16 + spring);
+    // pos_ref), nine u32 (material, cell_of, cell_particles, two cursors, index, old_index,
+    // slot_of, wall_reach), the wall slots.
+    let per_particle = 10 * 16 + 9 * 4 + nw * (16 + spring);
     // Two lists (row_start, partner, spring) and one slot force, the current list's: with
     // springs, in the idle list's spring buffer.
     let slot_force = if spring > 0 { 0 } else { capacity * 16 };
@@ -325,6 +327,7 @@ impl Buffers {
             slot_of: init("slot_of", bytemuck::cast_slice(&identity)),
             wall_spring: init("wall_spring", bytemuck::cast_slice(&wall_spring)),
             wall_force: zeros("wall_force", (n * nw) as u64 * 16),
+            wall_reach: zeros("wall_reach", n as u64 * 4),
             slot_force: zeros("slot_force", 16),
             flags: zeros("flags", 16),
             partials: zeros("partials", blocks * columns * 4),

@@ -156,7 +156,7 @@ impl<D: Dim> GpuEngine<D> {
             let skin = crate::cd::raised_skin(2.0 * lookahead, self.model.skin);
             self.set_skin(skin);
         }
-        let wall = self.model.wall_displacement(self.time() - self.time_at_build);
+        let wall = self.model.wall_displacement(&self.wall_offsets_at_build, self.time());
         if first || self.need_rebuild || moved + wall + lookahead > 0.5 * self.model.skin {
             self.rebuild()?;
             self.need_rebuild = false;

@@ -5,7 +5,7 @@ use super::{read, read_write, uniform, KernelSpec};
 pub const SPEC: KernelSpec = KernelSpec {
     name: "walls",
     source: include_str!("../../../shaders/walls.wgsl"),
-    entries: &["walls_main"],
+    entries: &["walls_main", "reach"],
     bindings: &[
         uniform("params"),
         read("pos"),
@@ -21,5 +21,6 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("pos_lo"),
         read("vel_half"),
         read("omega_half"),
+        read_write("wall_reach"),
     ],
 };
