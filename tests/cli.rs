@@ -183,6 +183,27 @@ fn resumed_run_equals_uninterrupted_run() {
     assert_eq!(read(&b.join("series.csv")), before);
 }
 
+/// `--profile` accounts for the whole run, stage by stage, and changes nothing in it.
+#[test]
+fn profile_accounts_for_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "s.toml", BASE);
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let plain = sable(&["run", &scene, "--out", a.to_str().unwrap(), "--backend", "cpu"]);
+    let timed = sable(&["run", &scene, "--out", b.to_str().unwrap(), "--backend", "cpu", "--profile"]);
+    assert!(plain.status.success() && timed.status.success(), "{}", String::from_utf8_lossy(&timed.stderr));
+    assert_eq!(std::fs::read(a.join("checkpoint.bin")).unwrap(), std::fs::read(b.join("checkpoint.bin")).unwrap());
+    let out = String::from_utf8(timed.stdout).unwrap();
+    let share = |stage: &str| -> f64 {
+        let line = out.lines().find(|l| l.starts_with(stage)).unwrap_or_else(|| panic!("no {stage} in\n{out}"));
+        line.split_whitespace().rev().nth(1).unwrap().parse().unwrap()
+    };
+    let stages = ["bin_cells", "reorder", "neighbors", "forces", "walls", "integrate", "max_displacement", "reduce", "other"];
+    let total: f64 = stages.iter().map(|s| share(s)).sum();
+    assert!((total - 100.0).abs() < 0.5, "the stages and the rest make {total} % of the run:\n{out}");
+    assert_eq!(share("run"), 100.0);
+}
+
 #[test]
 fn graded_scene_reports_its_grading() {
     let dir = tempfile::tempdir().unwrap();
