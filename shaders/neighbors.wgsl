@@ -187,13 +187,30 @@ fn sort_rows(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     }
 }
 
-// flags[0] = max over particles of |x − x_build| (a non-negative f32 as bits: atomicMax orders it).
+// flags[0] = max over particles of |x − x_build| (a non-negative f32 as bits, so that u32 order is
+// f32 order and a NaN wins): the workgroup's largest first, then one atomic per workgroup.
+var<workgroup> largest: array<u32, 64>;
+
 @compute @workgroup_size(64)
-fn max_displacement(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+fn max_displacement(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_index) l: u32,
+) {
     let i = flat_index(gid, groups);
-    if (i >= params.n) {
-        return;
+    var d = 0u;
+    if (i < params.n) {
+        d = bitcast<u32>(length(minimum_image(pos[i].xyz - pos_ref[i].xyz)));
     }
-    let d = length(minimum_image(pos[i].xyz - pos_ref[i].xyz));
-    atomicMax(&flags[0], bitcast<u32>(d));
+    largest[l] = d;
+    workgroupBarrier();
+    for (var s = 32u; s > 0u; s = s >> 1u) {
+        if (l < s) {
+            largest[l] = max(largest[l], largest[l + s]);
+        }
+        workgroupBarrier();
+    }
+    if (l == 0u) {
+        atomicMax(&flags[0], largest[0]);
+    }
 }
