@@ -4,6 +4,11 @@ from their final states: a sable frame (CSV) or a LIGGGHTS dump (`write_dump ...
 
     python3 bed.py s/frames/000050.csv    # sable
     python3 bed.py final.dump             # LIGGGHTS
+    python3 bed.py s/frames/000050.csv 6  # sable, every number rounded to 6 significant digits
+
+LIGGGHTS' write_dump prints 6 significant digits by default (%g): positions to some 10⁻⁸ m,
+about a settled bed's overlaps, so contacts are lost. settle_3d.in dumps 17 digits; a dump of 6
+digits is compared with sable's frame rounded the same way (the optional second argument).
 
 Packing fraction: the grains' volume inside a core box (two of the largest diameters in from the
 side walls and the floor, and up to two diameters below the bed's top, the height of its highest
@@ -19,6 +24,14 @@ from collections import defaultdict
 def read(path):
     if path.endswith(".csv"):
         return [(float(r["x"]), float(r["y"]), float(r["z"]), float(r["r"])) for r in csv.DictReader(open(path))]
+    return read_dump(path)
+
+
+def rounded(grains, digits):
+    return [tuple(float(f"{v:.{digits}g}") for v in g) for g in grains]
+
+
+def read_dump(path):
     lines = open(path).read().split("\n")
     head = lines.index(next(l for l in lines if l.startswith("ITEM: ATOMS")))
     cols = lines[head].split()[2:]
@@ -91,6 +104,8 @@ def packing_fraction(grains, lo, hi, samples=24):
 
 
 grains = read(sys.argv[1])
+if len(sys.argv) > 2:
+    grains = rounded(grains, int(sys.argv[2]))
 d = 2 * max(g[3] for g in grains)
 xs, ys = [g[0] for g in grains], [g[1] for g in grains]
 tops = sorted(g[2] + g[3] for g in grains)
