@@ -18,6 +18,13 @@
 @group(0) @binding(13) var<storage, read> omega_half: array<vec4<f32>>;
 @group(0) @binding(14) var<storage, read_write> wall_reach: array<u32>;   // bit w: wall w in reach
 
+// Signed distance of particle i's centre from the wall's plane at params.time, positive inside
+// (compensated positions; `Wall::distance` on the CPU).
+fn wall_distance(i: u32, wall: Wall) -> f32 {
+    let point = wall.point.xyz + wall.velocity.xyz * params.time;
+    return dot(pos[i].xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz);
+}
+
 // Wall w is out of i's reach (never when there are more walls than bits).
 fn out_of_reach(i: u32, w: u32) -> bool {
     return params.n_walls <= 32u && ((wall_reach[i] >> w) & 1u) == 0u;
@@ -33,13 +40,10 @@ fn reach(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     if (i >= params.n) {
         return;
     }
-    let xi = pos[i];
     var bits = 0u;
     for (var w = 0u; w < params.n_walls; w++) {
         let slot = i * params.n_walls + w;
-        let wall = walls[w];
-        let point = wall.point.xyz + wall.velocity.xyz * params.time;
-        let gap = dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz) - xi.w;
+        let gap = wall_distance(i, walls[w]) - pos[i].w;
         wall_force[slot] = vec4<f32>(0.0);
         if (gap < params.skin) {
             bits = bits | (1u << min(w, 31u));
@@ -67,8 +71,7 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
         }
         let slot = i * params.n_walls + w;
         let wall = walls[w];
-        let point = wall.point.xyz + wall.velocity.xyz * params.time;
-        let overlap = xi.w - (dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz));
+        let overlap = xi.w - wall_distance(i, wall);
         if (overlap <= 0.0) {
             wall_force[slot] = vec4<f32>(0.0);
             if (FRICTION) {
