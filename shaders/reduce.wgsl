@@ -23,6 +23,8 @@
 @group(0) @binding(17) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
 @group(0) @binding(18) var<storage, read> index: array<u32>;       // input index per slot
 @group(0) @binding(19) var<storage, read> slot_of: array<u32>;     // slot per input index
+@group(0) @binding(20) var<storage, read> wall_start: array<u32>;
+@group(0) @binding(21) var<storage, read> wall_reach: array<u32>;
 
 const MAX_COLUMN: u32 = 4u;
 
@@ -67,11 +69,11 @@ fn own_columns(i: u32) -> array<f32, 5> {
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
     for (var wi = 0u; wi < params.n_walls; wi++) {
-        let slot = i * params.n_walls + wi;
+        let slot = wall_slot_of(wall_start[i], wall_reach[i], wi);
         let wall = walls[wi];
         let p = pairs[pair_params(material[i], wall.material)];
         var s2 = 0.0;
-        if (FRICTION) {
+        if (FRICTION && slot >= 0) {
             s2 = dot(wall_spring[slot].xyz, wall_spring[slot].xyz);
         }
         let point = wall.point.xyz + wall.velocity.xyz * params.time;
@@ -103,7 +105,10 @@ fn sum_blocks(@builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_i
             if (q <= MAX_COLUMN) {
                 v = own[q];
             } else {
-                v = -wall_force[i * params.n_walls + (q - 5u) / 3u][(q - 5u) % 3u];
+                let slot = wall_slot_of(wall_start[i], wall_reach[i], (q - 5u) / 3u);
+                if (slot >= 0) {
+                    v = -wall_force[slot][(q - 5u) % 3u];
+                }
             }
         }
         tile[lid.x] = v;

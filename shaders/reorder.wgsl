@@ -1,7 +1,7 @@
 // Particles moved into cell order at a list build, after bin_cells: slot k takes the particle of
 // old slot cell_particles[k]. One array at a time goes through a scratch buffer (gather: vec4 per
-// particle; gather_wall_slots: n_walls vec4 per particle; gather_u32: u32 per particle) and is
-// copied back; invert (one invocation per slot) writes slot_of, the slot of each input index,
+// particle; gather_u32: u32 per particle) and is copied back (the wall slots follow in walls'
+// carry); invert (one invocation per slot) writes slot_of, the slot of each input index,
 // which the reductions walk (src/order.rs).
 // keep in sync with src/cpu/reorder.rs
 
@@ -18,16 +18,6 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         return;
     }
     destination[k] = source[cell_particles[k]];
-}
-
-@compute @workgroup_size(64)
-fn gather_wall_slots(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let e = flat_index(gid, groups);
-    if (e >= params.n * params.n_walls) {
-        return;
-    }
-    let k = e / params.n_walls;
-    destination[e] = source[cell_particles[k] * params.n_walls + e % params.n_walls];
 }
 
 @compute @workgroup_size(64)

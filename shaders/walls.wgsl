@@ -1,6 +1,6 @@
 // Particle–wall contact forces: one invocation per particle visits the walls it can reach (an
 // infinite-mass partner at its imposed velocity) and adds to the particle's force and torque.
-// Slot i·W + w; a slot of a wall out of reach stays zero.
+// Its slots are a short list, one per wall in reach (src/boundary/wall_slots.rs).
 // keep in sync with src/cpu/walls.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -17,6 +17,10 @@
 @group(0) @binding(12) var<storage, read> vel_half: array<vec4<f32>>;    // U(t − δt/2): moved the positions
 @group(0) @binding(13) var<storage, read> omega_half: array<vec4<f32>>;
 @group(0) @binding(14) var<storage, read_write> wall_reach: array<u32>;   // bit w: wall w in reach
+@group(0) @binding(15) var<storage, read_write> wall_start: array<u32>;   // n + 1: the slots' rows
+@group(0) @binding(16) var<storage, read> old_wall_reach: array<u32>;     // the last build's, by old slot
+@group(0) @binding(17) var<storage, read> old_wall_start: array<u32>;
+@group(0) @binding(18) var<storage, read> cell_particles: array<u32>;    // slot k was old slot cell_particles[k]
 
 // Signed distance of particle i's centre from the wall's plane at params.time, positive inside
 // (compensated positions; `Wall::distance` on the CPU).
@@ -25,15 +29,10 @@ fn wall_distance(i: u32, wall: Wall) -> f32 {
     return dot(pos[i].xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz);
 }
 
-// Wall w is out of i's reach (never when there are more walls than bits).
-fn out_of_reach(i: u32, w: u32) -> bool {
-    return params.n_walls <= 32u && ((wall_reach[i] >> w) & 1u) == 0u;
-}
-
-// At a list build: the walls each particle can reach before the next one, those within r + skin
-// of it now (the rebuild criterion keeps a particle and a wall plane from closing more than
-// skin/2 between builds). The others' springs are zeroed, and every slot's force, which the move
-// into cell order left in the old order: walls_main writes those in reach again.
+// At a list build, after the move into cell order: the walls each particle can reach before the
+// next one, those within r + skin of it now (the rebuild criterion keeps a particle and a wall
+// plane from closing more than skin/2 between builds), and their count, which prefix_sum turns
+// into the slots' row starts.
 @compute @workgroup_size(64)
 fn reach(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = flat_index(gid, groups);
@@ -41,17 +40,33 @@ fn reach(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
         return;
     }
     var bits = 0u;
-    for (var w = 0u; w < params.n_walls; w++) {
-        let slot = i * params.n_walls + w;
-        let gap = wall_distance(i, walls[w]) - pos[i].w;
-        wall_force[slot] = vec4<f32>(0.0);
-        if (gap < params.skin) {
-            bits = bits | (1u << min(w, 31u));
-        } else if (FRICTION && params.n_walls <= 32u) {
-            wall_spring[slot] = vec4<f32>(0.0);
+    for (var w = 0u; w < min(params.n_walls, 32u); w++) {
+        if (wall_distance(i, walls[w]) - pos[i].w < params.skin) {
+            bits = bits | (1u << w);
         }
     }
     wall_reach[i] = bits;
+    wall_start[i] = select(countOneBits(bits), params.n_walls, params.n_walls > 32u);
+}
+
+// Then the springs follow their particles into the new slots, through wall_force (scratch until
+// the walls stage writes it), which the host copies to wall_spring: zero for a wall that was out
+// of reach.
+@compute @workgroup_size(64)
+fn carry(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let k = flat_index(gid, groups);
+    if (k >= params.n) {
+        return;
+    }
+    let m = cell_particles[k];
+    for (var w = 0u; w < params.n_walls; w++) {
+        let s = wall_slot_of(wall_start[k], wall_reach[k], w);
+        if (s < 0) {
+            continue;
+        }
+        let o = wall_slot_of(old_wall_start[m], old_wall_reach[m], w);
+        wall_force[s] = select(vec4<f32>(0.0), wall_spring[max(o, 0)], o >= 0);
+    }
 }
 
 @compute @workgroup_size(64)
@@ -66,10 +81,10 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     var f = force[i].xyz;
     var tq = torque[i].xyz;
     for (var w = 0u; w < params.n_walls; w++) {
-        if (out_of_reach(i, w)) {
+        let slot = wall_slot_of(wall_start[i], wall_reach[i], w);
+        if (slot < 0) {
             continue;
         }
-        let slot = i * params.n_walls + w;
         let wall = walls[w];
         let overlap = xi.w - wall_distance(i, wall);
         if (overlap <= 0.0) {

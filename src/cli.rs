@@ -386,15 +386,14 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     }
     let mut e = CpuEngine::new(s.model.clone(), s.particles.clone());
     e.compute_forces();
-    let listed = e.listed_pairs();
+    let (listed, wall_slots) = (e.listed_pairs(), e.wall_slots().len());
     // Per slot: partner, f_n, and the spring when there is friction; per wall slot the same.
     let spring = if m.friction { D::DIM * 8 } else { 0 };
-    let per_particle = crate::state::Particles::<D>::bytes_per_particle() + m.walls.len() * (D::DIM * 8 + 8 + spring);
-    let bytes = n * per_particle + listed * (4 + 8 + spring);
+    let bytes = n * crate::state::Particles::<D>::bytes_per_particle() + wall_slots * (D::DIM * 8 + 8 + spring) + listed * (4 + 8 + spring);
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
     println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
     let cells = crate::neighbor::Hierarchy::new(&m.domain, &s.particles.radius, m.skin).n_cells();
-    let (total, largest) = crate::gpu::memory_estimate(m, n, cells, listed);
+    let (total, largest) = crate::gpu::memory_estimate(m, n, cells, listed, wall_slots);
     println!(
         "memory (gpu)    {:.2} MiB ({:.0} B per particle) with the list at start (it grows as the packing densifies), \
          largest buffer {:.2} MiB (a run fails if the adapter's binding limit is smaller)",

@@ -113,7 +113,7 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     }
     fn gpu_bytes(&self) -> u64 {
         let cells = self.grid().n_cells();
-        crate::gpu::memory_estimate(&self.model, self.order().index.len(), cells, self.listed_pairs()).0
+        crate::gpu::memory_estimate(&self.model, self.order().index.len(), cells, self.listed_pairs(), self.wall_slots().len()).0
     }
 }
 

@@ -102,11 +102,15 @@ fn check_kernels<D: Dim>(periodic: bool) {
             let x = D::to_xyz(cp.position[k as usize]);
             assert_eq!([pos[s][0], pos[s][1], pos[s][2], pos[s][3]], [x[0] as f32, x[1] as f32, x[2] as f32, cp.radius[k as usize] as f32], "{}D slot {s}", D::DIM);
         }
-        // walls' reach: the same walls in reach of each slot's particle, some out of reach.
+        // walls' reach and prefix_sum: the same walls in reach of each slot's particle, some out
+        // of reach, and the same rows of wall slots, fewer than one per particle and wall.
         if !periodic {
-            let all = (1u32 << cpu.model.walls.len()) - 1;
-            assert_eq!(cpu.wall_reach(), &u32s("wall_reach")[..n], "{}D walls in reach", D::DIM);
-            assert!(cpu.wall_reach().iter().any(|&b| b != all && b != 0), "the test must leave walls out of reach");
+            let (ws, nw) = (cpu.wall_slots(), cpu.model.walls.len());
+            let all = (1u32 << nw) - 1;
+            assert_eq!(ws.reach, u32s("wall_reach")[..n], "{}D walls in reach", D::DIM);
+            assert!(ws.reach.iter().any(|&b| b != all && b != 0), "the test must leave walls out of reach");
+            assert_eq!(ws.start, u32s("wall_start")[..=n], "{}D wall slots' rows", D::DIM);
+            assert!(ws.len() < n * nw / 2, "{}D {} wall slots for {n} particles and {nw} walls", D::DIM, ws.len());
         }
         // neighbors: the lists are equal, slot for slot.
         let (cl, cfn) = cpu.list();
@@ -659,11 +663,12 @@ fn the_memory_estimate_is_what_is_allocated() {
         gpu.compute_forces().unwrap();
         let slots = gpu.list().unwrap().0.partner.len();
         let cells = sable::neighbor::Hierarchy::new(&model.domain, &p.radius, gpu.model.skin).n_cells();
-        let (estimate, _) = sable::gpu::memory_estimate(&gpu.model, p.len(), cells, slots);
+        let wall_slots = gpu.wall_slot_count().unwrap();
+        let (estimate, _) = sable::gpu::memory_estimate(&gpu.model, p.len(), cells, slots, wall_slots);
         let allocated = gpu.allocated_bytes();
         let off = (estimate as f64 - allocated as f64).abs() / allocated as f64;
         eprintln!(
-            "{}: {slots} slots, estimate {estimate} B against {allocated} B allocated ({off:.1e}), {:.0} B per particle",
+            "{}: {slots} slots, {wall_slots} wall slots, estimate {estimate} B against {allocated} B allocated ({off:.1e}), {:.0} B per particle",
             if model.cd().is_some() { "CD" } else { "MD" },
             allocated as f64 / p.len() as f64
         );

@@ -62,6 +62,19 @@ const REACH_MARGIN: f32 = 1.001;
 
 @group(0) @binding(0) var<uniform> params: Params;
 
+// Slot of wall w among a particle's wall slots (its row start, its walls in reach as bits), or -1
+// when w is out of its reach; with more walls than bits every wall is in reach.
+// keep in sync with src/boundary/wall_slots.rs
+fn wall_slot_of(start: u32, reach: u32, w: u32) -> i32 {
+    if (params.n_walls > 32u) {
+        return i32(start + w);
+    }
+    if (((reach >> w) & 1u) == 0u) {
+        return -1;
+    }
+    return i32(start + countOneBits(reach & ((1u << w) - 1u)));
+}
+
 // The flat index of an invocation of a (possibly 2D, for more than 65535 groups) dispatch.
 fn flat_index(gid: vec3<u32>, groups: vec3<u32>) -> u32 {
     return gid.x + gid.y * groups.x * WORKGROUP;

@@ -1,10 +1,13 @@
 //! Boundaries: the domain box with periodic axes ([`periodic`]), plane walls ([`wall`]) and
-//! their servo control ([`servo`]), and the outflow of grains that leave the domain ([`outflow`]).
+//! their servo control ([`servo`]) and contact slots ([`wall_slots`]), and the outflow of grains
+//! that leave the domain ([`outflow`]).
 
 pub mod outflow;
 pub mod periodic;
 pub mod servo;
 pub mod wall;
+pub mod wall_slots;
 
 pub use periodic::Domain;
 pub use wall::Wall;
+pub use wall_slots::WallSlots;

@@ -14,6 +14,7 @@ pub mod reduce;
 pub mod stopwatch;
 pub mod walls;
 
+use crate::boundary::{wall_slots, WallSlots};
 use crate::math::Dim;
 use crate::model::{Integrator, Model};
 use crate::neighbor::Hierarchy;
@@ -40,12 +41,12 @@ pub struct CpuEngine<D: Dim> {
     /// Per list slot: the force on the row's particle, and f_n.
     slot_force: Vec<D::Vector>,
     normal_force: Vec<f64>,
-    /// Per wall slot (i · n_walls + w): ξ_t (empty when frictionless), force on the particle, f_n.
+    /// The walls each particle can reach until the next build, and their slots.
+    wall_slots: WallSlots,
+    /// Per wall slot: ξ_t (empty when frictionless), force on the particle, f_n.
     wall_spring: Vec<D::Vector>,
     wall_force: Vec<D::Vector>,
     wall_normal_force: Vec<f64>,
-    /// MD: per particle, the walls it can reach until the next build (`walls::reach`).
-    wall_reach: Vec<u32>,
     position_at_build: Vec<D::Vector>,
     /// Each wall plane's offset along its normal at the build, m.
     wall_offsets_at_build: Vec<f64>,
@@ -87,10 +88,10 @@ impl<D: Dim> CpuEngine<D> {
             grid,
             slot_force: vec![],
             normal_force: vec![],
+            wall_slots: WallSlots::every_wall(n, nw),
             wall_spring,
             wall_force: vec![],
             wall_normal_force: vec![],
-            wall_reach: vec![],
             position_at_build: vec![],
             wall_offsets_at_build: vec![],
             built: false,
@@ -132,6 +133,7 @@ impl<D: Dim> CpuEngine<D> {
         self.stopwatch.stop("bin_cells", t0);
         let t0 = self.stopwatch.start();
         let old_index = self.reorder(&cells.particles);
+        let old_walls = std::mem::take(&mut self.wall_slots);
         self.stopwatch.stop("reorder", t0);
         let t0 = self.stopwatch.start();
         let (m, p) = (&self.model, &self.particles);
@@ -147,45 +149,42 @@ impl<D: Dim> CpuEngine<D> {
             m.keeps_history(),
         );
         self.position_at_build = p.position.clone();
-        if m.cd().is_none() {
-            self.reach_walls(t);
-        }
+        self.reach_walls(t, &old_walls, &cells.particles);
         self.stopwatch.stop("neighbors", t0);
         self.wall_offsets_at_build = self.model.wall_offsets(t);
         self.built = true;
         self.rebuilds += 1;
     }
 
-    /// The walls each particle can reach until the next build. The slots of the others are
-    /// zeroed (what the walls stage would write for a pair apart), and the per-slot forces,
-    /// which the move into cell order left in the old order, too: the walls stage writes those
-    /// in reach again before they are read.
-    fn reach_walls(&mut self, t: f64) {
-        let nw = self.model.walls.len();
-        self.wall_reach = walls::reach(&self.particles, &self.model.walls, t, self.model.skin);
-        self.wall_force.fill(D::zero());
-        self.wall_normal_force.fill(0.0);
-        if self.wall_reach.is_empty() || self.wall_spring.is_empty() {
-            return;
+    /// The walls each particle can reach until the next build (in contact dynamics, every
+    /// wall) and their slots; the springs follow their particles (slot k took old slot `map[k]`)
+    /// from the `old` slots, the forces start at zero: the walls stage writes them before they
+    /// are read.
+    fn reach_walls(&mut self, t: f64, old: &WallSlots, map: &[u32]) {
+        let (p, m) = (&self.particles, &self.model);
+        let (n, nw) = (p.len(), m.walls.len());
+        self.wall_slots = if m.cd().is_some() || nw > 32 {
+            WallSlots::every_wall(n, nw)
+        } else {
+            WallSlots::from_reach(wall_slots::reach(&p.position, &p.radius, &m.walls, t, m.skin), nw)
+        };
+        self.wall_spring = self.wall_slots.carry(old, &self.wall_spring, map);
+        if !m.keeps_history() {
+            self.wall_spring.clear();
         }
-        for (springs, &reach) in self.wall_spring.chunks_mut(nw).zip(&self.wall_reach) {
-            for (k, s) in springs.iter_mut().enumerate() {
-                if reach >> k & 1 == 0 {
-                    *s = D::zero();
-                }
-            }
-        }
+        self.wall_force = vec![D::zero(); self.wall_slots.len()];
+        self.wall_normal_force = vec![0.0; self.wall_slots.len()];
     }
 
     /// Stage reorder: the particles into the cell order of `map` (slot k takes old slot
-    /// `map[k]`), with what is carried per particle (wall springs, Gear's derivatives); returns
+    /// `map[k]`), with what is carried per particle (Gear's derivatives); returns
     /// the input index per slot before the move, by which the springs are matched.
     fn reorder(&mut self, map: &[u32]) -> Vec<u32> {
         if !self.gear.translation.is_empty() {
             self.gear.translation = gather(map, &self.gear.translation);
             self.gear.rotation = gather(map, &self.gear.rotation);
         }
-        reorder::reorder(map, &mut self.particles, &mut self.wall_spring, self.model.walls.len(), &mut self.order)
+        reorder::reorder(map, &mut self.particles, &mut self.order)
     }
 
     /// Contact forces at the current step: list, particle pairs, walls. With contact dynamics,
@@ -219,7 +218,7 @@ impl<D: Dim> CpuEngine<D> {
             m.friction,
             increment,
             t,
-            &self.wall_reach,
+            &self.wall_slots,
             &mut self.wall_spring,
             &mut self.wall_force,
             &mut self.wall_normal_force,
@@ -372,6 +371,7 @@ impl<D: Dim> CpuEngine<D> {
                 lag: m.velocity_lag(self.step),
                 list: &self.list,
                 order: &self.order,
+                wall_slots: &self.wall_slots,
                 wall_spring: &self.wall_spring,
                 wall_force: &self.wall_force,
                 step: self.step,
@@ -403,9 +403,9 @@ impl<D: Dim> CpuEngine<D> {
         &self.grid
     }
 
-    /// MD: per slot, the walls its particle can reach until the next build (bit w; empty: all).
-    pub fn wall_reach(&self) -> &[u32] {
-        &self.wall_reach
+    /// Per slot, the walls its particle can reach until the next build, and their slots.
+    pub fn wall_slots(&self) -> &WallSlots {
+        &self.wall_slots
     }
 
     /// Where each particle is stored.
@@ -424,14 +424,19 @@ impl<D: Dim> CpuEngine<D> {
         let (list, normal_force) = self.list();
         let nw = self.model.walls.len();
         let id = self.order.export(&self.particles.id);
-        contacts(&id, &list, &normal_force, &self.order.export_rows(&self.wall_normal_force, nw), nw)
+        contacts(&id, &list, &normal_force, &self.dense_wall_slots(&self.wall_normal_force), nw)
     }
 
     /// The list with the force of every slot and wall slot, for measurements (input order).
     pub fn contact_state(&self) -> ContactState<D> {
         let (list, slots) = self.order.export_list(&self.list);
         let slot_force = if self.slot_force.is_empty() { vec![] } else { gather(&slots, &self.slot_force) };
-        ContactState { list, slot_force, wall_force: self.order.export_rows(&self.wall_force, self.model.walls.len()) }
+        ContactState { list, slot_force, wall_force: self.dense_wall_slots(&self.wall_force) }
+    }
+
+    /// A per-wall-slot array as W values per particle (zero for a wall out of reach), input order.
+    fn dense_wall_slots<T: Copy + Default + Send + Sync>(&self, values: &[T]) -> Vec<T> {
+        self.order.export_rows(&self.wall_slots.dense(values), self.model.walls.len())
     }
 
     /// The neighbour list and f_n per slot of the last evaluation (input order).
@@ -455,7 +460,7 @@ impl<D: Dim> CpuEngine<D> {
     pub fn history(&self) -> History<D> {
         let (list, _) = self.order.export_list(&self.list);
         let nw = self.model.walls.len();
-        let wall_spring = self.order.export_rows(&self.wall_spring, nw);
+        let wall_spring = self.dense_wall_slots(&self.wall_spring);
         History { cd_floor: self.cd_floor, ..History::from_parts(&list, &wall_spring, nw) }
     }
 }

@@ -5,7 +5,7 @@
 use super::neighbors::NeighborList;
 use crate::observation::Observation;
 use crate::order::Order;
-use crate::boundary::{Domain, Wall};
+use crate::boundary::{Domain, Wall, WallSlots};
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
@@ -36,6 +36,7 @@ pub struct ReduceInput<'a, D: Dim> {
     pub lag: f64,
     pub list: &'a NeighborList<D>,
     pub order: &'a Order,
+    pub wall_slots: &'a WallSlots,
     /// ξ_t per wall slot (empty when frictionless).
     pub wall_spring: &'a [D::Vector],
     /// Force of each wall slot on its particle.
@@ -101,7 +102,7 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
                     p.radius[i] - wall.distance(p.position[i], q.time),
                     pw.normal_stiffness,
                     pw.tangential_stiffness,
-                    spring2(q.wall_spring, i * nw + w),
+                    q.wall_slots.slot(i, w).map_or(0.0, |s| spring2(q.wall_spring, s)),
                     p.radius[i],
                 );
                 acc = merge(acc, t);
@@ -112,7 +113,7 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
     let (n_contacts, elastic_energy, max_overlap_ratio) =
         per_particle.chunks(CHUNK).map(|c| c.iter().fold((0, 0.0, 0.0), |a, &b| merge(a, b))).fold((0, 0.0, 0.0), merge);
     let wall_force = (0..nw)
-        .map(|w| -chunked_sum(p.len(), |k| Sum::<D>(q.wall_force[slot_of[k] as usize * nw + w])).0)
+        .map(|w| -chunked_sum(p.len(), |k| Sum::<D>(q.wall_slots.slot(slot_of[k] as usize, w).map_or(D::zero(), |s| q.wall_force[s]))).0)
         .collect();
     Observation {
         step: q.step,

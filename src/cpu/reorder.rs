@@ -3,14 +3,14 @@
 //! the particle of old slot `map[k]`; the input index travels with it (`src/order.rs`).
 
 use crate::math::Dim;
-use crate::order::{gather_rows, Order};
+use crate::order::Order;
 use crate::state::Particles;
 
-/// Moves the particles, their wall slots (`n_walls` per particle) and the order; returns the
-/// input index per slot before the move, by which the list build matches the springs.
-pub fn reorder<D: Dim>(map: &[u32], particles: &mut Particles<D>, wall_slots: &mut Vec<D::Vector>, n_walls: usize, order: &mut Order) -> Vec<u32> {
+/// Moves the particles and the order; returns the input index per slot before the move, by
+/// which the list build matches the springs (the wall slots follow through `map` in
+/// [`crate::boundary::WallSlots::carry`]).
+pub fn reorder<D: Dim>(map: &[u32], particles: &mut Particles<D>, order: &mut Order) -> Vec<u32> {
     *particles = particles.gather(map);
-    *wall_slots = gather_rows(map, wall_slots, n_walls);
     let moved = order.reordered(map);
     std::mem::replace(order, moved).index
 }

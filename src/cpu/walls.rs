@@ -1,34 +1,19 @@
 //! Particle–wall contact forces: one invocation per particle visits the walls it can reach (the
 //! wall as an infinite-mass partner at its imposed velocity) and adds to the particle's force and
-//! torque. Wall slot (i, w) is `i * n_walls + w`; a slot of a wall out of reach stays zero.
+//! torque. Its slots are the short list of [`WallSlots`], one per wall in reach.
 
-use super::chunks::CHUNK;
-use crate::boundary::Wall;
+use super::chunks::{split_slots, CHUNK};
+use crate::boundary::{Wall, WallSlots};
 use crate::contact::{contact_force, contact_velocity, lever, ContactPoint};
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
 
-/// The walls each particle can touch before the next list build, as bits (wall w is bit w): those
-/// within r + skin of it now. The rebuild criterion keeps a particle and a wall plane from
-/// closing more than skin/2 between builds, so a wall out of reach stays apart. Empty (every
-/// wall in reach) where there are more walls than bits.
-pub fn reach<D: Dim>(p: &Particles<D>, walls: &[Wall<D>], t: f64, skin: f64) -> Vec<u32> {
-    if walls.len() > 32 {
-        return vec![];
-    }
-    p.position
-        .par_iter()
-        .zip(p.radius.par_iter())
-        .map(|(&x, &r)| walls.iter().enumerate().filter(|(_, w)| w.distance(x, t) < r + skin).fold(0, |m, (k, _)| m | 1 << k))
-        .collect()
-}
-
 /// Adds wall forces to `p.force`, `p.torque`; writes each slot's force on the particle to
 /// `wall_force` (for the force on each wall) and f_n to `normal_force`, and updates `spring`
-/// (empty when frictionless); `increment` as in [`crate::cpu::forces::forces`]. Only the walls
-/// of `reach` ([`reach`]; empty: all) are visited: the slots of the others are zero already.
+/// (empty when frictionless), each per slot of `slots`; `increment` as in
+/// [`crate::cpu::forces::forces`]. Only the walls in reach are visited.
 #[allow(clippy::too_many_arguments)]
 pub fn walls<D: Dim>(
     p: &mut Particles<D>,
@@ -37,32 +22,31 @@ pub fn walls<D: Dim>(
     friction: bool,
     increment: f64,
     t: f64,
-    reach: &[u32],
+    slots: &WallSlots,
     spring: &mut [D::Vector],
     wall_force: &mut Vec<D::Vector>,
     normal_force: &mut Vec<f64>,
 ) {
-    let nw = walls.len();
-    if nw == 0 {
+    if walls.is_empty() {
         return;
     }
-    wall_force.resize(p.len() * nw, D::zero());
-    normal_force.resize(p.len() * nw, 0.0);
-    let springs: Vec<&mut [D::Vector]> =
-        if friction { spring.chunks_mut(CHUNK * nw).collect() } else { (0..p.len().div_ceil(CHUNK)).map(|_| &mut [][..]).collect() };
+    wall_force.resize(slots.len(), D::zero());
+    normal_force.resize(slots.len(), 0.0);
+    let springs = split_slots(if friction { spring } else { &mut [] }, &slots.start);
+    let forces: Vec<_> = split_slots(wall_force, &slots.start).into_iter().zip(split_slots(normal_force, &slots.start)).collect();
     let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
     let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
     p.force
         .par_chunks_mut(CHUNK)
         .zip(p.torque.par_chunks_mut(CHUNK))
-        .zip(wall_force.par_chunks_mut(CHUNK * nw).zip(normal_force.par_chunks_mut(CHUNK * nw)))
-        .zip(springs)
+        .zip(forces.into_par_iter().zip(springs))
         .enumerate()
-        .for_each(|(c, (((force, torque), (wf, fnw)), sp))| {
+        .for_each(|(c, ((force, torque), ((wf, fnw), sp)))| {
+            let base = slots.start[c * CHUNK] as usize;
             for (l, (force, torque)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
                 let i = c * CHUNK + l;
-                for (k, wall) in walls.iter().enumerate().filter(|(k, _)| reach.is_empty() || reach[i] >> k & 1 == 1) {
-                    let s = l * nw + k;
+                for (k, s) in slots.walls(i) {
+                    let (wall, s) = (&walls[k], s - base);
                     let overlap = r[i] - wall.distance(x[i], t);
                     if overlap <= 0.0 {
                         wf[s] = D::zero();

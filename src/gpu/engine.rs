@@ -12,6 +12,7 @@ use super::kernels::prefix_sum::Scan;
 use super::kernels::{self, Kernel, Variant, WORKGROUP};
 use super::layout;
 use super::state::{self, gpu_walls, storage_buffer, vec4, Buffers, List};
+use crate::boundary::{wall_slots, WallSlots};
 use crate::contacts::{Contact, ContactState};
 use crate::history::History;
 use crate::math::Dim;
@@ -57,6 +58,7 @@ pub struct GpuEngine<D: Dim> {
     flags_staging: Buffer,
     cell_scan: Scan,
     row_scans: [Scan; 2],
+    wall_scan: Scan,
     /// Bind groups of the per-step kernels for the current list (made again on each rebuild).
     binds: Option<StepBinds>,
     /// Set when the last displacement check asks for a rebuild (and before the first build).
@@ -97,18 +99,26 @@ impl<D: Dim> GpuEngine<D> {
         // A per-slot vector is kept: the spring (MD) or the contact force (CD's warm start).
         let variant = Variant { friction: model.keeps_history(), dim: D::DIM as u32 };
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
+        // The wall slots to start with; every wall in reach for contact dynamics (which keeps
+        // near contacts for its iterates) and where there are more walls than bits.
+        let walls = if Self::every_wall(&model) {
+            WallSlots::every_wall(n, n_walls)
+        } else {
+            WallSlots::from_reach(wall_slots::reach(&p.position, &p.radius, &model.walls, model.time(step), model.skin), n_walls)
+        };
         // The list's buffers are checked as it is built.
-        let (_, largest) = state::memory_estimate(&model, n, grid.n_cells(), 0);
+        let (_, largest) = state::memory_estimate(&model, n, grid.n_cells(), 0, walls.len());
         let limit = ctx.limits.max_storage_buffer_binding_size;
         if largest > limit {
             return Err(GpuError::TooLarge { what: "largest particle buffer".into(), n, needed: largest, limit });
         }
         let n_cells = grid.n_cells() as u64;
-        let (buf, lists) = Buffers::upload(&ctx, &model, &p, history, n_cells);
+        let (buf, lists) = Buffers::upload(&ctx, &model, &p, history, n_cells, &walls);
         let kernel = |spec| Kernel::new(&ctx, spec, variant);
         let (bin, scan) = (kernel(&kernels::bin_cells::SPEC), kernel(&kernels::prefix_sum::SPEC));
         let cell_scan = Scan::new(&ctx, &scan, &buf.params, &buf.cell_start, n_cells as u32 + 1);
         let row_scans = [0, 1].map(|k| Scan::new(&ctx, &scan, &buf.params, &lists[k].row_start, n as u32 + 1));
+        let wall_scan = Scan::new(&ctx, &scan, &buf.params, &buf.wall_start, n as u32 + 1);
         let mut e = Self {
             model,
             step,
@@ -137,6 +147,7 @@ impl<D: Dim> GpuEngine<D> {
             current: 1,
             cell_scan,
             row_scans,
+            wall_scan,
             binds: None,
             need_rebuild: true,
             displacement: 0.0,
@@ -159,6 +170,11 @@ impl<D: Dim> GpuEngine<D> {
             e.cd = Some(contact_dynamics::CdState::new(&e, params, history.cd_floor));
         }
         Ok(e)
+    }
+
+    /// Every wall has a slot for each particle: contact dynamics, or more walls than bits.
+    fn every_wall(model: &Model<D>) -> bool {
+        model.cd().is_some() || model.walls.len() > 32
     }
 
     pub fn backend(&self) -> String {
@@ -233,8 +249,8 @@ impl<D: Dim> GpuEngine<D> {
 
     /// Stage reorder: every per-particle array the step carries (and `carried`, contact
     /// dynamics' velocities of this step) moved into the cell order bin_cells found, each
-    /// gathered into a scratch buffer the step overwrites anyway (`force`, `wall_force`,
-    /// `cursor`) and copied back; then the input index (from `old_index`, where the caller has
+    /// gathered into a scratch buffer the step overwrites anyway (`force`, `cursor`) and copied
+    /// back; then the input index (from `old_index`, where the caller has
     /// put it), and its inverse.
     fn record_reorder(&self, enc: &mut wgpu::CommandEncoder, carried: &[&Buffer]) {
         let n = self.n as u64;
@@ -257,11 +273,6 @@ impl<D: Dim> GpuEngine<D> {
             run(enc, "gather", &bind(field, &b.force, &b.material, &b.cursor), n);
             enc.copy_buffer_to_buffer(&b.force, 0, field, 0, n * 16);
         }
-        let wall_slots = n * self.n_walls as u64;
-        if wall_slots > 0 && b.wall_spring.size() >= wall_slots * 16 {
-            run(enc, "gather_wall_slots", &bind(&b.wall_spring, &b.wall_force, &b.material, &b.cursor), wall_slots);
-            enc.copy_buffer_to_buffer(&b.wall_force, 0, &b.wall_spring, 0, wall_slots * 16);
-        }
         run(enc, "gather_u32", &bind(&b.pos, &b.force, &b.material, &b.cursor), n);
         enc.copy_buffer_to_buffer(&b.cursor, 0, &b.material, 0, n * 4);
         enc.clear_buffer(&b.cursor, 0, None);
@@ -271,7 +282,8 @@ impl<D: Dim> GpuEngine<D> {
 
     /// Stages bin_cells, prefix_sum, reorder and neighbors: bins the particles, moves them into
     /// cell order and builds the new list into the other slot, carrying springs over from the
-    /// current one; in MD, then the walls each particle can reach (walls' entry `reach`).
+    /// current one; in MD, the walls each particle can reach and their slots (walls' entry
+    /// `reach`, prefix_sum), then the wall springs into those (walls' `carry`).
     fn rebuild(&mut self) -> Result<(), GpuError> {
         let (new, n) = (1 - self.current, self.n);
         let bind_bin = self.bind(&self.bin, new);
@@ -300,6 +312,19 @@ impl<D: Dim> GpuEngine<D> {
         let carried = self.cd.as_ref().map(|cd| cd.carried()).unwrap_or_default();
         self.record_reorder(&mut enc, &carried);
         enc.copy_buffer_to_buffer(&self.buf.pos, 0, &self.buf.pos_ref, 0, n as u64 * 16);
+        let walls = self.n_walls > 0;
+        let reach = walls && !Self::every_wall(&self.model);
+        if walls {
+            let b = &self.buf;
+            enc.copy_buffer_to_buffer(&b.wall_reach, 0, &b.old_wall_reach, 0, n as u64 * 4);
+            enc.copy_buffer_to_buffer(&b.wall_start, 0, &b.old_wall_start, 0, (n as u64 + 1) * 4);
+        }
+        if reach {
+            enc.clear_buffer(&self.buf.wall_start, 0, None);
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            self.walls.dispatch(&mut pass, "reach", &self.bind(&self.walls, new), n, WORKGROUP);
+            self.wall_scan.record(&self.scan, &mut pass);
+        }
         let bind_neighbors = self.bind(&self.neighbors, new);
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -321,15 +346,35 @@ impl<D: Dim> GpuEngine<D> {
             }
             self.lists[new].grow(&self.ctx.device, total, self.variant.friction);
         }
+        let wall_slots = if reach { state::read_u32_at(&self.ctx, &self.buf.wall_start, n as u64)? as u64 } else { n as u64 * self.n_walls as u64 };
+        let wall_room = wall_slots > self.buf.wall_force.size() / 16;
+        if wall_room {
+            self.buf.wall_force = storage_buffer(&self.ctx.device, "wall_force", state::capacity_for(wall_slots) * 16);
+        }
         let bind_neighbors = self.bind(&self.neighbors, new);
+        let bind_walls = self.bind(&self.walls, new);
+        let carry = walls && self.variant.friction;
         let mut enc = self.encoder();
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.neighbors.dispatch(&mut pass, "fill_neighbors", &bind_neighbors, n, WORKGROUP);
             self.neighbors.dispatch(&mut pass, "sort_rows", &bind_neighbors, n, WORKGROUP);
-            if self.cd.is_none() && self.n_walls > 0 {
-                self.walls.dispatch(&mut pass, "reach", &self.bind(&self.walls, new), n, WORKGROUP);
+            if carry {
+                self.walls.dispatch(&mut pass, "carry", &bind_walls, n, WORKGROUP);
             }
+        }
+        // The springs' new slots, from the scratch the carry wrote (the old springs, which it
+        // read, are dropped with their buffer when it had to grow).
+        if carry {
+            if wall_room {
+                self.buf.wall_spring = storage_buffer(&self.ctx.device, "wall_spring", self.buf.wall_force.size());
+            }
+            if wall_slots > 0 {
+                enc.copy_buffer_to_buffer(&self.buf.wall_force, 0, &self.buf.wall_spring, 0, wall_slots * 16);
+            }
+        }
+        if walls {
+            enc.clear_buffer(&self.buf.wall_force, 0, None);
         }
         self.submit(enc);
         self.current = new;
@@ -502,9 +547,17 @@ impl<D: Dim> GpuEngine<D> {
         self.lists[self.current].read(&self.ctx, slot_force, &self.order()?, self.variant.friction)
     }
 
-    /// Per wall slot: (ξ_t, force on the particle, f_n) (input order).
+    /// Per particle and wall: (ξ_t, force on the particle, f_n) (input order; zero out of reach).
     fn wall_slots(&self) -> Result<state::SlotReadback<D>, GpuError> {
-        self.buf.wall_slots::<D>(&self.ctx, &self.order()?, self.n_walls as usize, self.variant.friction)
+        let (n, nw) = (self.n as usize, self.n_walls as usize);
+        let layout = self.buf.wall_layout(&self.ctx, n, nw, Self::every_wall(&self.model))?;
+        self.buf.wall_slots::<D>(&self.ctx, &self.order()?, &layout, nw, self.variant.friction)
+    }
+
+    /// The wall slots the device holds now.
+    pub fn wall_slot_count(&self) -> Result<usize, GpuError> {
+        let (n, nw) = (self.n as usize, self.n_walls as usize);
+        Ok(self.buf.wall_layout(&self.ctx, n, nw, Self::every_wall(&self.model))?.len())
     }
 
     /// The bytes of the buffer the kernels bind as `name` (the current list's for a list's

@@ -5,6 +5,7 @@
 
 use super::context::{GpuContext, GpuError};
 use super::layout;
+use crate::boundary::WallSlots;
 use crate::history::History;
 use crate::math::Dim;
 use crate::model::Model;
@@ -80,11 +81,16 @@ named_buffers! {
         index,
         old_index,
         slot_of,
-        /// Per wall slot (i · n_walls + w): ξ_t, and the force on the particle with f_n.
+        /// Per wall slot (`src/boundary/wall_slots.rs`): ξ_t, and the force on the particle with
+        /// f_n (scratch for the springs' move at a list build).
         wall_spring,
         wall_force,
-        /// u32 per particle: the walls it can reach until the next list build (bit w).
+        /// u32 per particle: the walls it can reach until the next list build (bit w), now and
+        /// at the last build (by the slots then); n + 1: the rows of its wall slots, likewise.
         wall_reach,
+        old_wall_reach,
+        wall_start,
+        old_wall_start,
         /// Per slot of the current list: the force on the row's particle (xyz) and f_n (w); with
         /// springs, in the idle list's spring buffer instead (16 bytes here).
         slot_force,
@@ -163,6 +169,24 @@ pub fn init_buffer(device: &wgpu::Device, label: &str, contents: &[u8], usage: B
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: &padded, usage })
 }
 
+/// A zeroed storage buffer of `bytes` (at least those of `contents`) that starts with `contents`.
+pub fn with_room(ctx: &GpuContext, label: &str, bytes: u64, contents: &[u8]) -> Buffer {
+    let buf = storage_buffer(&ctx.device, label, bytes.max(contents.len() as u64));
+    if !contents.is_empty() {
+        ctx.queue.write_buffer(&buf, 0, contents);
+    }
+    buf
+}
+
+/// The walls each particle can reach as the shaders hold them: every wall as all its bits (none
+/// with more than 32 walls, where `wall_slot_of` reads no bits).
+pub fn gpu_reach(walls: &WallSlots, n: usize, n_walls: usize) -> Vec<u32> {
+    if walls.reach.is_empty() {
+        return vec![if n_walls <= 32 { ((1u64 << n_walls) - 1) as u32 } else { 0 }; n];
+    }
+    walls.reach.clone()
+}
+
 /// The walls as the shaders read them (at least one element: a binding is never empty).
 pub fn gpu_walls<D: Dim>(walls: &[crate::boundary::Wall<D>]) -> Vec<layout::Wall> {
     let mut out: Vec<layout::Wall> = walls
@@ -194,30 +218,33 @@ pub fn capacity_for(slots: u64) -> u64 {
     (slots + slots / 8 + 64).next_multiple_of(4)
 }
 
-/// GPU bytes a scene of `n` particles on `n_cells` cells whose list needs `slots` slots takes:
-/// (total, largest single buffer), the buffers of [`Buffers::upload`] and its lists once both
-/// have been built for `slots`. Contact dynamics adds its Jacobi buffers (the velocities before
+/// GPU bytes a scene of `n` particles on `n_cells` cells whose list needs `slots` slots and
+/// whose walls `wall_slots` ([`WallSlots::len`]) takes: (total, largest single buffer), the
+/// buffers of [`Buffers::upload`] and its lists once both have been built for `slots`. Contact dynamics adds its Jacobi buffers (the velocities before
 /// and without the impulses, the relaxation weights, the statistics, the next iterate per slot
 /// and wall slot, and with momentum the previous one too).
-pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots: usize) -> (u64, u64) {
+pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots: usize, wall_slots: usize) -> (u64, u64) {
     let (n, nw, cells) = (n as u64, model.walls.len() as u64, n_cells as u64);
     let capacity = capacity_for(slots as u64);
+    let wall_capacity = capacity_for(wall_slots as u64);
     let spring = if model.keeps_history() { 16 } else { 0 };
     let blocks = n.div_ceil(BLOCK as u64);
     // Ten vec4 (pos, pos_lo, vel, vel_half, vel_half_lo, omega, omega_half, force, torque,
-    // pos_ref), nine u32 (material, cell_of, cell_particles, two cursors, index, old_index,
-    // slot_of, wall_reach), the wall slots.
-    let per_particle = 10 * 16 + 9 * 4 + nw * (16 + spring);
+    // pos_ref), twelve u32 (material, cell_of, cell_particles, two cursors, index, old_index,
+    // slot_of, the walls in reach and their slots' rows, now and at the last build).
+    let per_particle = 10 * 16 + 12 * 4;
+    // The wall slots: force, and spring (16 bytes when none).
+    let walls = 2 * 4 + wall_capacity * 16 + if spring > 0 { wall_capacity * spring } else { 16 };
     // Two lists (row_start, partner, spring) and one slot force, the current list's: with
     // springs, in the idle list's spring buffer.
     let slot_force = if spring > 0 { 0 } else { capacity * 16 };
     let lists = 2 * ((n + 1) * 4 + capacity * (4 + spring)) + slot_force;
-    let mut total = n * per_particle + lists + (2 * cells + 1) * 4 + blocks * columns(model.walls.len()) as u64 * 4;
+    let mut total = n * per_particle + walls + lists + (2 * cells + 1) * 4 + blocks * columns(model.walls.len()) as u64 * 4;
     if let Some(cd) = model.cd() {
         let iterates = if cd.acceleration == crate::cd::Acceleration::None { 1 } else { 2 };
         total += n * (4 * 16 + 4 + 16 + iterates * nw * 16) + iterates * capacity * 16 + blocks * 16;
     }
-    let largest = [n * 16, n * nw * 16, capacity * 16].into_iter().max().unwrap_or(0);
+    let largest = [n * 16, wall_capacity * 16, capacity * 16].into_iter().max().unwrap_or(0);
     (total, largest)
 }
 
@@ -228,13 +255,7 @@ impl List {
         // At least 4, so that the partners' 16 bytes at least are all slots the springs have.
         let capacity = (list.partner.len() as u64).max(1).next_multiple_of(4);
         let dev = &ctx.device;
-        let with = |label: &str, bytes: u64, contents: &[u8]| {
-            let buf = storage_buffer(dev, label, bytes);
-            if !contents.is_empty() {
-                ctx.queue.write_buffer(&buf, 0, contents);
-            }
-            buf
-        };
+        let with = |label: &str, bytes: u64, contents: &[u8]| with_room(ctx, label, bytes, contents);
         let spring: Vec<[f32; 4]> = list.spring.iter().map(|&s| vec4::<D>(s, 0.0)).collect();
         List {
             row_start: init_buffer(dev, "row_start", bytemuck::cast_slice(&list.row_start), STORAGE),
@@ -276,7 +297,8 @@ impl List {
 impl Buffers {
     /// The state of `p` (springs from `history`) on the device, and the two lists: an empty one,
     /// which the first rebuild sizes, and the history's, which it reads as old.
-    pub fn upload<D: Dim>(ctx: &GpuContext, model: &Model<D>, p: &Particles<D>, history: &History<D>, n_cells: u64) -> (Self, [List; 2]) {
+    /// `walls` are the wall slots to start with (as both now and old).
+    pub fn upload<D: Dim>(ctx: &GpuContext, model: &Model<D>, p: &Particles<D>, history: &History<D>, n_cells: u64, walls: &WallSlots) -> (Self, [List; 2]) {
         let (n, nw) = (p.len(), model.walls.len());
         let friction = model.keeps_history();
         let dev = &ctx.device;
@@ -290,18 +312,21 @@ impl Buffers {
         let force: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.force[i], 0.0)).collect();
         let torque: Vec<[f32; 4]> = (0..n).map(|i| ang4::<D>(p.torque[i], 0.0)).collect();
         let pairs: Vec<layout::PairParams> = model.pairs.entries.iter().map(layout::PairParams::from).collect();
-        let mut wall_spring = vec![[0f32; 4]; if friction { n * nw } else { 0 }];
+        let mut dense = vec![[0f32; 4]; if friction { n * nw } else { 0 }];
         if friction {
             for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_spring) {
-                wall_spring[i as usize * nw + w as usize] = vec4::<D>(s, 0.0);
+                dense[i as usize * nw + w as usize] = vec4::<D>(s, 0.0);
             }
         }
+        // Stored in input order until the first list build.
+        let identity: Vec<u32> = (0..n as u32).collect();
+        let wall_spring = walls.carry(&WallSlots::every_wall(n, nw), &dense, &identity);
+        let wall_capacity = capacity_for(walls.len() as u64);
+        let reach = gpu_reach(walls, n, nw);
         let columns = columns(nw) as u64;
         let blocks = (n as u32).div_ceil(BLOCK) as u64;
         let old = NeighborList::<D>::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone());
         let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), friction), List::upload(ctx, &old, friction)];
-        // Stored in input order until the first list build.
-        let identity: Vec<u32> = (0..n as u32).collect();
         let buffers = Buffers {
             params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),
             pos: init("pos", bytemuck::cast_slice(&pos)),
@@ -325,9 +350,12 @@ impl Buffers {
             index: init("index", bytemuck::cast_slice(&identity)),
             old_index: init("old_index", bytemuck::cast_slice(&identity)),
             slot_of: init("slot_of", bytemuck::cast_slice(&identity)),
-            wall_spring: init("wall_spring", bytemuck::cast_slice(&wall_spring)),
-            wall_force: zeros("wall_force", (n * nw) as u64 * 16),
-            wall_reach: zeros("wall_reach", n as u64 * 4),
+            wall_spring: with_room(ctx, "wall_spring", if friction { wall_capacity * 16 } else { 16 }, bytemuck::cast_slice(&wall_spring)),
+            wall_force: zeros("wall_force", wall_capacity * 16),
+            wall_reach: init("wall_reach", bytemuck::cast_slice(&reach)),
+            old_wall_reach: init("old_wall_reach", bytemuck::cast_slice(&reach)),
+            wall_start: init("wall_start", bytemuck::cast_slice(&walls.start)),
+            old_wall_start: init("old_wall_start", bytemuck::cast_slice(&walls.start)),
             slot_force: zeros("slot_force", 16),
             flags: zeros("flags", 16),
             partials: zeros("partials", blocks * columns * 4),
@@ -370,12 +398,20 @@ impl Buffers {
         Ok((order.export(&force).iter().map(from4::<D>).collect(), order.export(&torque).iter().map(ang_from4::<D>).collect()))
     }
 
-    /// Per wall slot in input order: (ξ_t, force on the particle, f_n).
-    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, order: &Order, n_walls: usize, friction: bool) -> Result<SlotReadback<D>, GpuError> {
-        let slots = order.index.len() * n_walls;
-        let read = |b: &Buffer| -> Result<Vec<[f32; 4]>, GpuError> { Ok(order.export_rows(&read_f32x4(ctx, b, slots)?, n_walls)) };
-        let spring = if friction && slots > 0 { read(&self.wall_spring)?.iter().map(from4::<D>).collect() } else { vec![] };
-        let wf = if slots > 0 { read(&self.wall_force)? } else { vec![] };
+    /// The wall slots the device holds (`every_wall`: contact dynamics, or more walls than bits).
+    pub fn wall_layout(&self, ctx: &GpuContext, n: usize, n_walls: usize, every_wall: bool) -> Result<WallSlots, GpuError> {
+        Ok(if every_wall { WallSlots::every_wall(n, n_walls) } else { WallSlots::from_reach(read_u32(ctx, &self.wall_reach, n)?, n_walls) })
+    }
+
+    /// Per particle and wall in input order (zero out of reach): (ξ_t, force on the particle, f_n).
+    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, order: &Order, layout: &WallSlots, n_walls: usize, friction: bool) -> Result<SlotReadback<D>, GpuError> {
+        let slots = layout.len();
+        let read = |b: &Buffer| -> Result<Vec<[f32; 4]>, GpuError> {
+            let raw = if slots > 0 { read_f32x4(ctx, b, slots)? } else { vec![] };
+            Ok(order.export_rows(&layout.dense(&raw), n_walls))
+        };
+        let spring = if friction { read(&self.wall_spring)?.iter().map(from4::<D>).collect() } else { vec![] };
+        let wf = read(&self.wall_force)?;
         Ok((spring, wf.iter().map(from4::<D>).collect(), wf.iter().map(|v| v[3] as f64).collect()))
     }
 }

@@ -27,6 +27,8 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("pos_lo"),
         read("index"),
         read("slot_of"),
+        read("wall_start"),
+        read("wall_reach"),
     ],
 };
 

@@ -6,7 +6,7 @@ use super::{read, read_write, uniform, KernelSpec};
 pub const SPEC: KernelSpec = KernelSpec {
     name: "reorder",
     source: include_str!("../../../shaders/reorder.wgsl"),
-    entries: &["gather", "gather_wall_slots", "gather_u32", "invert"],
+    entries: &["gather", "gather_u32", "invert"],
     bindings: &[
         uniform("params"),
         read("cell_particles"),

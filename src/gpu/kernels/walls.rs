@@ -1,11 +1,12 @@
-//! Host side of `shaders/walls.wgsl` (CPU twin: `src/cpu/walls.rs`).
+//! Host side of `shaders/walls.wgsl` (CPU twins: `src/cpu/walls.rs`; `reach` and `carry` in
+//! `src/boundary/wall_slots.rs`).
 
 use super::{read, read_write, uniform, KernelSpec};
 
 pub const SPEC: KernelSpec = KernelSpec {
     name: "walls",
     source: include_str!("../../../shaders/walls.wgsl"),
-    entries: &["walls_main", "reach"],
+    entries: &["walls_main", "reach", "carry"],
     bindings: &[
         uniform("params"),
         read("pos"),
@@ -22,5 +23,9 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("vel_half"),
         read("omega_half"),
         read_write("wall_reach"),
+        read_write("wall_start"),
+        read("old_wall_reach"),
+        read("old_wall_start"),
+        read("cell_particles"),
     ],
 };
