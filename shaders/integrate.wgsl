@@ -1,6 +1,7 @@
 // Leap-frog (seed): one invocation per particle. U(t+δt/2) = U(t−lag) + a(t)(δt/2 + lag),
 // r(t+δt) = r(t) + U(t+δt/2)δt (wrapped on periodic axes), U(t+δt) ≈ U(t+δt/2) + a(t)δt/2.
-// U(t+δt/2) and r are compensated sums (pos + pos_lo, vel_half + vel_half_lo).
+// U(t+δt/2) and r are compensated sums (pos + pos_lo, vel_half + vel_half_lo). Then the rebuild
+// check's largest displacement since the list build (flags[0], as in neighbors' max_displacement).
 // keep in sync with src/cpu/integrate.rs
 
 @group(0) @binding(1) var<storage, read> force: array<vec4<f32>>;
@@ -12,13 +13,28 @@
 @group(0) @binding(7) var<storage, read_write> omega_half: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> pos_lo: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> vel_half_lo: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> pos_ref: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read_write> flags: array<atomic<u32>>;
 
 @compute @workgroup_size(64)
-fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+fn integrate(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_index) l: u32,
+) {
     let i = flat_index(gid, groups);
-    if (i >= params.n) {
-        return;
+    var moved = 0u;
+    if (i < params.n) {
+        moved = step_particle(i);
     }
+    let m = workgroup_largest(l, moved);
+    if (l == 0u) {
+        atomicMax(&flags[0], m);
+    }
+}
+
+// Particle i's step; returns its displacement since the list build (displacement_bits).
+fn step_particle(i: u32) -> u32 {
     let kick = 0.5 * params.dt + params.lag;
     let v = vel[i];
     let a = force[i].xyz * v.w + params.gravity.xyz;
@@ -28,7 +44,8 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     let vh = u.hi + u.lo;
     let x = pos[i];
     let r = compensated_add(x.xyz, pos_lo[i].xyz, vh * params.dt);
-    pos[i] = vec4<f32>(wrap(r.hi), x.w);
+    let moved = wrap(r.hi);
+    pos[i] = vec4<f32>(moved, x.w);
     pos_lo[i] = vec4<f32>(r.lo, 0.0);
     vel[i] = vec4<f32>(vh + a * (0.5 * params.dt), v.w);
     if (FRICTION) {
@@ -38,4 +55,5 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         omega_half[i] = vec4<f32>(wh, 0.0);
         omega[i] = vec4<f32>(wh + alpha * (0.5 * params.dt), w.w);
     }
+    return displacement_bits(moved, pos_ref[i].xyz);
 }

@@ -188,9 +188,8 @@ fn sort_rows(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
 }
 
 // flags[0] = max over particles of |x − x_build| (a non-negative f32 as bits, so that u32 order is
-// f32 order and a NaN wins): the workgroup's largest first, then one atomic per workgroup.
-var<workgroup> largest: array<u32, 64>;
-
+// f32 order and a NaN wins): the workgroup's largest first, then one atomic per workgroup. The MD
+// step takes it in integrate; contact dynamics, which moves the grains in its own stages, here.
 @compute @workgroup_size(64)
 fn max_displacement(
     @builtin(global_invocation_id) gid: vec3<u32>,
@@ -200,17 +199,10 @@ fn max_displacement(
     let i = flat_index(gid, groups);
     var d = 0u;
     if (i < params.n) {
-        d = bitcast<u32>(length(minimum_image(pos[i].xyz - pos_ref[i].xyz)));
+        d = displacement_bits(pos[i].xyz, pos_ref[i].xyz);
     }
-    largest[l] = d;
-    workgroupBarrier();
-    for (var s = 32u; s > 0u; s = s >> 1u) {
-        if (l < s) {
-            largest[l] = max(largest[l], largest[l + s]);
-        }
-        workgroupBarrier();
-    }
+    let m = workgroup_largest(l, d);
     if (l == 0u) {
-        atomicMax(&flags[0], largest[0]);
+        atomicMax(&flags[0], m);
     }
 }

@@ -75,6 +75,27 @@ fn wall_slot_of(start: u32, reach: u32, w: u32) -> i32 {
     return i32(start + countOneBits(reach & ((1u << w) - 1u)));
 }
 
+// |x − x_build| (minimum image) as the bits of a non-negative f32, whose u32 order is the f32
+// order, with a NaN above every number.
+fn displacement_bits(x: vec3<f32>, x_build: vec3<f32>) -> u32 {
+    return bitcast<u32>(length(minimum_image(x - x_build)));
+}
+
+// The largest of a workgroup's 64 values (each invocation's `value`; `l` its local index) by a
+// tree in workgroup memory: every invocation of the workgroup calls it, once per dispatch.
+var<workgroup> largest: array<u32, 64>;
+fn workgroup_largest(l: u32, value: u32) -> u32 {
+    largest[l] = value;
+    workgroupBarrier();
+    for (var s = 32u; s > 0u; s = s >> 1u) {
+        if (l < s) {
+            largest[l] = max(largest[l], largest[l + s]);
+        }
+        workgroupBarrier();
+    }
+    return largest[0];
+}
+
 // The flat index of an invocation of a (possibly 2D, for more than 65535 groups) dispatch.
 fn flat_index(gid: vec3<u32>, groups: vec3<u32>) -> u32 {
     return gid.x + gid.y * groups.x * WORKGROUP;

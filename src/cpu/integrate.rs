@@ -5,6 +5,7 @@
 use super::chunks::CHUNK;
 use crate::boundary::Domain;
 use crate::math::Dim;
+use super::neighbors::largest;
 use crate::state::Particles;
 use rayon::prelude::*;
 
@@ -15,6 +16,8 @@ type Spins<'a, D> = (&'a mut [<D as Dim>::AngVector], &'a mut [<D as Dim>::AngVe
 /// U(t + δt/2) = U(t − δt/2) + a(t) δt (a half kick δt/2 at the first step, `lag` = 0),
 /// r(t + δt) = r(t) + U(t + δt/2) δt, and the estimate U(t + δt) = U(t + δt/2) + a(t) δt/2 that
 /// the next force evaluation uses. Rotations only when `rotation` (something can spin them).
+/// Returns the largest displacement from `reference`, the positions at the list build (0 when
+/// there are none yet), as [`super::neighbors::max_displacement`] would find it after the step.
 pub fn integrate<D: Dim>(
     p: &mut Particles<D>,
     domain: &Domain<D>,
@@ -22,7 +25,8 @@ pub fn integrate<D: Dim>(
     dt: f64,
     lag: f64,
     rotation: bool,
-) {
+    reference: &[D::Vector],
+) -> f64 {
     let kick = 0.5 * dt + lag;
     let (force, inv_mass, torque, inv_inertia) = (&p.force, &p.inv_mass, &p.torque, &p.inv_inertia);
     let spins: Vec<Spins<D>> = if rotation {
@@ -36,18 +40,24 @@ pub fn integrate<D: Dim>(
         .zip(p.velocity.par_chunks_mut(CHUNK))
         .zip(spins)
         .enumerate()
-        .for_each(|(c, (((x, vh), v), (wh, w)))| {
+        .map(|(c, (((x, vh), v), (wh, w)))| {
             let first = c * CHUNK;
+            let mut moved = 0.0;
             for (l, ((x, vh), v)) in x.iter_mut().zip(vh.iter_mut()).zip(v.iter_mut()).enumerate() {
                 let a = force[first + l] * inv_mass[first + l] + gravity;
                 *vh += a * kick;
                 *x = domain.wrap(*x + *vh * dt);
                 *v = *vh + a * (0.5 * dt);
+                if let Some(&x0) = reference.get(first + l) {
+                    moved = largest(moved, D::norm(domain.minimum_image(*x - x0)));
+                }
             }
             for (l, (wh, w)) in wh.iter_mut().zip(w.iter_mut()).enumerate() {
                 let alpha = torque[first + l] * inv_inertia[first + l];
                 *wh += alpha * kick;
                 *w = *wh + alpha * (0.5 * dt);
             }
-        });
+            moved
+        })
+        .reduce(|| 0.0, largest)
 }

@@ -53,6 +53,8 @@ pub struct CpuEngine<D: Dim> {
     built: bool,
     /// The largest displacement since the build at the last check, m.
     pub(crate) displacement: f64,
+    /// The largest displacement since the build after the last integrate, when it found it.
+    moved: Option<f64>,
     /// How far (m) a grain may move in the coming half step (contact dynamics; 0 for MD): the
     /// list must hold every pair that can close before the next check.
     lookahead: f64,
@@ -97,6 +99,7 @@ impl<D: Dim> CpuEngine<D> {
             built: false,
             lookahead: 0.0,
             displacement: 0.0,
+            moved: None,
             cd_floor: history.cd_floor,
             gear: Default::default(),
             cd_totals: Default::default(),
@@ -116,13 +119,13 @@ impl<D: Dim> CpuEngine<D> {
     fn update_list(&mut self) {
         let t = self.time();
         if self.built {
-            let t0 = self.stopwatch.start();
-            let moved = neighbors::max_displacement(
-                &self.model.domain,
-                &self.particles.position,
-                &self.position_at_build,
-            );
-            self.stopwatch.stop("max_displacement", t0);
+            // Leap-frog's integrate found it; Gear and contact dynamics move the grains elsewhere.
+            let moved = self.moved.take().unwrap_or_else(|| {
+                let t0 = self.stopwatch.start();
+                let moved = neighbors::max_displacement(&self.model.domain, &self.particles.position, &self.position_at_build);
+                self.stopwatch.stop("max_displacement", t0);
+                moved
+            });
             self.displacement = moved;
             if moved + self.model.wall_displacement(&self.wall_offsets_at_build, t) + self.lookahead <= 0.5 * self.model.skin {
                 return;
@@ -337,7 +340,10 @@ impl<D: Dim> CpuEngine<D> {
         let m = &self.model;
         let t0 = self.stopwatch.start();
         match m.integrator {
-            Integrator::LeapFrog => integrate::integrate(&mut self.particles, &m.domain, m.gravity, m.dt, m.velocity_lag(self.step), m.friction),
+            Integrator::LeapFrog => {
+                let (lag, reference) = (m.velocity_lag(self.step), &self.position_at_build);
+                self.moved = Some(integrate::integrate(&mut self.particles, &m.domain, m.gravity, m.dt, lag, m.friction, reference));
+            }
             Integrator::Gear => gear::correct_and_predict(&mut self.particles, &mut self.gear, &m.domain, m.gravity, m.dt, m.friction),
         }
         self.stopwatch.stop("integrate", t0);

@@ -122,6 +122,16 @@ pub fn max_displacement<D: Dim>(domain: &Domain<D>, position: &[D::Vector], refe
         .par_iter()
         .zip(reference.par_iter())
         .map(|(&x, &x0)| D::norm(domain.minimum_image(x - x0)))
-        // NaN wins (f64::max would drop it): a position that is not finite must show.
-        .reduce(|| 0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+        .reduce(|| 0.0, largest)
+}
+
+/// The larger of two displacements; a NaN wins (f64::max would drop it): a position that is not
+/// finite must show.
+#[inline]
+pub fn largest(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }

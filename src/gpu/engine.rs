@@ -1,7 +1,7 @@
 //! The smooth-DEM step on the GPU as a list of stages, the kernels of `shaders/` over the named
 //! buffers of [`super::state`], dispatched in the order of the CPU engine (`src/cpu/mod.rs`): on a rebuild
-//! bin_cells, prefix_sum, reorder (into cell order), neighbors; then forces, walls, integrate and
-//! the displacement check. Readbacks come in input order (`src/order.rs`). The
+//! bin_cells, prefix_sum, reorder (into cell order), neighbors; then forces, walls, and integrate
+//! with the displacement check. Readbacks come in input order (`src/order.rs`). The
 //! only readback in the step loop is the 4-byte largest displacement that decides a rebuild (and,
 //! on a rebuild, the 4-byte size of the new list).
 
@@ -424,8 +424,8 @@ impl<D: Dim> GpuEngine<D> {
         Ok(())
     }
 
-    /// Stages integrate and the displacement check; reads back the largest displacement to
-    /// decide the next rebuild.
+    /// Stage integrate, which also finds the largest displacement since the build; reads it back
+    /// to decide the next rebuild.
     pub fn integrate(&mut self) -> Result<(), GpuError> {
         if self.cd.is_some() {
             self.cd_end();
@@ -437,7 +437,6 @@ impl<D: Dim> GpuEngine<D> {
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.integrate.dispatch(&mut pass, "integrate", &binds.integrate, self.n, WORKGROUP);
-            self.neighbors.dispatch(&mut pass, "max_displacement", &binds.displacement, self.n, WORKGROUP);
         }
         self.submit(enc);
         self.step += 1;

@@ -17,5 +17,7 @@ pub const SPEC: KernelSpec = KernelSpec {
         read_write("omega_half"),
         read_write("pos_lo"),
         read_write("vel_half_lo"),
+        read("pos_ref"),
+        read_write("flags"),
     ],
 };
