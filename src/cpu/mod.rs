@@ -171,10 +171,7 @@ impl<D: Dim> CpuEngine<D> {
         } else {
             WallSlots::from_reach(wall_slots::reach(&p.position, &p.radius, &m.walls, t, m.skin), nw)
         };
-        self.wall_spring = self.wall_slots.carry(old, &self.wall_spring, map);
-        if !m.keeps_history() {
-            self.wall_spring.clear();
-        }
+        self.wall_spring = if m.keeps_history() { self.wall_slots.carry(old, &self.wall_spring, map) } else { vec![] };
         self.wall_force = vec![D::zero(); self.wall_slots.len()];
         self.wall_normal_force = vec![0.0; self.wall_slots.len()];
     }
