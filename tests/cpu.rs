@@ -121,6 +121,94 @@ fn binning_is_a_stable_counting_sort() {
     }
 }
 
+/// Each pair evaluated once and gathered gives, bit for bit, what evaluating every slot from its
+/// own row gives (the law evaluated from the row's side, summed in row order): forces, torques,
+/// per-slot forces, f_n and springs, on a dense periodic set of two materials, agitated and
+/// spinning, with springs already loaded.
+fn check_pairs_once<D: Dim>() {
+    use sable::contact::{contact_force, contact_velocity, lever, ContactPoint};
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let domain = cube::<D>(0.0, 0.01, true);
+    let (x, r) = random_set::<D>(&mut rng, &domain, 400, 0.0004, 0.0009);
+    let (soft, mut hard) = (material(1e3, 0.5, 0.4, RestitutionMapping::Seed), material(4e3, 0.8, 0.6, RestitutionMapping::Seed));
+    hard.tangential_damping_ratio = 0.3;
+    let table = PairTable::new(&[soft.clone(), hard]).unwrap();
+    let random = |rng: &mut ChaCha8Rng, scale: f64| {
+        let mut v = D::zero();
+        for a in 0..D::DIM {
+            v[a] = rng.gen_range(-scale..scale);
+        }
+        v
+    };
+    let mut p = Particles::<D>::default();
+    for (k, (&x, &r)) in x.iter().zip(&r).enumerate() {
+        p.push(x, r, soft.density, random(&mut rng, 0.3), Default::default(), (k % 2) as u32);
+    }
+    for i in 0..p.len() {
+        p.velocity_half[i] = random(&mut rng, 0.3);
+        let spin = |rng: &mut ChaCha8Rng| D::ang_from_slice(&(0..D::ANG_DIM).map(|_| rng.gen_range(-50.0..50.0)).collect::<Vec<_>>()).unwrap();
+        (p.angular_velocity[i], p.angular_velocity_half[i]) = (spin(&mut rng), spin(&mut rng));
+    }
+    let grid = Hierarchy::new(&domain, &r, 1e-4);
+    let mut list = neighbors::list_of(&grid, &domain, &p.position, &r);
+    let index: Vec<u32> = (0..p.len() as u32).collect();
+    let pair_slots = neighbors::PairSlots::of(&list, &index);
+    let mirror = &pair_slots.mirror;
+    list.spring = vec![D::zero(); list.partner.len()];
+    for i in 0..p.len() {
+        for k in list.row(i) {
+            assert_eq!(mirror[mirror[k] as usize] as usize, k, "mirror is an involution");
+            assert_eq!(pair_slots.upper(i).contains(&(k as u32)), list.partner[k] as usize > i);
+            if list.partner[k] as usize > i {
+                list.spring[k] = random(&mut rng, 2e-5);
+                list.spring[mirror[k] as usize] = -list.spring[k];
+            }
+        }
+    }
+    let before = list.clone();
+    let increment = 2e-6;
+    let (mut slot_torque, mut slot_force, mut normal_force) = (vec![], vec![], vec![]);
+    sable::cpu::forces::forces(&mut p, &domain, &table, true, increment, &mut list, &pair_slots, &mut slot_torque, &mut slot_force, &mut normal_force);
+    let (mut touching, mut sliding) = (0, 0);
+    for i in 0..p.len() {
+        let (mut f, mut m) = (D::zero(), D::AngVector::default());
+        for k in before.row(i) {
+            let j = before.partner[k] as usize;
+            let d = domain.minimum_image(p.position[j] - p.position[i]);
+            let dist = D::norm(d);
+            let overlap = r[i] + r[j] - dist;
+            if overlap <= 0.0 {
+                assert_eq!((slot_force[k], normal_force[k], list.spring[k]), (D::zero(), 0.0, D::zero()));
+                continue;
+            }
+            let n = d * (1.0 / dist);
+            let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
+            let rel = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
+            let c = ContactPoint::<D> {
+                normal: n,
+                overlap,
+                relative_velocity: rel(&p.velocity, &p.angular_velocity),
+                displacement: rel(&p.velocity_half, &p.angular_velocity_half) * increment,
+                reduced_mass: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
+            };
+            let cf = contact_force(&c, table.get(p.material[i], p.material[j]), before.spring[k], true);
+            assert_eq!((slot_force[k], normal_force[k], list.spring[k]), (cf.force, cf.normal_force, cf.spring), "slot {k} of row {i}");
+            f += cf.force;
+            m += cf.moment_arm_torque * a_i;
+            touching += 1;
+            sliding += (D::norm(cf.force - n * (-cf.normal_force)) >= 0.999 * table.get(p.material[i], p.material[j]).friction * cf.normal_force) as usize;
+        }
+        assert_eq!((p.force[i], p.torque[i]), (f, m), "particle {i}");
+    }
+    assert!(touching > 200 && sliding > 10 && sliding < touching, "{}D: {touching} touching slots, {sliding} sliding", D::DIM);
+}
+
+#[test]
+fn each_pair_once_equals_every_slot_from_its_row() {
+    check_pairs_once::<D2>();
+    check_pairs_once::<D3>();
+}
+
 /// A small frictional, agitated packing under gravity in a box, for the determinism and resume tests.
 fn pour<D: Dim>() -> CpuEngine<D> {
     let mut mat = material(if D::DIM == 2 { 1e5 } else { 1e3 }, 0.5, 0.5, RestitutionMapping::Seed);

@@ -36,6 +36,37 @@ pub fn split_rows<'a, T>(mut data: &'a mut [T], row_start: &[u32]) -> Vec<&'a mu
     rows
 }
 
+/// A slot array that parallel work writes at disjoint slots, each slot by one writer, without a
+/// slice per writer (a pair's two slots lie in two rows); bounds are checked.
+pub struct DisjointSlots<'a, T> {
+    data: *mut T,
+    len: usize,
+    _slots: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: the writers' contract (one writer per slot, `write` and `read`) rules out data races.
+unsafe impl<T: Send> Sync for DisjointSlots<'_, T> {}
+
+impl<'a, T: Copy> DisjointSlots<'a, T> {
+    pub fn new(slots: &'a mut [T]) -> Self {
+        Self { data: slots.as_mut_ptr(), len: slots.len(), _slots: std::marker::PhantomData }
+    }
+    /// # Safety
+    /// No other thread reads or writes slot `k` while these slots are shared.
+    #[inline]
+    pub unsafe fn write(&self, k: usize, value: T) {
+        assert!(k < self.len, "slot {k} of {}", self.len);
+        unsafe { self.data.add(k).write(value) }
+    }
+    /// # Safety
+    /// As for [`Self::write`].
+    #[inline]
+    pub unsafe fn read(&self, k: usize) -> T {
+        assert!(k < self.len, "slot {k} of {}", self.len);
+        unsafe { self.data.add(k).read() }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,19 +1,21 @@
-//! Particle–particle contact forces: one invocation per particle sums the contacts of its row of
-//! the full neighbour list (no atomics, a fixed order), updating the row's springs.
+//! Particle–particle contact forces, each pair evaluated once. The law is odd under exchanging
+//! the grains (n, the relative velocity, the force and ξ_t change sign, f_n, the overlap and
+//! n × f_t do not, exactly, in IEEE arithmetic), so a pair is evaluated in the row of its lower
+//! particle, which writes both of its slots ([`pairs`]), and every particle then sums its own
+//! row in row order ([`gather`]). That is the sum, in the same order and value for value, that
+//! evaluating every slot from its own row gives, as the GPU does (`shaders/forces.wgsl`).
 
-use super::chunks::{split_slots, CHUNK};
-use super::neighbors::NeighborList;
+use super::chunks::{DisjointSlots, CHUNK};
+use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
-use crate::contact::{contact_force, contact_velocity, lever, ContactPoint};
+use crate::contact::{contact_force, contact_velocity, lever, ContactForce, ContactPoint};
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
 
-/// Writes the contact force and torque on every particle to `p.force` and `p.torque`, and per
-/// slot the force on the row's particle and f_n; springs of pairs that stop touching are reset.
-/// `increment` (s) times the half-step velocities is the springs' increment
-/// (`Model::spring_increment`).
+/// The contact forces of the step: [`pairs`], then [`gather`].
+#[allow(clippy::too_many_arguments)]
 pub fn forces<D: Dim>(
     p: &mut Particles<D>,
     domain: &Domain<D>,
@@ -21,65 +23,137 @@ pub fn forces<D: Dim>(
     friction: bool,
     increment: f64,
     list: &mut NeighborList<D>,
+    pair_slots: &PairSlots,
+    slot_torque: &mut Vec<D::AngVector>,
     slot_force: &mut Vec<D::Vector>,
     normal_force: &mut Vec<f64>,
 ) {
-    normal_force.resize(list.partner.len(), 0.0);
-    slot_force.resize(list.partner.len(), D::zero());
-    let row_start = &list.row_start;
-    let slots: Vec<_> = split_slots(slot_force, row_start).into_iter().zip(split_slots(normal_force, row_start)).collect();
-    let springs = split_slots(if friction { &mut list.spring[..] } else { &mut [] }, row_start);
-    let partner = &list.partner;
+    pairs(p, domain, table, friction, increment, list, pair_slots, (slot_force, slot_torque, normal_force));
+    gather(p, friction, &list.row_start, slot_force, slot_torque);
+}
+
+/// Evaluates the law of each pair in the row of its lower particle i (the slot of partner
+/// j > i, in `pair_slots.upper`), from the positions, both velocities and the slot's ξ_t, and
+/// writes both of the pair's slots: the force on the row's particle, its torque, f_n and ξ_t (zeros where
+/// the grains do not touch). The springs advance by `increment` (s) times the half-step
+/// velocities (`Model::spring_increment`).
+#[allow(clippy::too_many_arguments)]
+pub fn pairs<D: Dim>(
+    p: &Particles<D>,
+    domain: &Domain<D>,
+    table: &PairTable,
+    friction: bool,
+    increment: f64,
+    list: &mut NeighborList<D>,
+    pair_slots: &PairSlots,
+    (slot_force, slot_torque, normal_force): (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
+) {
+    let slots = list.partner.len();
+    slot_force.resize(slots, D::zero());
+    slot_torque.resize(if friction { slots } else { 0 }, Default::default());
+    normal_force.resize(slots, 0.0);
+    let (partner, mirror) = (&list.partner, &pair_slots.mirror);
+    let out = SlotOutputs::<D> {
+        force: DisjointSlots::new(slot_force),
+        torque: DisjointSlots::new(slot_torque),
+        normal_force: DisjointSlots::new(normal_force),
+        spring: DisjointSlots::new(if friction { &mut list.spring[..] } else { &mut [] }),
+        friction,
+    };
     let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
     let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
-    p.force
-        .par_chunks_mut(CHUNK)
-        .zip(p.torque.par_chunks_mut(CHUNK))
-        .zip(slots.into_par_iter().zip(springs))
-        .enumerate()
-        .for_each(|(c, ((force, torque), ((f_slot, fn_slot), spring_slot)))| {
-            let first = c * CHUNK;
-            let base = row_start[first] as usize;
-            for (l, (force, torque)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                let i = first + l;
-                let mut f = D::zero();
-                let mut m = D::AngVector::default();
-                let row = row_start[i] as usize..row_start[i + 1] as usize;
-                for (k, &j) in row.clone().zip(&partner[row]) {
-                    let (j, s) = (j as usize, k - base);
-                    let d = domain.minimum_image(x[j] - x[i]);
-                    let dist = D::norm(d);
-                    let overlap = r[i] + r[j] - dist;
-                    if overlap <= 0.0 || dist == 0.0 {
-                        f_slot[s] = D::zero();
-                        fn_slot[s] = 0.0;
-                        if friction {
-                            spring_slot[s] = D::zero();
-                        }
-                        continue;
-                    }
-                    let n = d * (1.0 / dist);
-                    let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
-                    let relative = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
-                    let c = ContactPoint::<D> {
-                        normal: n,
-                        overlap,
-                        relative_velocity: relative(v, w),
-                        displacement: if friction { relative(vh, wh) * increment } else { D::zero() },
-                        reduced_mass: 1.0 / (inv_m[i] + inv_m[j]),
-                    };
-                    let spring = if friction { spring_slot[s] } else { D::zero() };
-                    let cf = contact_force(&c, table.get(mat[i], mat[j]), spring, friction);
-                    if friction {
-                        spring_slot[s] = cf.spring;
-                    }
-                    f_slot[s] = cf.force;
-                    fn_slot[s] = cf.normal_force;
-                    f += cf.force;
-                    m += cf.moment_arm_torque * a_i;
+    let n = p.len();
+    (0..n.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+        for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
+            for &k in pair_slots.upper(i) {
+                let (k, j) = (k as usize, partner[k as usize] as usize);
+                let slots = (k, mirror[k] as usize);
+                let d = domain.minimum_image(x[j] - x[i]);
+                let (reach, d2) = (r[i] + r[j], D::dot(d, d));
+                // SAFETY: each slot belongs to one pair, and each pair is evaluated once, in the
+                // row of its lower particle, which writes its slot k and k's mirror.
+                if d2 > reach * reach * APART {
+                    unsafe { out.write(slots, None) };
+                    continue;
                 }
-                *force = f;
-                *torque = m;
+                let dist = d2.sqrt();
+                let overlap = reach - dist;
+                if overlap <= 0.0 || dist == 0.0 {
+                    unsafe { out.write(slots, None) };
+                    continue;
+                }
+                let n = d * (1.0 / dist);
+                let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
+                let relative = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
+                let c = ContactPoint::<D> {
+                    normal: n,
+                    overlap,
+                    relative_velocity: relative(v, w),
+                    displacement: if friction { relative(vh, wh) * increment } else { D::zero() },
+                    reduced_mass: 1.0 / (inv_m[i] + inv_m[j]),
+                };
+                let spring = if friction { unsafe { out.spring.read(k) } } else { D::zero() };
+                let cf = contact_force(&c, table.get(mat[i], mat[j]), spring, friction);
+                unsafe { out.write(slots, Some((cf, a_i, a_j))) };
             }
-        });
+        }
+    });
+}
+
+/// |d|² > (r_i + r_j)² × this: apart, without the root (a margin over the roundings of the
+/// square and the root, so that every pair the exact test |d| < r_i + r_j could keep is tested).
+const APART: f64 = 1.0 + 1e-9;
+
+/// The per-slot outputs of [`pairs`], written by many threads, each slot by one pair.
+struct SlotOutputs<'a, D: Dim> {
+    force: DisjointSlots<'a, D::Vector>,
+    torque: DisjointSlots<'a, D::AngVector>,
+    normal_force: DisjointSlots<'a, f64>,
+    spring: DisjointSlots<'a, D::Vector>,
+    friction: bool,
+}
+
+impl<D: Dim> SlotOutputs<'_, D> {
+    /// Writes a pair's slots (k, its mirror): the contact `cf` with the two grains' levers, as the
+    /// grain of row k sees it and, negated where the law is odd, as its partner does; zeros on
+    /// both sides when the grains do not touch.
+    ///
+    /// # Safety
+    /// No other thread reads or writes these two slots meanwhile.
+    #[inline]
+    unsafe fn write(&self, (k, twin): (usize, usize), cf: Option<(ContactForce<D>, f64, f64)>) {
+        let (force, twin_force, normal_force, spring, twin_spring, torque, twin_torque) = match cf {
+            Some((cf, a_k, a_twin)) => {
+                (cf.force, -cf.force, cf.normal_force, cf.spring, -cf.spring, cf.moment_arm_torque * a_k, cf.moment_arm_torque * a_twin)
+            }
+            None => (D::zero(), D::zero(), 0.0, D::zero(), D::zero(), Default::default(), Default::default()),
+        };
+        unsafe {
+            self.force.write(k, force);
+            self.force.write(twin, twin_force);
+            self.normal_force.write(k, normal_force);
+            self.normal_force.write(twin, normal_force);
+            if self.friction {
+                self.spring.write(k, spring);
+                self.spring.write(twin, twin_spring);
+                self.torque.write(k, torque);
+                self.torque.write(twin, twin_torque);
+            }
+        }
+    }
+}
+
+/// Each particle's contact force and torque, `p.force` and `p.torque`: the sum of its row's
+/// slots (rows `row_start`), in row order.
+pub fn gather<D: Dim>(p: &mut Particles<D>, friction: bool, row_start: &[u32], slot_force: &[D::Vector], slot_torque: &[D::AngVector]) {
+    p.force.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (force, torque))| {
+        let (mut f, mut m) = (D::zero(), D::AngVector::default());
+        for k in row_start[i] as usize..row_start[i + 1] as usize {
+            f += slot_force[k];
+            if friction {
+                m += slot_torque[k];
+            }
+        }
+        (*force, *torque) = (f, m);
+    });
 }

@@ -5,7 +5,7 @@
 use super::chunks::CHUNK;
 use crate::boundary::Domain;
 use crate::math::Dim;
-use super::neighbors::largest;
+use super::neighbors::{largest, squared_distance};
 use crate::state::Particles;
 use rayon::prelude::*;
 
@@ -42,22 +42,21 @@ pub fn integrate<D: Dim>(
         .enumerate()
         .map(|(c, (((x, vh), v), (wh, w)))| {
             let first = c * CHUNK;
-            let mut moved = 0.0;
-            for (l, ((x, vh), v)) in x.iter_mut().zip(vh.iter_mut()).zip(v.iter_mut()).enumerate() {
-                let a = force[first + l] * inv_mass[first + l] + gravity;
+            let (force, inv_mass) = (&force[first..first + x.len()], &inv_mass[first..first + x.len()]);
+            for (((x, vh), v), (&f, &inv_m)) in x.iter_mut().zip(vh.iter_mut()).zip(v.iter_mut()).zip(force.iter().zip(inv_mass)) {
+                let a = f * inv_m + gravity;
                 *vh += a * kick;
                 *x = domain.wrap(*x + *vh * dt);
                 *v = *vh + a * (0.5 * dt);
-                if let Some(&x0) = reference.get(first + l) {
-                    moved = largest(moved, D::norm(domain.minimum_image(*x - x0)));
-                }
             }
             for (l, (wh, w)) in wh.iter_mut().zip(w.iter_mut()).enumerate() {
                 let alpha = torque[first + l] * inv_inertia[first + l];
                 *wh += alpha * kick;
                 *w = *wh + alpha * (0.5 * dt);
             }
-            moved
+            let reference = reference.get(first..first + x.len()).unwrap_or_default();
+            x.iter().zip(reference).map(|(&x, &x0)| squared_distance(domain, x, x0)).fold(0.0, largest)
         })
         .reduce(|| 0.0, largest)
+        .sqrt()
 }

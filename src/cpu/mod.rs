@@ -38,7 +38,11 @@ pub struct CpuEngine<D: Dim> {
     pub rebuilds: u64,
     grid: Hierarchy<D>,
     list: NeighborList<D>,
-    /// Per list slot: the force on the row's particle, and f_n.
+    /// The list's pairs, each once.
+    pair_slots: neighbors::PairSlots,
+    /// Per list slot: the torque on the row's particle (empty when frictionless), the force on
+    /// it, and f_n.
+    slot_torque: Vec<D::AngVector>,
     slot_force: Vec<D::Vector>,
     normal_force: Vec<f64>,
     /// The walls each particle can reach until the next build, and their slots.
@@ -88,6 +92,8 @@ impl<D: Dim> CpuEngine<D> {
             step,
             rebuilds: 0,
             grid,
+            pair_slots: Default::default(),
+            slot_torque: vec![],
             slot_force: vec![],
             normal_force: vec![],
             wall_slots: WallSlots::every_wall(n, nw),
@@ -151,7 +157,8 @@ impl<D: Dim> CpuEngine<D> {
             &old_index,
             m.keeps_history(),
         );
-        self.position_at_build = p.position.clone();
+        self.pair_slots = neighbors::PairSlots::of(&self.list, &self.order.index);
+        self.position_at_build = self.particles.position.clone();
         self.reach_walls(t, &old_walls, &cells.particles);
         self.stopwatch.stop("neighbors", t0);
         self.wall_offsets_at_build = self.model.wall_offsets(t);
@@ -206,6 +213,8 @@ impl<D: Dim> CpuEngine<D> {
             m.friction,
             increment,
             &mut self.list,
+            &self.pair_slots,
+            &mut self.slot_torque,
             &mut self.slot_force,
             &mut self.normal_force,
         );
@@ -288,12 +297,7 @@ impl<D: Dim> CpuEngine<D> {
                         continue;
                     }
                     slot_force[k] = -fc;
-                    let (i, j) = (c.i, c.j as usize);
-                    let row = self.list.row(j);
-                    let key = self.order.index[i as usize];
-                    let twin = row.start
-                        + self.list.partner[row].binary_search_by_key(&key, |&p| self.order.index[p as usize]).expect("the list is symmetric");
-                    slot_force[twin] = fc;
+                    slot_force[self.pair_slots.mirror[k] as usize] = fc;
                 }
                 report
             }

@@ -90,6 +90,47 @@ pub fn neighbors<D: Dim>(
     NeighborList { row_start, partner, spring }
 }
 
+/// The list's pairs, each once, and the way back to them from every slot: `upper` lists, row
+/// by row (row i: `upper[upper_start[i]..upper_start[i + 1]]`), the slots whose partner is a
+/// higher slot, where a pair is evaluated; `mirror[k]` is the slot of slot k's pair in its
+/// partner's row.
+#[derive(Clone, Debug, Default)]
+pub struct PairSlots {
+    pub upper_start: Vec<u32>,
+    pub upper: Vec<u32>,
+    pub mirror: Vec<u32>,
+}
+
+impl PairSlots {
+    /// Of a list whose rows are sorted by their partners' input index `index` (the mirrors are
+    /// found by binary search).
+    pub fn of<D: Dim>(list: &NeighborList<D>, index: &[u32]) -> Self {
+        let n = list.row_start.len().saturating_sub(1);
+        let mirror = (0..n)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                let key = index[i];
+                list.partner[list.row(i)].iter().map(move |&j| {
+                    let row = list.row(j as usize);
+                    let at = list.partner[row.clone()].binary_search_by_key(&key, |&p| index[p as usize]).expect("the list is symmetric");
+                    (row.start + at) as u32
+                })
+            })
+            .collect();
+        let (mut upper_start, mut upper) = (Vec::with_capacity(n + 1), Vec::with_capacity(list.partner.len() / 2));
+        upper_start.push(0);
+        for i in 0..n {
+            upper.extend(list.row(i).filter(|&k| list.partner[k] as usize > i).map(|k| k as u32));
+            upper_start.push(upper.len() as u32);
+        }
+        Self { upper_start, upper, mirror }
+    }
+    /// Row i's slots where its pairs are evaluated.
+    pub fn upper(&self, i: usize) -> &[u32] {
+        &self.upper[self.upper_start[i] as usize..self.upper_start[i + 1] as usize]
+    }
+}
+
 /// ξ_t of the old list's slot from old slot `was` to the partner of input index `key`, zero when
 /// absent (binary search: the old row is sorted by its partners' input index).
 fn carried<D: Dim>(old: &NeighborList<D>, old_index: &[u32], was: usize, key: u32) -> D::Vector {
@@ -121,8 +162,18 @@ pub fn max_displacement<D: Dim>(domain: &Domain<D>, position: &[D::Vector], refe
     position
         .par_iter()
         .zip(reference.par_iter())
-        .map(|(&x, &x0)| D::norm(domain.minimum_image(x - x0)))
+        .map(|(&x, &x0)| squared_distance(domain, x, x0))
         .reduce(|| 0.0, largest)
+        .sqrt()
+}
+
+/// |x − x0|², minimum image on periodic axes: the largest of these gives the largest
+/// displacement with one square root (the root is monotone and correctly rounded, so the root
+/// of the largest square is the largest root, exactly).
+#[inline]
+pub fn squared_distance<D: Dim>(domain: &Domain<D>, x: D::Vector, x0: D::Vector) -> f64 {
+    let d = domain.minimum_image(x - x0);
+    D::dot(d, d)
 }
 
 /// The larger of two displacements; a NaN wins (f64::max would drop it): a position that is not
