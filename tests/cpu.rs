@@ -121,10 +121,11 @@ fn binning_is_a_stable_counting_sort() {
     }
 }
 
-/// Each pair evaluated once and gathered gives, bit for bit, what evaluating every slot from its
-/// own row gives (the law evaluated from the row's side, summed in row order): forces, torques,
-/// per-slot forces, f_n and springs, on a dense periodic set of two materials, agitated and
-/// spinning, with springs already loaded.
+/// Each pair evaluated once and gathered gives what evaluating every slot from its own row gives
+/// (the law evaluated from the row's side, summed in row order), value for value: forces,
+/// torques, per-slot forces, f_n and springs, on a dense periodic set of two materials, agitated
+/// and spinning, with springs already loaded, over three evaluations between which pairs come
+/// apart and touch.
 fn check_pairs_once<D: Dim>() {
     use sable::contact::{contact_force, contact_velocity, lever, ContactPoint};
     let mut rng = ChaCha8Rng::seed_from_u64(11);
@@ -152,8 +153,8 @@ fn check_pairs_once<D: Dim>() {
     let grid = Hierarchy::new(&domain, &r, 1e-4);
     let mut list = neighbors::list_of(&grid, &domain, &p.position, &r);
     let index: Vec<u32> = (0..p.len() as u32).collect();
-    let pair_slots = neighbors::PairSlots::of(&list, &index);
-    let mirror = &pair_slots.mirror;
+    let mut pair_slots = neighbors::PairSlots::of(&list, &index);
+    let mirror = pair_slots.mirror.clone();
     list.spring = vec![D::zero(); list.partner.len()];
     for i in 0..p.len() {
         for k in list.row(i) {
@@ -165,42 +166,55 @@ fn check_pairs_once<D: Dim>() {
             }
         }
     }
-    let before = list.clone();
     let increment = 2e-6;
     let (mut slot_torque, mut slot_force, mut normal_force) = (vec![], vec![], vec![]);
-    sable::cpu::forces::forces(&mut p, &domain, &table, true, increment, &mut list, &pair_slots, &mut slot_torque, &mut slot_force, &mut normal_force);
-    let (mut touching, mut sliding) = (0, 0);
-    for i in 0..p.len() {
-        let (mut f, mut m) = (D::zero(), D::AngVector::default());
-        for k in before.row(i) {
-            let j = before.partner[k] as usize;
-            let d = domain.minimum_image(p.position[j] - p.position[i]);
-            let dist = D::norm(d);
-            let overlap = r[i] + r[j] - dist;
-            if overlap <= 0.0 {
-                assert_eq!((slot_force[k], normal_force[k], list.spring[k]), (D::zero(), 0.0, D::zero()));
-                continue;
+    // Three evaluations on one list, the grains moved between them: pairs come apart, others
+    // touch, and the slots of pairs that stay apart are not written again.
+    let (mut touching, mut sliding, mut changed) = (0, 0, 0);
+    let mut was_touching = vec![false; list.partner.len()];
+    for round in 0..3 {
+        let before = list.clone();
+        sable::cpu::forces::forces(&mut p, &domain, &table, true, increment, &mut list, &mut pair_slots, &mut slot_torque, &mut slot_force, &mut normal_force);
+        for i in 0..p.len() {
+            let (mut f, mut m) = (D::zero(), D::AngVector::default());
+            for k in before.row(i) {
+                let j = before.partner[k] as usize;
+                let d = domain.minimum_image(p.position[j] - p.position[i]);
+                let dist = D::norm(d);
+                let overlap = r[i] + r[j] - dist;
+                changed += (round > 0 && was_touching[k] != (overlap > 0.0)) as usize;
+                was_touching[k] = overlap > 0.0;
+                if overlap <= 0.0 {
+                    assert_eq!((slot_force[k], normal_force[k], list.spring[k]), (D::zero(), 0.0, D::zero()));
+                    continue;
+                }
+                let n = d * (1.0 / dist);
+                let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
+                let rel = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
+                let c = ContactPoint::<D> {
+                    normal: n,
+                    overlap,
+                    relative_velocity: rel(&p.velocity, &p.angular_velocity),
+                    displacement: rel(&p.velocity_half, &p.angular_velocity_half) * increment,
+                    reduced_mass: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
+                };
+                let cf = contact_force(&c, table.get(p.material[i], p.material[j]), before.spring[k], true);
+                assert_eq!((slot_force[k], normal_force[k], list.spring[k]), (cf.force, cf.normal_force, cf.spring), "slot {k} of row {i}");
+                f += cf.force;
+                m += cf.moment_arm_torque * a_i;
+                touching += 1;
+                sliding += (D::norm(cf.force - n * (-cf.normal_force)) >= 0.999 * table.get(p.material[i], p.material[j]).friction * cf.normal_force) as usize;
             }
-            let n = d * (1.0 / dist);
-            let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
-            let rel = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
-            let c = ContactPoint::<D> {
-                normal: n,
-                overlap,
-                relative_velocity: rel(&p.velocity, &p.angular_velocity),
-                displacement: rel(&p.velocity_half, &p.angular_velocity_half) * increment,
-                reduced_mass: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
-            };
-            let cf = contact_force(&c, table.get(p.material[i], p.material[j]), before.spring[k], true);
-            assert_eq!((slot_force[k], normal_force[k], list.spring[k]), (cf.force, cf.normal_force, cf.spring), "slot {k} of row {i}");
-            f += cf.force;
-            m += cf.moment_arm_torque * a_i;
-            touching += 1;
-            sliding += (D::norm(cf.force - n * (-cf.normal_force)) >= 0.999 * table.get(p.material[i], p.material[j]).friction * cf.normal_force) as usize;
+            assert_eq!((p.force[i], p.torque[i]), (f, m), "particle {i}");
         }
-        assert_eq!((p.force[i], p.torque[i]), (f, m), "particle {i}");
+        let r_max = 0.0009;
+        for i in 0..p.len() {
+            let kick = random(&mut rng, 0.1 * r_max);
+            p.position[i] = domain.wrap(p.position[i] + kick);
+        }
     }
-    assert!(touching > 200 && sliding > 10 && sliding < touching, "{}D: {touching} touching slots, {sliding} sliding", D::DIM);
+    assert!(touching > 3000 && sliding > 50 && sliding < touching, "{}D: {touching} touching slots, {sliding} sliding", D::DIM);
+    assert!(changed > 200, "{}D: {changed} slots changed between touching and apart", D::DIM);
 }
 
 #[test]

@@ -5,7 +5,7 @@
 //! row in row order ([`gather`]). That is the sum, in the same order and value for value, that
 //! evaluating every slot from its own row gives, as the GPU does (`shaders/forces.wgsl`).
 
-use super::chunks::{DisjointSlots, CHUNK};
+use super::chunks::{split_slots, DisjointSlots, CHUNK};
 use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
 use crate::contact::{contact_force, contact_velocity, lever, ContactForce, ContactPoint};
@@ -23,7 +23,7 @@ pub fn forces<D: Dim>(
     friction: bool,
     increment: f64,
     list: &mut NeighborList<D>,
-    pair_slots: &PairSlots,
+    pair_slots: &mut PairSlots,
     slot_torque: &mut Vec<D::AngVector>,
     slot_force: &mut Vec<D::Vector>,
     normal_force: &mut Vec<f64>,
@@ -45,7 +45,7 @@ pub fn pairs<D: Dim>(
     friction: bool,
     increment: f64,
     list: &mut NeighborList<D>,
-    pair_slots: &PairSlots,
+    pair_slots: &mut PairSlots,
     (slot_force, slot_torque, normal_force): (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
     let slots = list.partner.len();
@@ -63,25 +63,28 @@ pub fn pairs<D: Dim>(
     let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
     let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
     let n = p.len();
-    (0..n.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+    let apart = split_slots(&mut pair_slots.apart, &pair_slots.upper_start);
+    let (upper, upper_start) = (&pair_slots.upper, &pair_slots.upper_start);
+    apart.into_par_iter().enumerate().for_each(|(c, apart)| {
+        let base = upper_start[c * CHUNK] as usize;
         for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
-            for &k in pair_slots.upper(i) {
-                let (k, j) = (k as usize, partner[k as usize] as usize);
-                let slots = (k, mirror[k] as usize);
+            for u in upper_start[i] as usize..upper_start[i + 1] as usize {
+                let (k, was_apart) = (upper[u] as usize, &mut apart[u - base]);
+                let (j, slots) = (partner[k] as usize, (k, mirror[k] as usize));
                 let d = domain.minimum_image(x[j] - x[i]);
                 let (reach, d2) = (r[i] + r[j], D::dot(d, d));
+                let dist = if d2 > reach * reach * APART { f64::INFINITY } else { d2.sqrt() };
+                let overlap = reach - dist;
                 // SAFETY: each slot belongs to one pair, and each pair is evaluated once, in the
                 // row of its lower particle, which writes its slot k and k's mirror.
-                if d2 > reach * reach * APART {
-                    unsafe { out.write(slots, None) };
-                    continue;
-                }
-                let dist = d2.sqrt();
-                let overlap = reach - dist;
                 if overlap <= 0.0 || dist == 0.0 {
-                    unsafe { out.write(slots, None) };
+                    if !*was_apart {
+                        unsafe { out.write(slots, None) };
+                        *was_apart = true;
+                    }
                     continue;
                 }
+                *was_apart = false;
                 let n = d * (1.0 / dist);
                 let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
                 let relative = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
@@ -100,8 +103,8 @@ pub fn pairs<D: Dim>(
     });
 }
 
-/// |d|² > (r_i + r_j)² × this: apart, without the root (a margin over the roundings of the
-/// square and the root, so that every pair the exact test |d| < r_i + r_j could keep is tested).
+/// |d|² > (r_i + r_j)² × this: apart, without the root (the margin covers the roundings of the
+/// square and the root, so every pair that the exact test |d| < r_i + r_j could keep is tested).
 const APART: f64 = 1.0 + 1e-9;
 
 /// The per-slot outputs of [`pairs`], written by many threads, each slot by one pair.

@@ -213,7 +213,7 @@ impl<D: Dim> CpuEngine<D> {
             m.friction,
             increment,
             &mut self.list,
-            &self.pair_slots,
+            &mut self.pair_slots,
             &mut self.slot_torque,
             &mut self.slot_force,
             &mut self.normal_force,

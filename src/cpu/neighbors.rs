@@ -93,12 +93,14 @@ pub fn neighbors<D: Dim>(
 /// The list's pairs, each once, and the way back to them from every slot: `upper` lists, row
 /// by row (row i: `upper[upper_start[i]..upper_start[i + 1]]`), the slots whose partner is a
 /// higher slot, where a pair is evaluated; `mirror[k]` is the slot of slot k's pair in its
-/// partner's row.
+/// partner's row; `apart[u]`: the slots of pair `upper[u]` hold the zeros of grains apart
+/// (false at the build, so that the first step writes them).
 #[derive(Clone, Debug, Default)]
 pub struct PairSlots {
     pub upper_start: Vec<u32>,
     pub upper: Vec<u32>,
     pub mirror: Vec<u32>,
+    pub apart: Vec<bool>,
 }
 
 impl PairSlots {
@@ -123,7 +125,8 @@ impl PairSlots {
             upper.extend(list.row(i).filter(|&k| list.partner[k] as usize > i).map(|k| k as u32));
             upper_start.push(upper.len() as u32);
         }
-        Self { upper_start, upper, mirror }
+        let apart = vec![false; upper.len()];
+        Self { upper_start, upper, mirror, apart }
     }
     /// Row i's slots where its pairs are evaluated.
     pub fn upper(&self, i: usize) -> &[u32] {
