@@ -66,6 +66,12 @@ impl<D: Dim> Model<D> {
     pub fn wall_displacement(&self, offsets_at_build: &[f64], t: f64) -> f64 {
         self.wall_offsets(t).iter().zip(offsets_at_build).map(|(h, h0)| (h - h0).abs()).fold(0.0, f64::max)
     }
+    /// Whether every particle keeps a slot for every wall (`WallSlots::every_wall`), not only for
+    /// the walls in its reach: contact dynamics keeps every wall as a near contact, and the reach
+    /// bits hold 32 walls.
+    pub fn every_wall_slot(&self) -> bool {
+        self.cd().is_some() || self.walls.len() > 32
+    }
     /// The contact dynamics parameters when the method is CD.
     pub fn cd(&self) -> Option<&crate::cd::CdParams> {
         match &self.method {

@@ -173,7 +173,7 @@ impl<D: Dim> CpuEngine<D> {
     fn reach_walls(&mut self, t: f64, old: &WallSlots, map: &[u32]) {
         let (p, m) = (&self.particles, &self.model);
         let (n, nw) = (p.len(), m.walls.len());
-        self.wall_slots = if m.cd().is_some() || nw > 32 {
+        self.wall_slots = if m.every_wall_slot() {
             WallSlots::every_wall(n, nw)
         } else {
             WallSlots::from_reach(wall_slots::reach(&p.position, &p.radius, &m.walls, t, m.skin), nw)

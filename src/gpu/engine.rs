@@ -101,7 +101,7 @@ impl<D: Dim> GpuEngine<D> {
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
         // The wall slots to start with; every wall in reach for contact dynamics (which keeps
         // near contacts for its iterates) and where there are more walls than bits.
-        let walls = if Self::every_wall(&model) {
+        let walls = if model.every_wall_slot() {
             WallSlots::every_wall(n, n_walls)
         } else {
             WallSlots::from_reach(wall_slots::reach(&p.position, &p.radius, &model.walls, model.time(step), model.skin), n_walls)
@@ -170,11 +170,6 @@ impl<D: Dim> GpuEngine<D> {
             e.cd = Some(contact_dynamics::CdState::new(&e, params, history.cd_floor));
         }
         Ok(e)
-    }
-
-    /// Every wall has a slot for each particle: contact dynamics, or more walls than bits.
-    fn every_wall(model: &Model<D>) -> bool {
-        model.cd().is_some() || model.walls.len() > 32
     }
 
     pub fn backend(&self) -> String {
@@ -313,7 +308,7 @@ impl<D: Dim> GpuEngine<D> {
         self.record_reorder(&mut enc, &carried);
         enc.copy_buffer_to_buffer(&self.buf.pos, 0, &self.buf.pos_ref, 0, n as u64 * 16);
         let walls = self.n_walls > 0;
-        let reach = walls && !Self::every_wall(&self.model);
+        let reach = walls && !self.model.every_wall_slot();
         if walls {
             let b = &self.buf;
             enc.copy_buffer_to_buffer(&b.wall_reach, 0, &b.old_wall_reach, 0, n as u64 * 4);
@@ -548,15 +543,18 @@ impl<D: Dim> GpuEngine<D> {
 
     /// Per particle and wall: (ξ_t, force on the particle, f_n) (input order; zero out of reach).
     fn wall_slots(&self) -> Result<state::SlotReadback<D>, GpuError> {
-        let (n, nw) = (self.n as usize, self.n_walls as usize);
-        let layout = self.buf.wall_layout(&self.ctx, n, nw, Self::every_wall(&self.model))?;
-        self.buf.wall_slots::<D>(&self.ctx, &self.order()?, &layout, nw, self.variant.friction)
+        let layout = self.wall_layout()?;
+        self.buf.wall_slots::<D>(&self.ctx, &self.order()?, &layout, self.n_walls as usize, self.variant.friction)
+    }
+
+    /// The wall slots' layout on the device now.
+    fn wall_layout(&self) -> Result<WallSlots, GpuError> {
+        self.buf.wall_layout(&self.ctx, self.n as usize, self.n_walls as usize, self.model.every_wall_slot())
     }
 
     /// The wall slots the device holds now.
     pub fn wall_slot_count(&self) -> Result<usize, GpuError> {
-        let (n, nw) = (self.n as usize, self.n_walls as usize);
-        Ok(self.buf.wall_layout(&self.ctx, n, nw, Self::every_wall(&self.model))?.len())
+        Ok(self.wall_layout()?.len())
     }
 
     /// The bytes of the buffer the kernels bind as `name` (the current list's for a list's
