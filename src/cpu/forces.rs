@@ -34,8 +34,8 @@ pub fn forces<D: Dim>(
 
 /// Evaluates the law of each pair in the row of its lower particle i (the slot of partner
 /// j > i, in `pair_slots.upper`), from the positions, both velocities and the slot's ξ_t, and
-/// writes both of the pair's slots: the force on the row's particle, its torque, f_n and ξ_t (zeros where
-/// the grains do not touch). The springs advance by `increment` (s) times the half-step
+/// writes both of the pair's slots: the force on the row's particle, its torque, f_n and ξ_t
+/// (zeros where the grains do not touch). The springs advance by `increment` (s) times the half-step
 /// velocities (`Model::spring_increment`).
 #[allow(clippy::too_many_arguments)]
 pub fn pairs<D: Dim>(
