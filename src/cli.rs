@@ -387,14 +387,14 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     let mut e = CpuEngine::new(s.model.clone(), s.particles.clone());
     e.compute_forces();
     let (listed, wall_slots) = (e.listed_pairs(), e.wall_slots().len());
-    // Per slot: partner, mirror, force, f_n, and with friction the spring and torque; per pair
-    // its upper slot and apart flag; per wall slot force, f_n and the spring.
+    // Per slot: partner, mirror, force, f_n, the zero flag, and with friction the spring and
+    // torque; per pair its upper slot and clearance; per wall slot force, f_n and the spring.
     let (spring, torque) = if m.friction { (D::DIM * 8, D::ANG_DIM * 8) } else { (0, 0) };
-    let slot = 4 + 4 + D::DIM * 8 + 8 + spring + torque;
+    let slot = 4 + 4 + D::DIM * 8 + 8 + 1 + spring + torque;
     let bytes = n * crate::state::Particles::<D>::bytes_per_particle()
         + wall_slots * (D::DIM * 8 + 8 + spring)
         + listed * slot
-        + listed / 2 * (4 + 1);
+        + listed / 2 * (4 + 8);
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
     println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
     let cells = crate::neighbor::Hierarchy::new(&m.domain, &s.particles.radius, m.skin).n_cells();

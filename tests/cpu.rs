@@ -153,7 +153,7 @@ fn check_pairs_once<D: Dim>() {
     let grid = Hierarchy::new(&domain, &r, 1e-4);
     let mut list = neighbors::list_of(&grid, &domain, &p.position, &r);
     let index: Vec<u32> = (0..p.len() as u32).collect();
-    let mut pair_slots = neighbors::PairSlots::of(&list, &index);
+    let mut pair_slots = neighbors::PairSlots::of(&list, &index, &domain, &p.position, &r);
     let mirror = pair_slots.mirror.clone();
     list.spring = vec![D::zero(); list.partner.len()];
     for i in 0..p.len() {
@@ -172,9 +172,14 @@ fn check_pairs_once<D: Dim>() {
     // touch, and the slots of pairs that stay apart are not written again.
     let (mut touching, mut sliding, mut changed) = (0, 0, 0);
     let mut was_touching = vec![false; list.partner.len()];
+    // How far two grains can have closed since the first evaluation: pairs with more clearance
+    // at the build are skipped.
+    let (at_build, mut moved) = (p.position.clone(), 0.0f64);
     for round in 0..3 {
         let before = list.clone();
-        sable::cpu::forces::forces(&mut p, &domain, &table, true, increment, &mut list, &mut pair_slots, &mut slot_torque, &mut slot_force, &mut normal_force);
+        let closing = if round == 0 { f64::INFINITY } else { 2.0 * moved };
+        sable::cpu::forces::pairs(&p, &domain, &table, true, increment, closing, &mut list, &mut pair_slots, (&mut slot_force, &mut slot_torque, &mut normal_force));
+        sable::cpu::forces::gather(&mut p, true, &list.row_start, &pair_slots.zero, &slot_force, &slot_torque);
         for i in 0..p.len() {
             let (mut f, mut m) = (D::zero(), D::AngVector::default());
             for k in before.row(i) {
@@ -208,9 +213,9 @@ fn check_pairs_once<D: Dim>() {
             assert_eq!((p.force[i], p.torque[i]), (f, m), "particle {i}");
         }
         let r_max = 0.0009;
-        for i in 0..p.len() {
-            let kick = random(&mut rng, 0.1 * r_max);
-            p.position[i] = domain.wrap(p.position[i] + kick);
+        for (x, &x0) in p.position.iter_mut().zip(&at_build) {
+            *x = domain.wrap(*x + random(&mut rng, 0.1 * r_max));
+            moved = moved.max(D::norm(domain.minimum_image(*x - x0)));
         }
     }
     assert!(touching > 3000 && sliding > 50 && sliding < touching, "{}D: {touching} touching slots, {sliding} sliding", D::DIM);

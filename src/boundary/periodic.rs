@@ -16,24 +16,32 @@ impl<D: Dim> Domain<D> {
     pub fn length(&self, axis: usize) -> f64 {
         self.hi[axis] - self.lo[axis]
     }
-    /// The shortest periodic image of a separation vector.
+    /// The shortest periodic image of a separation vector: d − L round(d/L) per periodic axis.
+    /// Within half a length, round gives ±0 and the result is d + 0, the same bits without the
+    /// rounding call (which costs a library call on baseline x86-64 and spills the caller).
     #[inline]
     pub fn minimum_image(&self, mut d: D::Vector) -> D::Vector {
         for a in 0..D::DIM {
             if self.periodic[a] {
                 let l = self.length(a);
-                d[a] -= l * (d[a] / l).round();
+                let y = d[a] / l;
+                d[a] = if y.abs() < 0.5 { d[a] + 0.0 } else { far_image(d[a], l, y) };
             }
         }
         d
     }
-    /// Brings a position back into [lo, hi) along the periodic axes.
+    /// Brings a position back into [lo, hi) along the periodic axes: x − L floor((x − lo)/L), and
+    /// lo where that rounds up to hi. Inside the box (above lo, so that a −0 is wrapped as before)
+    /// floor gives 0 and x stays, without the call.
     #[inline]
     pub fn wrap(&self, mut x: D::Vector) -> D::Vector {
         for a in 0..D::DIM {
             if self.periodic[a] {
                 let l = self.length(a);
-                x[a] -= l * ((x[a] - self.lo[a]) / l).floor();
+                let y = (x[a] - self.lo[a]) / l;
+                if !(y > 0.0 && y < 1.0) {
+                    x[a] = wrap_outside(x[a], l, y);
+                }
                 if x[a] >= self.hi[a] {
                     x[a] = self.lo[a];
                 }
@@ -45,4 +53,18 @@ impl<D: Dim> Domain<D> {
     pub fn volume(&self) -> f64 {
         (0..D::DIM).map(|a| self.length(a)).product()
     }
+}
+
+/// [`Domain::minimum_image`] of one component more than half a length L away (y = d/L).
+#[cold]
+#[inline(never)]
+fn far_image(d: f64, l: f64, y: f64) -> f64 {
+    d - l * y.round()
+}
+
+/// [`Domain::wrap`] of one coordinate x outside the box (y = (x − lo)/L).
+#[cold]
+#[inline(never)]
+fn wrap_outside(x: f64, l: f64, y: f64) -> f64 {
+    x - l * y.floor()
 }

@@ -72,8 +72,16 @@ impl WallSlots {
 
     /// Particle i's walls in reach with their slots, in wall order.
     pub fn walls(&self, i: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
-        let walls = if self.start[i] == self.start[i + 1] { 0 } else { self.n_walls };
-        (0..walls).filter_map(move |w| self.slot(i, w).map(|s| (w, s)))
+        let (start, end) = (self.start[i] as usize, self.start[i + 1] as usize);
+        let (every, mut bits) = (self.reach.is_empty(), self.reach.get(i).copied().unwrap_or(0));
+        (start..end).map(move |s| {
+            if every {
+                return (s - start, s);
+            }
+            let w = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            (w, s)
+        })
     }
 
     /// Per slot of `self`, the value of `old`'s slot for the same wall and the particle that

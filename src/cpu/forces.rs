@@ -3,9 +3,11 @@
 //! n × f_t do not, exactly, in IEEE arithmetic), so a pair is evaluated in the row of its lower
 //! particle, which writes both of its slots ([`pairs`]), and every particle then sums its own
 //! row in row order ([`gather`]). That is the sum, in the same order and value for value, that
-//! evaluating every slot from its own row gives, as the GPU does (`shaders/forces.wgsl`).
+//! evaluating every slot from its own row gives, as the GPU does (`shaders/forces.wgsl`). The
+//! gather skips the slots of grains apart: adding their +0 to a sum that starts at +0 changes no
+//! bit (such a sum is never −0).
 
-use super::chunks::{split_slots, DisjointSlots, CHUNK};
+use super::chunks::{DisjointSlots, CHUNK};
 use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
 use crate::contact::{contact_force, contact_velocity, lever, ContactForce, ContactPoint};
@@ -14,29 +16,14 @@ use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
 
-/// The contact forces of the step: [`pairs`], then [`gather`].
-#[allow(clippy::too_many_arguments)]
-pub fn forces<D: Dim>(
-    p: &mut Particles<D>,
-    domain: &Domain<D>,
-    table: &PairTable,
-    friction: bool,
-    increment: f64,
-    list: &mut NeighborList<D>,
-    pair_slots: &mut PairSlots,
-    slot_torque: &mut Vec<D::AngVector>,
-    slot_force: &mut Vec<D::Vector>,
-    normal_force: &mut Vec<f64>,
-) {
-    pairs(p, domain, table, friction, increment, list, pair_slots, (slot_force, slot_torque, normal_force));
-    gather(p, friction, &list.row_start, slot_force, slot_torque);
-}
-
 /// Evaluates the law of each pair in the row of its lower particle i (the slot of partner
 /// j > i, in `pair_slots.upper`), from the positions, both velocities and the slot's ξ_t, and
 /// writes both of the pair's slots: the force on the row's particle, its torque, f_n and ξ_t
 /// (zeros where the grains do not touch). The springs advance by `increment` (s) times the half-step
-/// velocities (`Model::spring_increment`).
+/// velocities (`Model::spring_increment`). `closing` (m) bounds how far any two grains can have
+/// closed since the list's first evaluation (∞ at that evaluation): a pair whose clearance at the
+/// build is larger has stayed apart since, its slots hold that evaluation's zeros, and it is
+/// skipped with the rest of its row, which is sorted by clearance.
 #[allow(clippy::too_many_arguments)]
 pub fn pairs<D: Dim>(
     p: &Particles<D>,
@@ -44,6 +31,7 @@ pub fn pairs<D: Dim>(
     table: &PairTable,
     friction: bool,
     increment: f64,
+    closing: f64,
     list: &mut NeighborList<D>,
     pair_slots: &mut PairSlots,
     (slot_force, slot_torque, normal_force): (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
@@ -58,19 +46,21 @@ pub fn pairs<D: Dim>(
         torque: DisjointSlots::new(slot_torque),
         normal_force: DisjointSlots::new(normal_force),
         spring: DisjointSlots::new(if friction { &mut list.spring[..] } else { &mut [] }),
+        zero: DisjointSlots::new(&mut pair_slots.zero),
         friction,
     };
     let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
     let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
-    let n = p.len();
-    let apart = split_slots(&mut pair_slots.apart, &pair_slots.upper_start);
-    let (upper, upper_start) = (&pair_slots.upper, &pair_slots.upper_start);
-    apart.into_par_iter().enumerate().for_each(|(c, apart)| {
-        let base = upper_start[c * CHUNK] as usize;
-        for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
-            for u in upper_start[i] as usize..upper_start[i + 1] as usize {
-                let (k, was_apart) = (upper[u] as usize, &mut apart[u - base]);
-                let (j, slots) = (partner[k] as usize, (k, mirror[k] as usize));
+    let (upper, upper_start, clearance) = (&pair_slots.upper, &pair_slots.upper_start, &pair_slots.clearance);
+    (0..p.len().div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+        for i in c * CHUNK..(c * CHUNK + CHUNK).min(p.len()) {
+            let row = upper_start[i] as usize..upper_start[i + 1] as usize;
+            for (&k, &clearance) in upper[row.clone()].iter().zip(&clearance[row]) {
+                if clearance > closing {
+                    break;
+                }
+                let (k, j) = (k as usize, partner[k as usize] as usize);
+                let slots = (k, mirror[k] as usize);
                 let d = domain.minimum_image(x[j] - x[i]);
                 let (reach, d2) = (r[i] + r[j], D::dot(d, d));
                 let dist = if d2 > reach * reach * APART { f64::INFINITY } else { d2.sqrt() };
@@ -78,13 +68,11 @@ pub fn pairs<D: Dim>(
                 // SAFETY: each slot belongs to one pair, and each pair is evaluated once, in the
                 // row of its lower particle, which writes its slot k and k's mirror.
                 if overlap <= 0.0 || dist == 0.0 {
-                    if !*was_apart {
+                    if !unsafe { out.zero.read(k) } {
                         unsafe { out.write(slots, None) };
-                        *was_apart = true;
                     }
                     continue;
                 }
-                *was_apart = false;
                 let n = d * (1.0 / dist);
                 let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
                 let relative = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
@@ -113,13 +101,14 @@ struct SlotOutputs<'a, D: Dim> {
     torque: DisjointSlots<'a, D::AngVector>,
     normal_force: DisjointSlots<'a, f64>,
     spring: DisjointSlots<'a, D::Vector>,
+    zero: DisjointSlots<'a, bool>,
     friction: bool,
 }
 
 impl<D: Dim> SlotOutputs<'_, D> {
     /// Writes a pair's slots (k, its mirror): the contact `cf` with the two grains' levers, as the
     /// grain of row k sees it and, negated where the law is odd, as its partner does; zeros on
-    /// both sides when the grains do not touch.
+    /// both sides when the grains do not touch, flagged as such.
     ///
     /// # Safety
     /// No other thread reads or writes these two slots meanwhile.
@@ -132,6 +121,8 @@ impl<D: Dim> SlotOutputs<'_, D> {
             None => (D::zero(), D::zero(), 0.0, D::zero(), D::zero(), Default::default(), Default::default()),
         };
         unsafe {
+            self.zero.write(k, cf.is_none());
+            self.zero.write(twin, cf.is_none());
             self.force.write(k, force);
             self.force.write(twin, twin_force);
             self.normal_force.write(k, normal_force);
@@ -147,16 +138,23 @@ impl<D: Dim> SlotOutputs<'_, D> {
 }
 
 /// Each particle's contact force and torque, `p.force` and `p.torque`: the sum of its row's
-/// slots (rows `row_start`), in row order.
-pub fn gather<D: Dim>(p: &mut Particles<D>, friction: bool, row_start: &[u32], slot_force: &[D::Vector], slot_torque: &[D::AngVector]) {
-    p.force.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (force, torque))| {
-        let (mut f, mut m) = (D::zero(), D::AngVector::default());
-        for k in row_start[i] as usize..row_start[i + 1] as usize {
-            f += slot_force[k];
-            if friction {
-                m += slot_torque[k];
+/// slots (rows `row_start`) in row order, from +0, less those flagged `zero`.
+pub fn gather<D: Dim>(p: &mut Particles<D>, friction: bool, row_start: &[u32], zero: &[bool], slot_force: &[D::Vector], slot_torque: &[D::AngVector]) {
+    p.force.par_chunks_mut(CHUNK).zip(p.torque.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (force, torque))| {
+        let rows = &row_start[c * CHUNK..=c * CHUNK + force.len()];
+        let mut k = rows[0] as usize;
+        for (l, &end) in rows[1..].iter().enumerate() {
+            let (mut f, mut m) = (D::zero(), D::AngVector::default());
+            while k < end as usize {
+                if !zero[k] {
+                    f += slot_force[k];
+                    if friction {
+                        m += slot_torque[k];
+                    }
+                }
+                k += 1;
             }
+            (force[l], torque[l]) = (f, m);
         }
-        (*force, *torque) = (f, m);
     });
 }

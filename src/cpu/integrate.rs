@@ -5,7 +5,7 @@
 use super::chunks::CHUNK;
 use crate::boundary::Domain;
 use crate::math::Dim;
-use super::neighbors::{largest, squared_distance};
+use super::neighbors::largest;
 use crate::state::Particles;
 use rayon::prelude::*;
 
@@ -27,7 +27,23 @@ pub fn integrate<D: Dim>(
     rotation: bool,
     reference: &[D::Vector],
 ) -> f64 {
-    let kick = 0.5 * dt + lag;
+    let step = (gravity, dt, lag, rotation);
+    if domain.periodic[..D::DIM].contains(&true) {
+        advance::<D, true>(p, domain, step, reference)
+    } else {
+        advance::<D, false>(p, domain, step, reference)
+    }
+}
+
+/// [`integrate`], compiled for a domain with a periodic axis (`PERIODIC`: positions wrap and
+/// displacements take the minimum image) or without one (the same arithmetic, less the tests).
+fn advance<D: Dim, const PERIODIC: bool>(
+    p: &mut Particles<D>,
+    domain: &Domain<D>,
+    (gravity, dt, lag, rotation): (D::Vector, f64, f64, bool),
+    reference: &[D::Vector],
+) -> f64 {
+    let (kick, half) = (0.5 * dt + lag, 0.5 * dt);
     let (force, inv_mass, torque, inv_inertia) = (&p.force, &p.inv_mass, &p.torque, &p.inv_inertia);
     let spins: Vec<Spins<D>> = if rotation {
         p.angular_velocity_half.chunks_mut(CHUNK).zip(p.angular_velocity.chunks_mut(CHUNK)).collect()
@@ -41,21 +57,29 @@ pub fn integrate<D: Dim>(
         .zip(spins)
         .enumerate()
         .map(|(c, (((x, vh), v), (wh, w)))| {
-            let first = c * CHUNK;
-            let (force, inv_mass) = (&force[first..first + x.len()], &inv_mass[first..first + x.len()]);
-            for (((x, vh), v), (&f, &inv_m)) in x.iter_mut().zip(vh.iter_mut()).zip(v.iter_mut()).zip(force.iter().zip(inv_mass)) {
-                let a = f * inv_m + gravity;
-                *vh += a * kick;
-                *x = domain.wrap(*x + *vh * dt);
-                *v = *vh + a * (0.5 * dt);
+            let chunk = c * CHUNK..c * CHUNK + x.len();
+            let (force, inv_mass) = (&force[chunk.clone()], &inv_mass[chunk.clone()]);
+            let (vh, v) = (&mut vh[..x.len()], &mut v[..x.len()]);
+            let reference = reference.get(chunk.clone());
+            let mut moved = 0.0;
+            for l in 0..x.len() {
+                let a = force[l] * inv_mass[l] + gravity;
+                vh[l] += a * kick;
+                let moved_to = x[l] + vh[l] * dt;
+                x[l] = if PERIODIC { domain.wrap(moved_to) } else { moved_to };
+                v[l] = vh[l] + a * half;
+                if let Some(x0) = reference {
+                    let d = if PERIODIC { domain.minimum_image(x[l] - x0[l]) } else { x[l] - x0[l] };
+                    moved = largest(moved, D::dot(d, d));
+                }
             }
-            for (l, (wh, w)) in wh.iter_mut().zip(w.iter_mut()).enumerate() {
-                let alpha = torque[first + l] * inv_inertia[first + l];
-                *wh += alpha * kick;
-                *w = *wh + alpha * (0.5 * dt);
+            let (torque, inv_inertia) = (&torque[chunk.clone()], &inv_inertia[chunk]);
+            for l in 0..wh.len() {
+                let alpha = torque[l] * inv_inertia[l];
+                wh[l] += alpha * kick;
+                w[l] = wh[l] + alpha * half;
             }
-            let reference = reference.get(first..first + x.len()).unwrap_or_default();
-            x.iter().zip(reference).map(|(&x, &x0)| squared_distance(domain, x, x0)).fold(0.0, largest)
+            moved
         })
         .reduce(|| 0.0, largest)
         .sqrt()

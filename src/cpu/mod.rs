@@ -59,6 +59,8 @@ pub struct CpuEngine<D: Dim> {
     pub(crate) displacement: f64,
     /// The largest displacement since the build after the last integrate, when it found it.
     moved: Option<f64>,
+    /// The largest of the displacements at the checks since the build, m.
+    moved_since_build: f64,
     /// How far (m) a grain may move in the coming half step (contact dynamics; 0 for MD): the
     /// list must hold every pair that can close before the next check.
     lookahead: f64,
@@ -106,6 +108,7 @@ impl<D: Dim> CpuEngine<D> {
             lookahead: 0.0,
             displacement: 0.0,
             moved: None,
+            moved_since_build: 0.0,
             cd_floor: history.cd_floor,
             gear: Default::default(),
             cd_totals: Default::default(),
@@ -122,7 +125,9 @@ impl<D: Dim> CpuEngine<D> {
     }
 
     /// Rebuilds the list when a particle may have moved, relative to a partner, past the skin.
-    fn update_list(&mut self) {
+    /// Returns how far two grains can have closed since the list's first evaluation: twice the
+    /// largest displacement since the build, ∞ when it builds now.
+    fn update_list(&mut self) -> f64 {
         let t = self.time();
         if self.built {
             // Leap-frog's integrate found it; Gear and contact dynamics move the grains elsewhere.
@@ -134,7 +139,8 @@ impl<D: Dim> CpuEngine<D> {
             });
             self.displacement = moved;
             if moved + self.model.wall_displacement(&self.wall_offsets_at_build, t) + self.lookahead <= 0.5 * self.model.skin {
-                return;
+                self.moved_since_build = neighbors::largest(self.moved_since_build, moved);
+                return 2.0 * self.moved_since_build;
             }
         }
         let t0 = self.stopwatch.start();
@@ -157,13 +163,15 @@ impl<D: Dim> CpuEngine<D> {
             &old_index,
             m.keeps_history(),
         );
-        self.pair_slots = neighbors::PairSlots::of(&self.list, &self.order.index);
+        self.pair_slots = neighbors::PairSlots::of(&self.list, &self.order.index, &m.domain, &p.position, &p.radius);
         self.position_at_build = self.particles.position.clone();
         self.reach_walls(t, &old_walls, &cells.particles);
         self.stopwatch.stop("neighbors", t0);
         self.wall_offsets_at_build = self.model.wall_offsets(t);
         self.built = true;
         self.rebuilds += 1;
+        self.moved_since_build = 0.0;
+        f64::INFINITY
     }
 
     /// The walls each particle can reach until the next build (in contact dynamics, every
@@ -201,24 +209,17 @@ impl<D: Dim> CpuEngine<D> {
             self.contact_dynamics(&cd);
             return;
         }
-        self.update_list();
+        let closing = self.update_list();
         let t = self.time();
         let m = &self.model;
         let increment = m.spring_increment(self.step);
         let t0 = self.stopwatch.start();
-        forces::forces(
-            &mut self.particles,
-            &m.domain,
-            &m.pairs,
-            m.friction,
-            increment,
-            &mut self.list,
-            &mut self.pair_slots,
-            &mut self.slot_torque,
-            &mut self.slot_force,
-            &mut self.normal_force,
-        );
+        let slots = (&mut self.slot_force, &mut self.slot_torque, &mut self.normal_force);
+        forces::pairs(&self.particles, &m.domain, &m.pairs, m.friction, increment, closing, &mut self.list, &mut self.pair_slots, slots);
         self.stopwatch.stop("forces", t0);
+        let t0 = self.stopwatch.start();
+        forces::gather(&mut self.particles, m.friction, &self.list.row_start, &self.pair_slots.zero, &self.slot_force, &self.slot_torque);
+        self.stopwatch.stop("gather", t0);
         let t0 = self.stopwatch.start();
         walls::walls(
             &mut self.particles,
@@ -256,7 +257,7 @@ impl<D: Dim> CpuEngine<D> {
             self.grid = Hierarchy::new(&domain, &self.particles.radius, skin);
             self.built = false;
         }
-        self.update_list();
+        let _ = self.update_list();
         let (n, nw, slots) = (self.particles.len(), self.model.walls.len(), self.list.partner.len());
         let mut slot_force = std::mem::take(&mut self.list.spring);
         slot_force.resize(slots, D::zero());

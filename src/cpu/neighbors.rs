@@ -92,21 +92,28 @@ pub fn neighbors<D: Dim>(
 
 /// The list's pairs, each once, and the way back to them from every slot: `upper` lists, row
 /// by row (row i: `upper[upper_start[i]..upper_start[i + 1]]`), the slots whose partner is a
-/// higher slot, where a pair is evaluated; `mirror[k]` is the slot of slot k's pair in its
-/// partner's row; `apart[u]`: the slots of pair `upper[u]` hold the zeros of grains apart
-/// (false at the build, so that the first step writes them).
+/// higher slot, where a pair is evaluated, in ascending order of `clearance`, the pair's gap
+/// |d| − (r_i + r_j) at the build, less a margin over the roundings ([`CLEARANCE_MARGIN`]);
+/// `mirror[k]` is the slot of slot k's pair in its partner's row; `zero[k]`: slot k holds the
+/// zeros of grains apart (false at the build, so that the first step writes them), which the
+/// gather need not read.
 #[derive(Clone, Debug, Default)]
 pub struct PairSlots {
     pub upper_start: Vec<u32>,
     pub upper: Vec<u32>,
+    pub clearance: Vec<f64>,
     pub mirror: Vec<u32>,
-    pub apart: Vec<bool>,
+    pub zero: Vec<bool>,
 }
+
+/// The margin, relative to r_i + r_j, that a pair's clearance leaves below its gap: far above
+/// the roundings of the gap and of the displacements (some 10⁻¹⁵ of them).
+pub const CLEARANCE_MARGIN: f64 = 1e-9;
 
 impl PairSlots {
     /// Of a list whose rows are sorted by their partners' input index `index` (the mirrors are
-    /// found by binary search).
-    pub fn of<D: Dim>(list: &NeighborList<D>, index: &[u32]) -> Self {
+    /// found by binary search), built at `position` with `radius`.
+    pub fn of<D: Dim>(list: &NeighborList<D>, index: &[u32], domain: &Domain<D>, position: &[D::Vector], radius: &[f64]) -> Self {
         let n = list.row_start.len().saturating_sub(1);
         let mirror = (0..n)
             .into_par_iter()
@@ -119,14 +126,32 @@ impl PairSlots {
                 })
             })
             .collect();
-        let (mut upper_start, mut upper) = (Vec::with_capacity(n + 1), Vec::with_capacity(list.partner.len() / 2));
+        let rows: Vec<Vec<(f64, u32)>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut row: Vec<(f64, u32)> = list
+                    .row(i)
+                    .filter(|&k| list.partner[k] as usize > i)
+                    .map(|k| {
+                        let j = list.partner[k] as usize;
+                        let reach = radius[i] + radius[j];
+                        (squared_distance(domain, position[j], position[i]).sqrt() - reach * (1.0 + CLEARANCE_MARGIN), k as u32)
+                    })
+                    .collect();
+                row.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                row
+            })
+            .collect();
+        let mut upper_start = Vec::with_capacity(n + 1);
         upper_start.push(0);
-        for i in 0..n {
-            upper.extend(list.row(i).filter(|&k| list.partner[k] as usize > i).map(|k| k as u32));
+        let (mut upper, mut clearance) = (Vec::with_capacity(list.partner.len() / 2), Vec::with_capacity(list.partner.len() / 2));
+        for row in rows {
+            upper.extend(row.iter().map(|&(_, k)| k));
+            clearance.extend(row.iter().map(|&(c, _)| c));
             upper_start.push(upper.len() as u32);
         }
-        let apart = vec![false; upper.len()];
-        Self { upper_start, upper, mirror, apart }
+        let zero = vec![false; list.partner.len()];
+        Self { upper_start, upper, clearance, mirror, zero }
     }
     /// Row i's slots where its pairs are evaluated.
     pub fn upper(&self, i: usize) -> &[u32] {
@@ -183,9 +208,9 @@ pub fn squared_distance<D: Dim>(domain: &Domain<D>, x: D::Vector, x0: D::Vector)
 /// finite must show.
 #[inline]
 pub fn largest(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() {
-        f64::NAN
+    if b > a || b.is_nan() {
+        b
     } else {
-        a.max(b)
+        a
     }
 }

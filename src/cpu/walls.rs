@@ -13,7 +13,7 @@ use rayon::prelude::*;
 /// Adds wall forces to `p.force`, `p.torque`; writes each slot's force on the particle to
 /// `wall_force` (for the force on each wall) and f_n to `normal_force`, and updates `spring`
 /// (empty when frictionless), each per slot of `slots`; `increment` as in
-/// [`crate::cpu::forces::forces`]. Only the walls in reach are visited.
+/// [`crate::cpu::forces::pairs`]. Only the walls in reach are visited.
 #[allow(clippy::too_many_arguments)]
 pub fn walls<D: Dim>(
     p: &mut Particles<D>,
@@ -42,8 +42,12 @@ pub fn walls<D: Dim>(
         .zip(forces.into_par_iter().zip(springs))
         .enumerate()
         .for_each(|(c, ((force, torque), ((wf, fnw), sp)))| {
-            let base = slots.start[c * CHUNK] as usize;
+            let start = &slots.start[c * CHUNK..=c * CHUNK + force.len()];
+            let base = start[0] as usize;
             for (l, (force, torque)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                if start[l] == start[l + 1] {
+                    continue;
+                }
                 let i = c * CHUNK + l;
                 for (k, s) in slots.walls(i) {
                     let (wall, s) = (&walls[k], s - base);
