@@ -388,11 +388,12 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     e.compute_forces();
     let (listed, wall_slots) = (e.listed_pairs(), e.wall_slots().len());
     // Per slot: partner, mirror, force, f_n, the zero flag, and with friction the spring and
-    // torque; per pair its upper slot and clearance; per wall slot force, f_n and the spring.
+    // torque; per pair its upper slot and clearance; per wall slot force, f_n, and with friction
+    // the spring and torque.
     let (spring, torque) = if m.friction { (D::DIM * 8, D::ANG_DIM * 8) } else { (0, 0) };
     let slot = 4 + 4 + D::DIM * 8 + 8 + 1 + spring + torque;
     let bytes = n * crate::state::Particles::<D>::bytes_per_particle()
-        + wall_slots * (D::DIM * 8 + 8 + spring)
+        + wall_slots * (D::DIM * 8 + 8 + spring + torque)
         + listed * slot
         + listed / 2 * (4 + 8);
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);

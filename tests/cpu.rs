@@ -179,7 +179,18 @@ fn check_pairs_once<D: Dim>() {
         let before = list.clone();
         let closing = if round == 0 { f64::INFINITY } else { 2.0 * moved };
         sable::cpu::forces::pairs(&p, &domain, &table, true, increment, closing, &mut list, &mut pair_slots, (&mut slot_force, &mut slot_torque, &mut normal_force));
-        sable::cpu::forces::gather(&mut p, true, &list.row_start, &pair_slots.zero, &slot_force, &slot_torque);
+        let no_walls = vec![0u32; p.len() + 1];
+        let resultant = sable::cpu::forces::Resultant::<D> {
+            row_start: &list.row_start,
+            zero: &pair_slots.zero,
+            slot_force: &slot_force,
+            slot_torque: &slot_torque,
+            wall_start: &no_walls,
+            wall_force: &[],
+            wall_torque: &[],
+            friction: true,
+        };
+        let (force, torque) = resultant.all();
         for i in 0..p.len() {
             let (mut f, mut m) = (D::zero(), D::AngVector::default());
             for k in before.row(i) {
@@ -210,7 +221,7 @@ fn check_pairs_once<D: Dim>() {
                 touching += 1;
                 sliding += (D::norm(cf.force - n * (-cf.normal_force)) >= 0.999 * table.get(p.material[i], p.material[j]).friction * cf.normal_force) as usize;
             }
-            assert_eq!((p.force[i], p.torque[i]), (f, m), "particle {i}");
+            assert_eq!((force[i], torque[i]), (f, m), "particle {i}");
         }
         let r_max = 0.0009;
         for (x, &x0) in p.position.iter_mut().zip(&at_build) {

@@ -64,7 +64,7 @@ pub struct ContactForce<D: Dim> {
 }
 
 /// Normal plus (when μ > 0) tangential force of a contact; `spring` is ξ_t from the last step.
-#[inline]
+#[inline(always)]
 pub fn contact_force<D: Dim>(c: &ContactPoint<D>, p: &PairParams, spring: D::Vector, friction: bool) -> ContactForce<D> {
     let n = c.normal;
     let overlap_rate = D::dot(c.relative_velocity, n);

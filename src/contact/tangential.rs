@@ -11,7 +11,7 @@ use crate::math::Dim;
 /// u_t(t) would make it first order). The dashpot reads u_t(t). When the trial force exceeds the
 /// Coulomb limit the contact slides: the force is truncated to μ f_n and the spring shortened to
 /// match it, so sticking resumes without a jump. Returns (f_t on the first grain, new ξ_t).
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn coulomb_spring<D: Dim>(
     spring: D::Vector,

@@ -37,7 +37,8 @@ pub fn split_rows<'a, T>(mut data: &'a mut [T], row_start: &[u32]) -> Vec<&'a mu
 }
 
 /// A slot array that parallel work writes at disjoint slots, each slot by one writer, without a
-/// slice per writer (a pair's two slots lie in two rows); bounds are checked.
+/// slice per writer (a pair's two slots lie in two rows); the caller bounds the slots (checked in
+/// debug builds), once for all the arrays it writes at one slot.
 pub struct DisjointSlots<'a, T> {
     data: *mut T,
     len: usize,
@@ -52,17 +53,18 @@ impl<'a, T: Copy> DisjointSlots<'a, T> {
         Self { data: slots.as_mut_ptr(), len: slots.len(), _slots: std::marker::PhantomData }
     }
     /// # Safety
-    /// No other thread reads or writes slot `k` while these slots are shared.
+    /// `k` is below the slots' length, and no other thread reads or writes slot `k` while these
+    /// slots are shared.
     #[inline]
     pub unsafe fn write(&self, k: usize, value: T) {
-        assert!(k < self.len, "slot {k} of {}", self.len);
+        debug_assert!(k < self.len, "slot {k} of {}", self.len);
         unsafe { self.data.add(k).write(value) }
     }
     /// # Safety
     /// As for [`Self::write`].
     #[inline]
     pub unsafe fn read(&self, k: usize) -> T {
-        assert!(k < self.len, "slot {k} of {}", self.len);
+        debug_assert!(k < self.len, "slot {k} of {}", self.len);
         unsafe { self.data.add(k).read() }
     }
 }

@@ -2,9 +2,9 @@
 //! the grains (n, the relative velocity, the force and ξ_t change sign, f_n, the overlap and
 //! n × f_t do not, exactly, in IEEE arithmetic), so a pair is evaluated in the row of its lower
 //! particle, which writes both of its slots ([`pairs`]), and every particle then sums its own
-//! row in row order ([`gather`]). That is the sum, in the same order and value for value, that
+//! row in row order ([`Resultant`]). That is the sum, in the same order and value for value, that
 //! evaluating every slot from its own row gives, as the GPU does (`shaders/forces.wgsl`). The
-//! gather skips the slots of grains apart: adding their +0 to a sum that starts at +0 changes no
+//! sum skips the slots of grains apart: adding their +0 to a sum that starts at +0 changes no
 //! bit (such a sum is never −0).
 
 use super::chunks::{DisjointSlots, CHUNK};
@@ -36,12 +36,15 @@ pub fn pairs<D: Dim>(
     pair_slots: &mut PairSlots,
     (slot_force, slot_torque, normal_force): (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
-    let slots = list.partner.len();
+    let (n, slots) = (p.len(), list.partner.len());
     slot_force.resize(slots, D::zero());
     slot_torque.resize(if friction { slots } else { 0 }, Default::default());
     normal_force.resize(slots, 0.0);
-    let (partner, mirror) = (&list.partner, &pair_slots.mirror);
+    // Every array cut to its length here, so that one test of an index bounds all its reads.
+    let (partner, mirror) = (&list.partner[..slots], &pair_slots.mirror[..slots]);
+    assert!(pair_slots.zero.len() == slots && (!friction || list.spring.len() == slots), "slot arrays of the list's length");
     let out = SlotOutputs::<D> {
+        slots,
         force: DisjointSlots::new(slot_force),
         torque: DisjointSlots::new(slot_torque),
         normal_force: DisjointSlots::new(normal_force),
@@ -49,11 +52,11 @@ pub fn pairs<D: Dim>(
         zero: DisjointSlots::new(&mut pair_slots.zero),
         friction,
     };
-    let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
-    let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
+    let (x, r, inv_m, mat) = (&p.position[..n], &p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
+    let (v, w, vh, wh) = (&p.velocity[..n], &p.angular_velocity[..n], &p.velocity_half[..n], &p.angular_velocity_half[..n]);
     let (upper, upper_start, clearance) = (&pair_slots.upper, &pair_slots.upper_start, &pair_slots.clearance);
-    (0..p.len().div_ceil(CHUNK)).into_par_iter().for_each(|c| {
-        for i in c * CHUNK..(c * CHUNK + CHUNK).min(p.len()) {
+    (0..n.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+        for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
             let row = upper_start[i] as usize..upper_start[i + 1] as usize;
             for (&k, &clearance) in upper[row.clone()].iter().zip(&clearance[row]) {
                 if clearance > closing {
@@ -61,12 +64,14 @@ pub fn pairs<D: Dim>(
                 }
                 let (k, j) = (k as usize, partner[k as usize] as usize);
                 let slots = (k, mirror[k] as usize);
+                assert!(j < n && slots.1 < out.slots, "a list of the particles' length");
                 let d = domain.minimum_image(x[j] - x[i]);
                 let (reach, d2) = (r[i] + r[j], D::dot(d, d));
                 let dist = if d2 > reach * reach * APART { f64::INFINITY } else { d2.sqrt() };
                 let overlap = reach - dist;
-                // SAFETY: each slot belongs to one pair, and each pair is evaluated once, in the
-                // row of its lower particle, which writes its slot k and k's mirror.
+                // SAFETY: k and its mirror are below `slots` (k from a row of the list, the mirror
+                // tested above); each slot belongs to one pair, and each pair is evaluated once, in
+                // the row of its lower particle, which writes its slot k and k's mirror.
                 if overlap <= 0.0 || dist == 0.0 {
                     if !unsafe { out.zero.read(k) } {
                         unsafe { out.write(slots, None) };
@@ -95,8 +100,10 @@ pub fn pairs<D: Dim>(
 /// square and the root, so every pair that the exact test |d| < r_i + r_j could keep is tested).
 const APART: f64 = 1.0 + 1e-9;
 
-/// The per-slot outputs of [`pairs`], written by many threads, each slot by one pair.
+/// The per-slot outputs of [`pairs`], written by many threads, each slot by one pair; each of
+/// `slots` long but the torque and spring when frictionless (empty).
 struct SlotOutputs<'a, D: Dim> {
+    slots: usize,
     force: DisjointSlots<'a, D::Vector>,
     torque: DisjointSlots<'a, D::AngVector>,
     normal_force: DisjointSlots<'a, f64>,
@@ -111,8 +118,8 @@ impl<D: Dim> SlotOutputs<'_, D> {
     /// both sides when the grains do not touch, flagged as such.
     ///
     /// # Safety
-    /// No other thread reads or writes these two slots meanwhile.
-    #[inline]
+    /// Both slots are below `slots`, and no other thread reads or writes them meanwhile.
+    #[inline(always)]
     unsafe fn write(&self, (k, twin): (usize, usize), cf: Option<(ContactForce<D>, f64, f64)>) {
         let (force, twin_force, normal_force, spring, twin_spring, torque, twin_torque) = match cf {
             Some((cf, a_k, a_twin)) => {
@@ -137,24 +144,47 @@ impl<D: Dim> SlotOutputs<'_, D> {
     }
 }
 
-/// Each particle's contact force and torque, `p.force` and `p.torque`: the sum of its row's
-/// slots (rows `row_start`) in row order, from +0, less those flagged `zero`.
-pub fn gather<D: Dim>(p: &mut Particles<D>, friction: bool, row_start: &[u32], zero: &[bool], slot_force: &[D::Vector], slot_torque: &[D::AngVector]) {
-    p.force.par_chunks_mut(CHUNK).zip(p.torque.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (force, torque))| {
-        let rows = &row_start[c * CHUNK..=c * CHUNK + force.len()];
-        let mut k = rows[0] as usize;
-        for (l, &end) in rows[1..].iter().enumerate() {
-            let (mut f, mut m) = (D::zero(), D::AngVector::default());
-            while k < end as usize {
-                if !zero[k] {
-                    f += slot_force[k];
-                    if friction {
-                        m += slot_torque[k];
-                    }
+/// Where each particle's contact force and torque come from, once [`pairs`] and the walls
+/// stage have written their slots: its row's pair slots in row order (less those flagged `zero`),
+/// then its wall slots in wall order, summed from +0. integrate sums them as it goes, and the
+/// engine's readers when asked, instead of a pass that stores them per particle.
+pub struct Resultant<'a, D: Dim> {
+    pub row_start: &'a [u32],
+    pub zero: &'a [bool],
+    pub slot_force: &'a [D::Vector],
+    /// Empty when frictionless.
+    pub slot_torque: &'a [D::AngVector],
+    pub wall_start: &'a [u32],
+    pub wall_force: &'a [D::Vector],
+    /// Empty when frictionless.
+    pub wall_torque: &'a [D::AngVector],
+    pub friction: bool,
+}
+
+impl<D: Dim> Resultant<'_, D> {
+    /// Particle i's contact force and torque.
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> (D::Vector, D::AngVector) {
+        let (mut f, mut m, friction) = (D::zero(), D::AngVector::default(), self.friction);
+        for k in self.row_start[i] as usize..self.row_start[i + 1] as usize {
+            if !self.zero[k] {
+                f += self.slot_force[k];
+                if friction {
+                    m += self.slot_torque[k];
                 }
-                k += 1;
             }
-            (force[l], torque[l]) = (f, m);
         }
-    });
+        for s in self.wall_start[i] as usize..self.wall_start[i + 1] as usize {
+            f += self.wall_force[s];
+            if friction {
+                m += self.wall_torque[s];
+            }
+        }
+        (f, m)
+    }
+
+    /// Every particle's, in storage order.
+    pub fn all(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
+        (0..self.row_start.len() - 1).into_par_iter().map(|i| self.of(i)).unzip()
+    }
 }

@@ -3,6 +3,7 @@
 //! f32 sums, which f64 does not need.
 
 use super::chunks::CHUNK;
+use super::forces::Resultant;
 use crate::boundary::Domain;
 use crate::math::Dim;
 use super::neighbors::largest;
@@ -12,14 +13,17 @@ use rayon::prelude::*;
 /// A chunk's ω(t + δt/2) and ω(t) (empty without rotation).
 type Spins<'a, D> = (&'a mut [<D as Dim>::AngVector], &'a mut [<D as Dim>::AngVector]);
 
-/// One step per particle, from the gathered force F(t) and torque:
+/// One step per particle, from its contact force F(t) and torque, summed as it goes from the
+/// slots that `resultant` names:
 /// U(t + δt/2) = U(t − δt/2) + a(t) δt (a half kick δt/2 at the first step, `lag` = 0),
 /// r(t + δt) = r(t) + U(t + δt/2) δt, and the estimate U(t + δt) = U(t + δt/2) + a(t) δt/2 that
 /// the next force evaluation uses. Rotations only when `rotation` (something can spin them).
 /// Returns the largest displacement from `reference`, the positions at the list build (0 when
 /// there are none yet), as [`super::neighbors::max_displacement`] would find it after the step.
+#[allow(clippy::too_many_arguments)]
 pub fn integrate<D: Dim>(
     p: &mut Particles<D>,
+    resultant: &Resultant<D>,
     domain: &Domain<D>,
     gravity: D::Vector,
     dt: f64,
@@ -29,9 +33,9 @@ pub fn integrate<D: Dim>(
 ) -> f64 {
     let step = (gravity, dt, lag, rotation);
     if domain.periodic[..D::DIM].contains(&true) {
-        advance::<D, true>(p, domain, step, reference)
+        advance::<D, true>(p, resultant, domain, step, reference)
     } else {
-        advance::<D, false>(p, domain, step, reference)
+        advance::<D, false>(p, resultant, domain, step, reference)
     }
 }
 
@@ -39,12 +43,13 @@ pub fn integrate<D: Dim>(
 /// displacements take the minimum image) or without one (the same arithmetic, less the tests).
 fn advance<D: Dim, const PERIODIC: bool>(
     p: &mut Particles<D>,
+    resultant: &Resultant<D>,
     domain: &Domain<D>,
     (gravity, dt, lag, rotation): (D::Vector, f64, f64, bool),
     reference: &[D::Vector],
 ) -> f64 {
     let (kick, half) = (0.5 * dt + lag, 0.5 * dt);
-    let (force, inv_mass, torque, inv_inertia) = (&p.force, &p.inv_mass, &p.torque, &p.inv_inertia);
+    let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
     let spins: Vec<Spins<D>> = if rotation {
         p.angular_velocity_half.chunks_mut(CHUNK).zip(p.angular_velocity.chunks_mut(CHUNK)).collect()
     } else {
@@ -58,12 +63,13 @@ fn advance<D: Dim, const PERIODIC: bool>(
         .enumerate()
         .map(|(c, (((x, vh), v), (wh, w)))| {
             let chunk = c * CHUNK..c * CHUNK + x.len();
-            let (force, inv_mass) = (&force[chunk.clone()], &inv_mass[chunk.clone()]);
+            let (inv_mass, inv_inertia) = (&inv_mass[chunk.clone()], &inv_inertia[chunk.clone()]);
             let (vh, v) = (&mut vh[..x.len()], &mut v[..x.len()]);
             let reference = reference.get(chunk.clone());
             let mut moved = 0.0;
-            for l in 0..x.len() {
-                let a = force[l] * inv_mass[l] + gravity;
+            for (l, i) in chunk.enumerate() {
+                let (force, torque) = resultant.of(i);
+                let a = force * inv_mass[l] + gravity;
                 vh[l] += a * kick;
                 let moved_to = x[l] + vh[l] * dt;
                 x[l] = if PERIODIC { domain.wrap(moved_to) } else { moved_to };
@@ -72,12 +78,11 @@ fn advance<D: Dim, const PERIODIC: bool>(
                     let d = if PERIODIC { domain.minimum_image(x[l] - x0[l]) } else { x[l] - x0[l] };
                     moved = largest(moved, D::dot(d, d));
                 }
-            }
-            let (torque, inv_inertia) = (&torque[chunk.clone()], &inv_inertia[chunk]);
-            for l in 0..wh.len() {
-                let alpha = torque[l] * inv_inertia[l];
-                wh[l] += alpha * kick;
-                w[l] = wh[l] + alpha * half;
+                if rotation {
+                    let alpha = torque * inv_inertia[l];
+                    wh[l] += alpha * kick;
+                    w[l] = wh[l] + alpha * half;
+                }
             }
             moved
         })

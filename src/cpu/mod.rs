@@ -47,10 +47,16 @@ pub struct CpuEngine<D: Dim> {
     normal_force: Vec<f64>,
     /// The walls each particle can reach until the next build, and their slots.
     wall_slots: WallSlots,
-    /// Per wall slot: ξ_t (empty when frictionless), force on the particle, f_n.
+    /// Per wall slot: ξ_t and the torque on the particle (both empty when frictionless), the
+    /// force on it, f_n.
     wall_spring: Vec<D::Vector>,
+    wall_torque: Vec<D::AngVector>,
     wall_force: Vec<D::Vector>,
     wall_normal_force: Vec<f64>,
+    /// The last evaluation's force and torque on each particle are in the slots
+    /// ([`Self::resultant`]: MD), not in `particles.force` and `particles.torque` (contact
+    /// dynamics, or before any evaluation).
+    forces_in_slots: bool,
     position_at_build: Vec<D::Vector>,
     /// Each wall plane's offset along its normal at the build, m.
     wall_offsets_at_build: Vec<f64>,
@@ -100,8 +106,10 @@ impl<D: Dim> CpuEngine<D> {
             normal_force: vec![],
             wall_slots: WallSlots::every_wall(n, nw),
             wall_spring,
+            wall_torque: vec![],
             wall_force: vec![],
             wall_normal_force: vec![],
+            forces_in_slots: false,
             position_at_build: vec![],
             wall_offsets_at_build: vec![],
             built: false,
@@ -188,6 +196,7 @@ impl<D: Dim> CpuEngine<D> {
         };
         self.wall_spring = if m.keeps_history() { self.wall_slots.carry(old, &self.wall_spring, map) } else { vec![] };
         self.wall_force = vec![D::zero(); self.wall_slots.len()];
+        self.wall_torque = vec![Default::default(); if m.friction { self.wall_slots.len() } else { 0 }];
         self.wall_normal_force = vec![0.0; self.wall_slots.len()];
     }
 
@@ -218,22 +227,33 @@ impl<D: Dim> CpuEngine<D> {
         forces::pairs(&self.particles, &m.domain, &m.pairs, m.friction, increment, closing, &mut self.list, &mut self.pair_slots, slots);
         self.stopwatch.stop("forces", t0);
         let t0 = self.stopwatch.start();
-        forces::gather(&mut self.particles, m.friction, &self.list.row_start, &self.pair_slots.zero, &self.slot_force, &self.slot_torque);
-        self.stopwatch.stop("gather", t0);
-        let t0 = self.stopwatch.start();
-        walls::walls(
-            &mut self.particles,
-            &m.walls,
-            &m.pairs,
-            m.friction,
-            increment,
-            t,
-            &self.wall_slots,
-            &mut self.wall_spring,
-            &mut self.wall_force,
-            &mut self.wall_normal_force,
-        );
+        let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
+        walls::walls(&self.particles, &m.walls, &m.pairs, m.friction, increment, t, &self.wall_slots, &mut self.wall_spring, wall_outputs);
         self.stopwatch.stop("walls", t0);
+        self.forces_in_slots = true;
+    }
+
+    /// Where the last MD evaluation left each particle's force and torque.
+    fn resultant(&self) -> forces::Resultant<'_, D> {
+        forces::Resultant {
+            row_start: &self.list.row_start,
+            zero: &self.pair_slots.zero,
+            slot_force: &self.slot_force,
+            slot_torque: &self.slot_torque,
+            wall_start: &self.wall_slots.start,
+            wall_force: &self.wall_force,
+            wall_torque: &self.wall_torque,
+            friction: self.model.friction,
+        }
+    }
+
+    /// The last evaluation's force and torque on each particle, in storage order.
+    fn stored_forces(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
+        if self.forces_in_slots {
+            self.resultant().all()
+        } else {
+            (self.particles.force.clone(), self.particles.torque.clone())
+        }
     }
 
     /// The contact dynamics step up to U⁺ (seed: "A typical scheme"); the positions are left at
@@ -321,6 +341,7 @@ impl<D: Dim> CpuEngine<D> {
         p.angular_velocity_half.clone_from(&w);
         (p.velocity, p.angular_velocity, p.force, p.torque) = (v, w, force, torque);
         self.particles = p;
+        self.forces_in_slots = false;
         self.slot_force = slot_force.clone();
         self.list.spring = slot_force;
         self.wall_force = wall_force.clone();
@@ -344,9 +365,15 @@ impl<D: Dim> CpuEngine<D> {
         match m.integrator {
             Integrator::LeapFrog => {
                 let (lag, reference) = (m.velocity_lag(self.step), &self.position_at_build);
-                self.moved = Some(integrate::integrate(&mut self.particles, &m.domain, m.gravity, m.dt, lag, m.friction, reference));
+                let mut p = std::mem::take(&mut self.particles);
+                self.moved = Some(integrate::integrate(&mut p, &self.resultant(), &m.domain, m.gravity, m.dt, lag, m.friction, reference));
+                self.particles = p;
             }
-            Integrator::Gear => gear::correct_and_predict(&mut self.particles, &mut self.gear, &m.domain, m.gravity, m.dt, m.friction),
+            Integrator::Gear => {
+                (self.particles.force, self.particles.torque) = self.stored_forces();
+                self.forces_in_slots = false;
+                gear::correct_and_predict(&mut self.particles, &mut self.gear, &m.domain, m.gravity, m.dt, m.friction);
+            }
         }
         self.stopwatch.stop("integrate", t0);
         self.step += 1;
@@ -369,9 +396,12 @@ impl<D: Dim> CpuEngine<D> {
     pub fn observe(&self) -> Observation<D> {
         let m = &self.model;
         let t0 = self.stopwatch.start();
+        let (force, torque) = self.stored_forces();
         let o = reduce::reduce(
             &self.particles,
             &reduce::ReduceInput {
+                force: &force,
+                torque: &torque,
                 domain: &m.domain,
                 walls: &m.walls,
                 table: &m.pairs,
@@ -396,14 +426,19 @@ impl<D: Dim> CpuEngine<D> {
         Observation { n_contacts: pairs + walls, elastic_energy: 0.0, cd: Some(self.cd_totals), ..o }
     }
 
-    /// The particles in input order.
+    /// The particles in input order, with the last evaluation's forces.
     pub fn particles(&self) -> Particles<D> {
-        self.particles.gather(&self.order.slot_of)
+        let mut p = self.particles.gather(&self.order.slot_of);
+        if self.forces_in_slots {
+            (p.force, p.torque) = self.forces();
+        }
+        p
     }
 
     /// The force and torque on every particle from the last evaluation (input order).
     pub fn forces(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-        (self.order.export(&self.particles.force), self.order.export(&self.particles.torque))
+        let (force, torque) = self.stored_forces();
+        (self.order.export(&force), self.order.export(&torque))
     }
 
     /// The cell grid the list is built on.
@@ -423,7 +458,8 @@ impl<D: Dim> CpuEngine<D> {
 
     /// U(t) and ω(t) of every particle in input order (after [`Self::compute_forces`]).
     pub fn velocities_at_step(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-        let (v, w) = reduce::velocities_at(&self.particles, self.model.gravity, self.model.velocity_lag(self.step));
+        let (force, torque) = self.stored_forces();
+        let (v, w) = reduce::velocities_with(&self.particles, (&force, &torque), self.model.gravity, self.model.velocity_lag(self.step));
         (self.order.export(&v), self.order.export(&w))
     }
 

@@ -29,6 +29,9 @@ where
 
 /// Everything [`reduce`] reads besides the particles.
 pub struct ReduceInput<'a, D: Dim> {
+    /// The contact force and torque on each particle, F(t) (storage order).
+    pub force: &'a [D::Vector],
+    pub torque: &'a [D::AngVector],
     pub domain: &'a Domain<D>,
     pub walls: &'a [Wall<D>],
     pub table: &'a PairTable,
@@ -63,12 +66,12 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
     let (index, slot_of) = (&q.order.index, &q.order.slot_of);
     let ke_trans = chunked_sum(p.len(), |k| {
         let i = slot_of[k] as usize;
-        let v = velocity_at(p, q.gravity, q.lag, i);
+        let v = velocity_at(p, q.force, q.gravity, q.lag, i);
         0.5 * D::dot(v, v) / p.inv_mass[i]
     });
     let ke_rot = chunked_sum(p.len(), |k| {
         let i = slot_of[k] as usize;
-        let w = angular_velocity_at(p, q.lag, i);
+        let w = angular_velocity_at(p, q.torque, q.lag, i);
         0.5 * D::ang_dot(w, w) / p.inv_inertia[i]
     });
     let spring2 = |s: &[D::Vector], k: usize| if s.is_empty() { 0.0 } else { D::dot(s[k], s[k]) };
@@ -144,21 +147,31 @@ impl<D: Dim> std::ops::Add for Sum<D> {
     }
 }
 
-/// U(t) and ω(t) of every particle once F(t) is known.
+/// U(t) and ω(t) of every particle once F(t) is known (`p.force`, `p.torque`).
 pub fn velocities_at<D: Dim>(p: &Particles<D>, gravity: D::Vector, lag: f64) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-    let v = (0..p.len()).map(|i| velocity_at(p, gravity, lag, i)).collect();
-    let w = (0..p.len()).map(|i| angular_velocity_at(p, lag, i)).collect();
+    velocities_with(p, (&p.force, &p.torque), gravity, lag)
+}
+
+/// U(t) and ω(t) of every particle from the force and torque F(t) on each.
+pub fn velocities_with<D: Dim>(
+    p: &Particles<D>,
+    (force, torque): (&[D::Vector], &[D::AngVector]),
+    gravity: D::Vector,
+    lag: f64,
+) -> (Vec<D::Vector>, Vec<D::AngVector>) {
+    let v = (0..p.len()).map(|i| velocity_at(p, force, gravity, lag, i)).collect();
+    let w = (0..p.len()).map(|i| angular_velocity_at(p, torque, lag, i)).collect();
     (v, w)
 }
 
 /// U(t) of particle i once F(t) is known: U(t − lag) + a(t) lag.
 #[inline]
-pub fn velocity_at<D: Dim>(p: &Particles<D>, gravity: D::Vector, lag: f64, i: usize) -> D::Vector {
-    p.velocity_half[i] + (p.force[i] * p.inv_mass[i] + gravity) * lag
+fn velocity_at<D: Dim>(p: &Particles<D>, force: &[D::Vector], gravity: D::Vector, lag: f64, i: usize) -> D::Vector {
+    p.velocity_half[i] + (force[i] * p.inv_mass[i] + gravity) * lag
 }
 
 /// ω(t) of particle i once the torque at t is known.
 #[inline]
-pub fn angular_velocity_at<D: Dim>(p: &Particles<D>, lag: f64, i: usize) -> D::AngVector {
-    p.angular_velocity_half[i] + p.torque[i] * (p.inv_inertia[i] * lag)
+fn angular_velocity_at<D: Dim>(p: &Particles<D>, torque: &[D::AngVector], lag: f64, i: usize) -> D::AngVector {
+    p.angular_velocity_half[i] + torque[i] * (p.inv_inertia[i] * lag)
 }

@@ -1,6 +1,8 @@
 //! Particle–wall contact forces: one invocation per particle visits the walls it can reach (the
-//! wall as an infinite-mass partner at its imposed velocity) and adds to the particle's force and
-//! torque. Its slots are the short list of [`WallSlots`], one per wall in reach.
+//! wall as an infinite-mass partner at its imposed velocity) and writes each contact's force and
+//! torque on the particle to its slot, which the particle's resultant adds after its pairs
+//! ([`crate::cpu::forces::Resultant`]; the GPU twin adds them to the particle's force itself).
+//! Its slots are the short list of [`WallSlots`], one per wall in reach.
 
 use super::chunks::{split_slots, CHUNK};
 use crate::boundary::{Wall, WallSlots};
@@ -10,13 +12,13 @@ use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
 
-/// Adds wall forces to `p.force`, `p.torque`; writes each slot's force on the particle to
-/// `wall_force` (for the force on each wall) and f_n to `normal_force`, and updates `spring`
-/// (empty when frictionless), each per slot of `slots`; `increment` as in
-/// [`crate::cpu::forces::pairs`]. Only the walls in reach are visited.
+/// Writes each slot's force on the particle to `wall_force` (also for the force on each wall),
+/// its torque to `wall_torque` and f_n to `normal_force`, and updates `spring` (the last two
+/// empty when frictionless), each per slot of `slots`; `increment` as in
+/// [`crate::cpu::forces::pairs`]. Only the walls in reach are visited; those apart get zeros.
 #[allow(clippy::too_many_arguments)]
 pub fn walls<D: Dim>(
-    p: &mut Particles<D>,
+    p: &Particles<D>,
     walls: &[Wall<D>],
     table: &PairTable,
     friction: bool,
@@ -24,31 +26,28 @@ pub fn walls<D: Dim>(
     t: f64,
     slots: &WallSlots,
     spring: &mut [D::Vector],
-    wall_force: &mut Vec<D::Vector>,
-    normal_force: &mut Vec<f64>,
+    (wall_force, wall_torque, normal_force): (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
+    wall_force.resize(slots.len(), D::zero());
+    wall_torque.resize(if friction { slots.len() } else { 0 }, Default::default());
+    normal_force.resize(slots.len(), 0.0);
     if walls.is_empty() {
         return;
     }
-    wall_force.resize(slots.len(), D::zero());
-    normal_force.resize(slots.len(), 0.0);
-    let springs = split_slots(if friction { spring } else { &mut [] }, &slots.start);
-    let forces: Vec<_> = split_slots(wall_force, &slots.start).into_iter().zip(split_slots(normal_force, &slots.start)).collect();
+    let at = &slots.start;
+    let springs = split_slots(if friction { spring } else { &mut [] }, at);
+    let forces = split_slots(wall_force, at).into_iter().zip(split_slots(wall_torque, at)).zip(split_slots(normal_force, at));
     let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
     let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
-    p.force
-        .par_chunks_mut(CHUNK)
-        .zip(p.torque.par_chunks_mut(CHUNK))
-        .zip(forces.into_par_iter().zip(springs))
-        .enumerate()
-        .for_each(|(c, ((force, torque), ((wf, fnw), sp)))| {
-            let start = &slots.start[c * CHUNK..=c * CHUNK + force.len()];
+    let chunks: Vec<_> = forces.zip(springs).collect();
+    chunks.into_par_iter().enumerate().for_each(|(c, (((wf, wt), fnw), sp))| {
+            let chunk = c * CHUNK..(c * CHUNK + CHUNK).min(p.len());
+            let start = &slots.start[chunk.start..=chunk.end];
             let base = start[0] as usize;
-            for (l, (force, torque)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+            for (l, i) in chunk.enumerate() {
                 if start[l] == start[l + 1] {
                     continue;
                 }
-                let i = c * CHUNK + l;
                 for (k, s) in slots.walls(i) {
                     let (wall, s) = (&walls[k], s - base);
                     let overlap = r[i] - wall.distance(x[i], t);
@@ -57,6 +56,7 @@ pub fn walls<D: Dim>(
                         fnw[s] = 0.0;
                         if friction {
                             sp[s] = D::zero();
+                            wt[s] = Default::default();
                         }
                         continue;
                     }
@@ -74,11 +74,10 @@ pub fn walls<D: Dim>(
                     let cf = contact_force(&c, table.get(mat[i], wall.material), spring, friction);
                     if friction {
                         sp[s] = cf.spring;
+                        wt[s] = cf.moment_arm_torque * a;
                     }
                     wf[s] = cf.force;
                     fnw[s] = cf.normal_force;
-                    *force += cf.force;
-                    *torque += cf.moment_arm_torque * a;
                 }
             }
         });
