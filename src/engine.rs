@@ -21,6 +21,17 @@ pub trait Engine<D: Dim> {
     fn rebuilds(&self) -> u64;
     fn compute_forces(&mut self) -> Result<(), GpuError>;
     fn integrate(&mut self) -> Result<(), GpuError>;
+    /// One full step whose forces nothing reads before they are integrated, fused where the
+    /// backend can (the same results as `compute_forces` then `integrate`). False, with the
+    /// forces computed and the step not integrated, when a position is no longer finite.
+    fn advance(&mut self) -> Result<bool, GpuError> {
+        self.compute_forces()?;
+        if !self.displacement().is_finite() {
+            return Ok(false);
+        }
+        self.integrate()?;
+        Ok(true)
+    }
     /// The series row of the current step (after `compute_forces`).
     fn observe(&mut self) -> Result<Observation<D>, GpuError>;
     /// The particle state, with the forces of the last evaluation.
@@ -76,6 +87,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     fn integrate(&mut self) -> Result<(), GpuError> {
         CpuEngine::integrate(self);
         Ok(())
+    }
+    fn advance(&mut self) -> Result<bool, GpuError> {
+        Ok(CpuEngine::advance(self))
     }
     fn observe(&mut self) -> Result<Observation<D>, GpuError> {
         Ok(CpuEngine::observe(self))

@@ -278,6 +278,13 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     // state below.
     // List builds of the engines an outflow replaced.
     let mut rebuilds = 0;
+    // The GPU's timestamp window holds some 400 steps.
+    let take_times = |e: &mut Box<dyn Engine<D>>, stages: &mut Vec<(String, f64)>, step: u64| -> Result<(), RunError> {
+        if opts.profile && step % 256 == 0 {
+            add_stage_times(stages, e.kernel_times()?.0);
+        }
+        Ok(())
+    };
     let outcome = (|| -> Result<(), RunError> {
         loop {
             let step = e.step_index();
@@ -335,7 +342,17 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             if on_checkpoint {
                 save(start_of_step.as_ref().expect("taken above"), &mut saved)?;
             }
-            e.compute_forces()?;
+            // A step that nothing observes runs whole (the CPU fuses its stages); the others stop
+            // between the forces and the integration to read them.
+            let servo_due = servo.as_ref().is_some_and(|sv| step % sv.interval == 0);
+            let observed_step = on_output || servo_due || step == plan.n_steps || e.model().cd().is_some();
+            if !observed_step && e.advance()? {
+                take_times(&mut e, &mut stages, step)?;
+                continue;
+            }
+            if observed_step {
+                e.compute_forces()?;
+            }
             if let (Some(t), Some(r)) = (cd_totals.as_mut(), e.cd_report()) {
                 t.add(r);
             }
@@ -379,7 +396,6 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 }
             }
             let mut at_rest = false;
-            let servo_due = servo.as_ref().is_some_and(|sv| step % sv.interval == 0);
             let observed = if servo_due || on_output { Some(e.observe()?) } else { None };
             // Servo walls: new velocities from the forces on them, every `interval` steps.
             let mut stress_reached = servo.is_none();
@@ -472,11 +488,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 break;
             }
             e.integrate()?;
-            // The GPU's timestamp window holds some 400 steps.
-            if opts.profile && step % 256 == 0 {
-                let (times, _) = e.kernel_times()?;
-                add_stage_times(&mut stages, times);
-            }
+            take_times(&mut e, &mut stages, step)?;
         }
         Ok(())
     })();

@@ -198,7 +198,7 @@ fn profile_accounts_for_the_run() {
         let line = out.lines().find(|l| l.starts_with(stage)).unwrap_or_else(|| panic!("no {stage} in\n{out}"));
         line.split_whitespace().rev().nth(1).unwrap().parse().unwrap()
     };
-    let stages = ["bin_cells", "reorder", "neighbors", "forces", "walls", "integrate", "reduce", "other"];
+    let stages = ["bin_cells", "reorder", "neighbors", "forces", "walls", "integrate", "sweep", "reduce", "other"];
     let total: f64 = stages.iter().map(|s| share(s)).sum();
     assert!((total - 100.0).abs() < 0.5, "the stages and the rest make {total} % of the run:\n{out}");
     assert_eq!(share("run"), 100.0);

@@ -181,13 +181,10 @@ fn check_pairs_once<D: Dim>() {
         sable::cpu::forces::pairs(&p, &domain, &table, true, increment, closing, &mut list, &mut pair_slots, (&mut slot_force, &mut slot_torque, &mut normal_force));
         let no_walls = vec![0u32; p.len() + 1];
         let resultant = sable::cpu::forces::Resultant::<D> {
-            row_start: &list.row_start,
-            zero: &pair_slots.zero,
-            slot_force: &slot_force,
-            slot_torque: &slot_torque,
+            pairs: sable::cpu::forces::PairSums::of(&list.row_start, &pair_slots.zero, &slot_force, &slot_torque),
             wall_start: &no_walls,
-            wall_force: &[],
-            wall_torque: &[],
+            wall_force: sable::cpu::chunks::SlotView::of(&[]),
+            wall_torque: sable::cpu::chunks::SlotView::of(&[]),
             friction: true,
         };
         let (force, torque) = resultant.all();
@@ -326,6 +323,46 @@ fn results_do_not_depend_on_storage_order() {
     check_storage_order_independence::<D2>(pour, 3000);
     check_storage_order_independence::<D3>(pour, 3000);
     check_storage_order_independence::<D2>(pour_cd, 300);
+}
+
+/// The fused sweep of a step that nothing observes (`advance`) gives the state, springs and next
+/// series row of the step run stage by stage, bit for bit, on 1 and 3 threads: the walled
+/// frictional pour, and the pour periodic along its first axis (its walls there removed).
+fn check_sweep_equals_stages<D: Dim>(periodic: bool) {
+    let make = || {
+        let mut e = pour::<D>();
+        if periodic {
+            let mut m = e.model.clone();
+            m.domain.periodic[0] = true;
+            m.walls.retain(|w| w.normal[0] == 0.0);
+            e = CpuEngine::new(m, e.particles());
+        }
+        e
+    };
+    for threads in [1, 3] {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+            let (mut stages, mut fused) = (make(), make());
+            for _ in 0..2000 {
+                stages.step();
+                assert!(fused.advance(), "positions stay finite");
+            }
+            stages.compute_forces();
+            fused.compute_forces();
+            let o = stages.observe();
+            assert!(o.n_contacts > 0, "the test must exercise contacts");
+            assert!(stages.particles() == fused.particles(), "{}D, {threads} threads: the states differ", D::DIM);
+            assert!(stages.history() == fused.history(), "{}D, {threads} threads: the springs differ", D::DIM);
+            assert_eq!(o, fused.observe());
+        });
+    }
+}
+
+#[test]
+fn the_fused_sweep_equals_the_step_by_stages() {
+    for periodic in [false, true] {
+        check_sweep_equals_stages::<D2>(periodic);
+        check_sweep_equals_stages::<D3>(periodic);
+    }
 }
 
 #[test]

@@ -67,6 +67,42 @@ impl<'a, T: Copy> DisjointSlots<'a, T> {
         debug_assert!(k < self.len, "slot {k} of {}", self.len);
         unsafe { self.data.add(k).read() }
     }
+    /// A view that reads these slots, for work that reads what others wrote before.
+    pub fn view(&self) -> SlotView<'a, T> {
+        SlotView { data: self.data, len: self.len, _slots: std::marker::PhantomData }
+    }
+}
+
+/// Read access to a slot array that parallel work may be writing elsewhere ([`DisjointSlots`]),
+/// or to a plain slice.
+#[derive(Clone, Copy)]
+pub struct SlotView<'a, T> {
+    data: *const T,
+    len: usize,
+    _slots: std::marker::PhantomData<&'a [T]>,
+}
+
+// SAFETY: the readers' contract (`get`) rules out data races.
+unsafe impl<T: Sync> Sync for SlotView<'_, T> {}
+unsafe impl<T: Sync> Send for SlotView<'_, T> {}
+
+impl<'a, T: Copy> SlotView<'a, T> {
+    pub fn of(slots: &'a [T]) -> Self {
+        Self { data: slots.as_ptr(), len: slots.len(), _slots: std::marker::PhantomData }
+    }
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// # Safety
+    /// `k` is below the length (checked in debug builds), and no thread writes slot `k` meanwhile.
+    #[inline]
+    pub unsafe fn get(&self, k: usize) -> T {
+        debug_assert!(k < self.len, "slot {k} of {}", self.len);
+        unsafe { self.data.add(k).read() }
+    }
 }
 
 #[cfg(test)]

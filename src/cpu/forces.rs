@@ -7,7 +7,7 @@
 //! sum skips the slots of grains apart: adding their +0 to a sum that starts at +0 changes no
 //! bit (such a sum is never −0).
 
-use super::chunks::{DisjointSlots, CHUNK};
+use super::chunks::{DisjointSlots, SlotView, CHUNK};
 use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
 use crate::contact::{contact_force, contact_velocity, lever, ContactForce, ContactPoint};
@@ -34,38 +34,96 @@ pub fn pairs<D: Dim>(
     closing: f64,
     list: &mut NeighborList<D>,
     pair_slots: &mut PairSlots,
-    (slot_force, slot_torque, normal_force): (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
+    outputs: (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
-    let (n, slots) = (p.len(), list.partner.len());
-    slot_force.resize(slots, D::zero());
-    slot_torque.resize(if friction { slots } else { 0 }, Default::default());
-    normal_force.resize(slots, 0.0);
-    // Every array cut to its length here, so that one test of an index bounds all its reads.
-    let (partner, mirror) = (&list.partner[..slots], &pair_slots.mirror[..slots]);
-    assert!(pair_slots.zero.len() == slots && (!friction || list.spring.len() == slots), "slot arrays of the list's length");
-    let out = SlotOutputs::<D> {
-        slots,
-        force: DisjointSlots::new(slot_force),
-        torque: DisjointSlots::new(slot_torque),
-        normal_force: DisjointSlots::new(normal_force),
-        spring: DisjointSlots::new(if friction { &mut list.spring[..] } else { &mut [] }),
-        zero: DisjointSlots::new(&mut pair_slots.zero),
-        friction,
-    };
-    let (x, r, inv_m, mat) = (&p.position[..n], &p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
-    let (v, w, vh, wh) = (&p.velocity[..n], &p.angular_velocity[..n], &p.velocity_half[..n], &p.angular_velocity_half[..n]);
-    let (upper, upper_start, clearance) = (&pair_slots.upper, &pair_slots.upper_start, &pair_slots.clearance);
-    (0..n.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+    let stage = PairStage::new(p, domain, table, (friction, increment, closing), list, pair_slots, outputs);
+    (0..stage.chunks()).into_par_iter().for_each(|c| stage.chunk(c));
+}
+
+/// [`pairs`] as a stage that evaluates one chunk's rows at a time ([`Self::chunk`]), in any order
+/// and on any thread: the rows of chunk c write their own upper slots and the mirrors of those.
+pub struct PairStage<'a, D: Dim> {
+    p: &'a Particles<D>,
+    domain: &'a Domain<D>,
+    table: &'a PairTable,
+    friction: bool,
+    increment: f64,
+    closing: f64,
+    partner: &'a [u32],
+    mirror: &'a [u32],
+    upper: &'a [u32],
+    upper_start: &'a [u32],
+    clearance: &'a [f64],
+    row_start: &'a [u32],
+    out: SlotOutputs<'a, D>,
+}
+
+impl<'a, D: Dim> PairStage<'a, D> {
+    /// The stage over `list` and its `pair_slots`, writing `outputs` (force, torque and f_n per
+    /// slot, sized here) and the springs; `(friction, increment, closing)` as in [`pairs`].
+    pub fn new(
+        p: &'a Particles<D>,
+        domain: &'a Domain<D>,
+        table: &'a PairTable,
+        (friction, increment, closing): (bool, f64, f64),
+        list: &'a mut NeighborList<D>,
+        pair_slots: &'a mut PairSlots,
+        (slot_force, slot_torque, normal_force): (&'a mut Vec<D::Vector>, &'a mut Vec<D::AngVector>, &'a mut Vec<f64>),
+    ) -> Self {
+        let slots = list.partner.len();
+        slot_force.resize(slots, D::zero());
+        slot_torque.resize(if friction { slots } else { 0 }, Default::default());
+        normal_force.resize(slots, 0.0);
+        assert!(pair_slots.zero.len() == slots && pair_slots.mirror.len() == slots, "slot arrays of the list's length");
+        assert!(!friction || list.spring.len() == slots, "a spring per slot");
+        assert!(list.row_start.len() == p.len() + 1 && pair_slots.upper_start.len() == p.len() + 1, "a row per particle");
+        let out = SlotOutputs::<D> {
+            slots,
+            force: DisjointSlots::new(slot_force),
+            torque: DisjointSlots::new(slot_torque),
+            normal_force: DisjointSlots::new(normal_force),
+            spring: DisjointSlots::new(if friction { &mut list.spring[..] } else { &mut [] }),
+            zero: DisjointSlots::new(&mut pair_slots.zero),
+            friction,
+        };
+        Self {
+            p,
+            domain,
+            table,
+            friction,
+            increment,
+            closing,
+            partner: &list.partner,
+            mirror: &pair_slots.mirror,
+            upper: &pair_slots.upper,
+            upper_start: &pair_slots.upper_start,
+            clearance: &pair_slots.clearance,
+            row_start: &list.row_start,
+            out,
+        }
+    }
+
+    pub fn chunks(&self) -> usize {
+        self.p.len().div_ceil(CHUNK)
+    }
+
+    /// Evaluates the pairs of chunk c's rows.
+    pub fn chunk(&self, c: usize) {
+        let (p, n, out, friction) = (self.p, self.p.len(), &self.out, self.friction);
+        // Every array cut to its length here, so that one test of an index bounds all its reads.
+        let (x, r, inv_m, mat) = (&p.position[..n], &p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
+        let (v, w, vh, wh) = (&p.velocity[..n], &p.angular_velocity[..n], &p.velocity_half[..n], &p.angular_velocity_half[..n]);
+        let (partner, mirror) = (&self.partner[..out.slots], &self.mirror[..out.slots]);
         for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
-            let row = upper_start[i] as usize..upper_start[i + 1] as usize;
-            for (&k, &clearance) in upper[row.clone()].iter().zip(&clearance[row]) {
-                if clearance > closing {
+            let row = self.upper_start[i] as usize..self.upper_start[i + 1] as usize;
+            for (&k, &clearance) in self.upper[row.clone()].iter().zip(&self.clearance[row]) {
+                if clearance > self.closing {
                     break;
                 }
                 let (k, j) = (k as usize, partner[k as usize] as usize);
                 let slots = (k, mirror[k] as usize);
                 assert!(j < n && slots.1 < out.slots, "a list of the particles' length");
-                let d = domain.minimum_image(x[j] - x[i]);
+                let d = self.domain.minimum_image(x[j] - x[i]);
                 let (reach, d2) = (r[i] + r[j], D::dot(d, d));
                 let dist = if d2 > reach * reach * APART { f64::INFINITY } else { d2.sqrt() };
                 let overlap = reach - dist;
@@ -85,15 +143,29 @@ pub fn pairs<D: Dim>(
                     normal: n,
                     overlap,
                     relative_velocity: relative(v, w),
-                    displacement: if friction { relative(vh, wh) * increment } else { D::zero() },
+                    displacement: if friction { relative(vh, wh) * self.increment } else { D::zero() },
                     reduced_mass: 1.0 / (inv_m[i] + inv_m[j]),
                 };
                 let spring = if friction { unsafe { out.spring.read(k) } } else { D::zero() };
-                let cf = contact_force(&c, table.get(mat[i], mat[j]), spring, friction);
+                let cf = contact_force(&c, self.table.get(mat[i], mat[j]), spring, friction);
                 unsafe { out.write(slots, Some((cf, a_i, a_j))) };
             }
         }
-    });
+    }
+
+    /// The pair half of each particle's resultant, read from the slots this stage writes.
+    ///
+    /// # Safety
+    /// The sums of a particle are read only while no thread writes its slots (once every chunk
+    /// up to its own has been evaluated, and before the stage runs again).
+    pub unsafe fn slot_sums(&self) -> PairSums<'a, D> {
+        PairSums {
+            row_start: self.row_start,
+            zero: self.out.zero.view(),
+            force: self.out.force.view(),
+            torque: self.out.torque.view(),
+        }
+    }
 }
 
 /// |d|² > (r_i + r_j)² × this: apart, without the root (the margin covers the roundings of the
@@ -144,20 +216,34 @@ impl<D: Dim> SlotOutputs<'_, D> {
     }
 }
 
+/// The slots of each particle's row, as [`pairs`] leaves them, for its resultant.
+#[derive(Clone, Copy)]
+pub struct PairSums<'a, D: Dim> {
+    pub row_start: &'a [u32],
+    pub zero: SlotView<'a, bool>,
+    pub force: SlotView<'a, D::Vector>,
+    /// Empty when frictionless.
+    pub torque: SlotView<'a, D::AngVector>,
+}
+
+impl<'a, D: Dim> PairSums<'a, D> {
+    /// Over slot arrays nothing writes while this lives.
+    pub fn of(row_start: &'a [u32], zero: &'a [bool], force: &'a [D::Vector], torque: &'a [D::AngVector]) -> Self {
+        Self { row_start, zero: SlotView::of(zero), force: SlotView::of(force), torque: SlotView::of(torque) }
+    }
+}
+
 /// Where each particle's contact force and torque come from, once [`pairs`] and the walls
-/// stage have written their slots: its row's pair slots in row order (less those flagged `zero`),
+/// stage have written their slots: its row's pair slots in row order (less those flagged zero),
 /// then its wall slots in wall order, summed from +0. integrate sums them as it goes, and the
 /// engine's readers when asked, instead of a pass that stores them per particle.
+#[derive(Clone, Copy)]
 pub struct Resultant<'a, D: Dim> {
-    pub row_start: &'a [u32],
-    pub zero: &'a [bool],
-    pub slot_force: &'a [D::Vector],
-    /// Empty when frictionless.
-    pub slot_torque: &'a [D::AngVector],
+    pub pairs: PairSums<'a, D>,
     pub wall_start: &'a [u32],
-    pub wall_force: &'a [D::Vector],
+    pub wall_force: SlotView<'a, D::Vector>,
     /// Empty when frictionless.
-    pub wall_torque: &'a [D::AngVector],
+    pub wall_torque: SlotView<'a, D::AngVector>,
     pub friction: bool,
 }
 
@@ -165,19 +251,26 @@ impl<D: Dim> Resultant<'_, D> {
     /// Particle i's contact force and torque.
     #[inline(always)]
     pub fn of(&self, i: usize) -> (D::Vector, D::AngVector) {
-        let (mut f, mut m, friction) = (D::zero(), D::AngVector::default(), self.friction);
-        for k in self.row_start[i] as usize..self.row_start[i + 1] as usize {
-            if !self.zero[k] {
-                f += self.slot_force[k];
-                if friction {
-                    m += self.slot_torque[k];
+        let (mut f, mut m, friction, q) = (D::zero(), D::AngVector::default(), self.friction, &self.pairs);
+        let (row, walls) = (q.row_start[i] as usize..q.row_start[i + 1] as usize, self.wall_start[i] as usize..self.wall_start[i + 1] as usize);
+        assert!(row.end <= q.zero.len() && row.end <= q.force.len() && (!friction || row.end <= q.torque.len()), "slots of the list");
+        assert!(walls.end <= self.wall_force.len() && (!friction || walls.end <= self.wall_torque.len()), "wall slots");
+        // SAFETY: the slots are in bounds (tested above) and not being written: the views come
+        // from shared slices, or from stages whose `slot_sums` contract says so.
+        unsafe {
+            for k in row {
+                if !q.zero.get(k) {
+                    f += q.force.get(k);
+                    if friction {
+                        m += q.torque.get(k);
+                    }
                 }
             }
-        }
-        for s in self.wall_start[i] as usize..self.wall_start[i + 1] as usize {
-            f += self.wall_force[s];
-            if friction {
-                m += self.wall_torque[s];
+            for s in walls {
+                f += self.wall_force.get(s);
+                if friction {
+                    m += self.wall_torque.get(s);
+                }
             }
         }
         (f, m)
@@ -185,6 +278,6 @@ impl<D: Dim> Resultant<'_, D> {
 
     /// Every particle's, in storage order.
     pub fn all(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-        (0..self.row_start.len() - 1).into_par_iter().map(|i| self.of(i)).unzip()
+        (0..self.pairs.row_start.len() - 1).into_par_iter().map(|i| self.of(i)).unzip()
     }
 }

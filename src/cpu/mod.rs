@@ -12,6 +12,7 @@ pub mod prefix_sum;
 pub mod reorder;
 pub mod reduce;
 pub mod stopwatch;
+pub mod sweep;
 pub mod walls;
 
 use crate::boundary::{wall_slots, WallSlots};
@@ -53,6 +54,8 @@ pub struct CpuEngine<D: Dim> {
     wall_torque: Vec<D::AngVector>,
     wall_force: Vec<D::Vector>,
     wall_normal_force: Vec<f64>,
+    /// The state integrate writes, swapped in after each step.
+    next: integrate::Kinematics<D>,
     /// The last evaluation's force and torque on each particle are in the slots
     /// ([`Self::resultant`]: MD), not in `particles.force` and `particles.torque` (contact
     /// dynamics, or before any evaluation).
@@ -109,6 +112,7 @@ impl<D: Dim> CpuEngine<D> {
             wall_torque: vec![],
             wall_force: vec![],
             wall_normal_force: vec![],
+            next: Default::default(),
             forces_in_slots: false,
             position_at_build: vec![],
             wall_offsets_at_build: vec![],
@@ -219,6 +223,12 @@ impl<D: Dim> CpuEngine<D> {
             return;
         }
         let closing = self.update_list();
+        self.evaluate(closing);
+    }
+
+    /// The MD forces at the current step, the list being up to date: pairs and walls, into
+    /// their slots.
+    fn evaluate(&mut self, closing: f64) {
         let t = self.time();
         let m = &self.model;
         let increment = m.spring_increment(self.step);
@@ -233,16 +243,57 @@ impl<D: Dim> CpuEngine<D> {
         self.forces_in_slots = true;
     }
 
+    /// One full MD step that nothing observes between its forces and its integration: leap-frog
+    /// steps run as one sweep over the chunks ([`sweep`]), the others as [`Self::compute_forces`]
+    /// and [`Self::integrate`]. Returns false, with the forces computed and the step not
+    /// integrated, when a position is no longer finite (the rebuild check finds it).
+    pub fn advance(&mut self) -> bool {
+        if self.model.cd().is_some() || self.model.integrator != Integrator::LeapFrog {
+            self.compute_forces();
+            if !self.displacement.is_finite() {
+                return false;
+            }
+            self.integrate();
+            return true;
+        }
+        let closing = self.update_list();
+        if !self.displacement.is_finite() {
+            self.evaluate(closing);
+            return false;
+        }
+        let t0 = self.stopwatch.start();
+        let (m, t) = (&self.model, self.model.time(self.step));
+        let (increment, lag) = (m.spring_increment(self.step), m.velocity_lag(self.step));
+        let slots = (&mut self.slot_force, &mut self.slot_torque, &mut self.normal_force);
+        let pairs = forces::PairStage::new(&self.particles, &m.domain, &m.pairs, (m.friction, increment, closing), &mut self.list, &mut self.pair_slots, slots);
+        let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
+        let walls = walls::WallStage::new(&self.particles, &m.walls, &m.pairs, (m.friction, increment, t), &self.wall_slots, &mut self.wall_spring, wall_outputs);
+        // SAFETY: the sweep finishes (reads the sums of) a chunk only once every chunk up to it
+        // has its pairs, and its walls just before; later chunks write no slot of its rows.
+        let (pair_sums, (wall_start, wall_force, wall_torque)) = unsafe { (pairs.slot_sums(), walls.slot_sums()) };
+        let resultant = forces::Resultant { pairs: pair_sums, wall_start, wall_force, wall_torque, friction: m.friction };
+        let kinematics = (m.gravity, m.dt, lag, m.friction);
+        let stage = integrate::IntegrateStage::new(&self.particles, &mut self.next, resultant, &m.domain, kinematics, &self.position_at_build);
+        sweep::sweep(pairs.chunks(), &|c| pairs.chunk(c), &|c| {
+            walls.chunk(c);
+            stage.chunk(c);
+        });
+        let moved = stage.moved();
+        self.next.swap_into(&mut self.particles, m.friction);
+        self.moved = Some(moved);
+        self.forces_in_slots = true;
+        self.step += 1;
+        self.stopwatch.stop("sweep", t0);
+        true
+    }
+
     /// Where the last MD evaluation left each particle's force and torque.
     fn resultant(&self) -> forces::Resultant<'_, D> {
         forces::Resultant {
-            row_start: &self.list.row_start,
-            zero: &self.pair_slots.zero,
-            slot_force: &self.slot_force,
-            slot_torque: &self.slot_torque,
+            pairs: forces::PairSums::of(&self.list.row_start, &self.pair_slots.zero, &self.slot_force, &self.slot_torque),
             wall_start: &self.wall_slots.start,
-            wall_force: &self.wall_force,
-            wall_torque: &self.wall_torque,
+            wall_force: chunks::SlotView::of(&self.wall_force),
+            wall_torque: chunks::SlotView::of(&self.wall_torque),
             friction: self.model.friction,
         }
     }
@@ -365,9 +416,10 @@ impl<D: Dim> CpuEngine<D> {
         match m.integrator {
             Integrator::LeapFrog => {
                 let (lag, reference) = (m.velocity_lag(self.step), &self.position_at_build);
-                let mut p = std::mem::take(&mut self.particles);
-                self.moved = Some(integrate::integrate(&mut p, &self.resultant(), &m.domain, m.gravity, m.dt, lag, m.friction, reference));
-                self.particles = p;
+                let (mut p, mut next) = (std::mem::take(&mut self.particles), std::mem::take(&mut self.next));
+                let kinematics = (m.gravity, m.dt, lag, m.friction);
+                self.moved = Some(integrate::integrate(&mut p, &mut next, &self.resultant(), &m.domain, kinematics, reference));
+                (self.particles, self.next) = (p, next);
             }
             Integrator::Gear => {
                 (self.particles.force, self.particles.torque) = self.stored_forces();

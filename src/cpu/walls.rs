@@ -4,7 +4,7 @@
 //! ([`crate::cpu::forces::Resultant`]; the GPU twin adds them to the particle's force itself).
 //! Its slots are the short list of [`WallSlots`], one per wall in reach.
 
-use super::chunks::{split_slots, CHUNK};
+use super::chunks::{DisjointSlots, SlotView, CHUNK};
 use crate::boundary::{Wall, WallSlots};
 use crate::contact::{contact_force, contact_velocity, lever, ContactPoint};
 use crate::material::PairTable;
@@ -26,59 +26,119 @@ pub fn walls<D: Dim>(
     t: f64,
     slots: &WallSlots,
     spring: &mut [D::Vector],
-    (wall_force, wall_torque, normal_force): (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
+    outputs: (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
-    wall_force.resize(slots.len(), D::zero());
-    wall_torque.resize(if friction { slots.len() } else { 0 }, Default::default());
-    normal_force.resize(slots.len(), 0.0);
-    if walls.is_empty() {
-        return;
+    let stage = WallStage::new(p, walls, table, (friction, increment, t), slots, spring, outputs);
+    (0..p.len().div_ceil(CHUNK)).into_par_iter().for_each(|c| stage.chunk(c));
+}
+
+/// [`walls`] as a stage that visits one chunk of particles at a time ([`Self::chunk`]), each
+/// chunk writing only its particles' slots.
+pub struct WallStage<'a, D: Dim> {
+    p: &'a Particles<D>,
+    walls: &'a [Wall<D>],
+    table: &'a PairTable,
+    friction: bool,
+    increment: f64,
+    t: f64,
+    slots: &'a WallSlots,
+    spring: DisjointSlots<'a, D::Vector>,
+    force: DisjointSlots<'a, D::Vector>,
+    torque: DisjointSlots<'a, D::AngVector>,
+    normal_force: DisjointSlots<'a, f64>,
+}
+
+impl<'a, D: Dim> WallStage<'a, D> {
+    /// The stage writing `outputs` (force, torque and f_n per wall slot, sized here) and `spring`;
+    /// `(friction, increment, t)` as in [`walls`].
+    pub fn new(
+        p: &'a Particles<D>,
+        walls: &'a [Wall<D>],
+        table: &'a PairTable,
+        (friction, increment, t): (bool, f64, f64),
+        slots: &'a WallSlots,
+        spring: &'a mut [D::Vector],
+        (wall_force, wall_torque, normal_force): (&'a mut Vec<D::Vector>, &'a mut Vec<D::AngVector>, &'a mut Vec<f64>),
+    ) -> Self {
+        let n = slots.len();
+        wall_force.resize(n, D::zero());
+        wall_torque.resize(if friction { n } else { 0 }, Default::default());
+        normal_force.resize(n, 0.0);
+        assert!(slots.start.len() == p.len() + 1 && (!friction || spring.len() == n), "wall slots of these particles");
+        Self {
+            p,
+            walls,
+            table,
+            friction,
+            increment,
+            t,
+            slots,
+            spring: DisjointSlots::new(if friction { spring } else { &mut [] }),
+            force: DisjointSlots::new(wall_force),
+            torque: DisjointSlots::new(wall_torque),
+            normal_force: DisjointSlots::new(normal_force),
+        }
     }
-    let at = &slots.start;
-    let springs = split_slots(if friction { spring } else { &mut [] }, at);
-    let forces = split_slots(wall_force, at).into_iter().zip(split_slots(wall_torque, at)).zip(split_slots(normal_force, at));
-    let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
-    let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
-    let chunks: Vec<_> = forces.zip(springs).collect();
-    chunks.into_par_iter().enumerate().for_each(|(c, (((wf, wt), fnw), sp))| {
-            let chunk = c * CHUNK..(c * CHUNK + CHUNK).min(p.len());
-            let start = &slots.start[chunk.start..=chunk.end];
-            let base = start[0] as usize;
-            for (l, i) in chunk.enumerate() {
-                if start[l] == start[l + 1] {
+
+    /// The wall contacts of chunk c's particles.
+    pub fn chunk(&self, c: usize) {
+        let (p, friction, t, slots) = (self.p, self.friction, self.t, self.slots);
+        let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
+        let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
+        if self.walls.is_empty() {
+            return;
+        }
+        for i in c * CHUNK..(c * CHUNK + CHUNK).min(p.len()) {
+            if slots.start[i] == slots.start[i + 1] {
+                continue;
+            }
+            assert!(slots.start[i + 1] as usize <= slots.len(), "wall slots in bounds");
+            for (k, s) in slots.walls(i) {
+                // SAFETY: s is one of particle i's slots (in bounds, tested above), which only
+                // this chunk writes.
+                let wall = &self.walls[k];
+                let overlap = r[i] - wall.distance(x[i], t);
+                if overlap <= 0.0 {
+                    unsafe {
+                        self.force.write(s, D::zero());
+                        self.normal_force.write(s, 0.0);
+                        if friction {
+                            self.spring.write(s, D::zero());
+                            self.torque.write(s, Default::default());
+                        }
+                    }
                     continue;
                 }
-                for (k, s) in slots.walls(i) {
-                    let (wall, s) = (&walls[k], s - base);
-                    let overlap = r[i] - wall.distance(x[i], t);
-                    if overlap <= 0.0 {
-                        wf[s] = D::zero();
-                        fnw[s] = 0.0;
-                        if friction {
-                            sp[s] = D::zero();
-                            wt[s] = Default::default();
-                        }
-                        continue;
-                    }
-                    let n = -wall.normal;
-                    let a = lever(r[i], overlap);
-                    let at_wall = (wall.velocity, D::AngVector::default(), 0.0);
-                    let c = ContactPoint::<D> {
-                        normal: n,
-                        overlap,
-                        relative_velocity: contact_velocity::<D>((v[i], w[i], a), at_wall, n),
-                        displacement: if friction { contact_velocity::<D>((vh[i], wh[i], a), at_wall, n) * increment } else { D::zero() },
-                        reduced_mass: 1.0 / inv_m[i],
-                    };
-                    let spring = if friction { sp[s] } else { D::zero() };
-                    let cf = contact_force(&c, table.get(mat[i], wall.material), spring, friction);
+                let n = -wall.normal;
+                let a = lever(r[i], overlap);
+                let at_wall = (wall.velocity, D::AngVector::default(), 0.0);
+                let c = ContactPoint::<D> {
+                    normal: n,
+                    overlap,
+                    relative_velocity: contact_velocity::<D>((v[i], w[i], a), at_wall, n),
+                    displacement: if friction { contact_velocity::<D>((vh[i], wh[i], a), at_wall, n) * self.increment } else { D::zero() },
+                    reduced_mass: 1.0 / inv_m[i],
+                };
+                let spring = if friction { unsafe { self.spring.read(s) } } else { D::zero() };
+                let cf = contact_force(&c, self.table.get(mat[i], wall.material), spring, friction);
+                unsafe {
                     if friction {
-                        sp[s] = cf.spring;
-                        wt[s] = cf.moment_arm_torque * a;
+                        self.spring.write(s, cf.spring);
+                        self.torque.write(s, cf.moment_arm_torque * a);
                     }
-                    wf[s] = cf.force;
-                    fnw[s] = cf.normal_force;
+                    self.force.write(s, cf.force);
+                    self.normal_force.write(s, cf.normal_force);
                 }
             }
-        });
+        }
+    }
+
+    /// The wall half of each particle's resultant: (slot starts, force, torque per slot).
+    ///
+    /// # Safety
+    /// As for [`crate::cpu::forces::PairStage::slot_sums`]: a particle's are read only once its
+    /// chunk has run, and before the stage runs again.
+    pub unsafe fn slot_sums(&self) -> (&'a [u32], SlotView<'a, D::Vector>, SlotView<'a, D::AngVector>) {
+        (&self.slots.start, self.force.view(), self.torque.view())
+    }
 }
