@@ -280,7 +280,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let mut rebuilds = 0;
     // The GPU's timestamp window holds some 400 steps.
     let take_times = |e: &mut Box<dyn Engine<D>>, stages: &mut Vec<(String, f64)>, step: u64| -> Result<(), RunError> {
-        if opts.profile && step % 256 == 0 {
+        if opts.profile && step.is_multiple_of(256) {
             add_stage_times(stages, e.kernel_times()?.0);
         }
         Ok(())
