@@ -109,6 +109,17 @@ impl<'a, D: Dim> PairStage<'a, D> {
 
     /// Evaluates the pairs of chunk c's rows.
     pub fn chunk(&self, c: usize) {
+        if self.domain.periodic[..D::DIM].contains(&true) {
+            self.rows::<true>(c)
+        } else {
+            self.rows::<false>(c)
+        }
+    }
+
+    /// [`Self::chunk`], compiled for a domain with a periodic axis (`PERIODIC`: separations take
+    /// the minimum image) or without one (the same arithmetic, less the tests).
+    #[inline(always)]
+    fn rows<const PERIODIC: bool>(&self, c: usize) {
         let (p, n, out, friction) = (self.p, self.p.len(), &self.out, self.friction);
         // Every array cut to its length here, so that one test of an index bounds all its reads.
         let (x, r, inv_m, mat) = (&p.position[..n], &p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
@@ -123,7 +134,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
                 let (k, j) = (k as usize, partner[k as usize] as usize);
                 let slots = (k, mirror[k] as usize);
                 assert!(j < n && slots.1 < out.slots, "a list of the particles' length");
-                let d = self.domain.minimum_image(x[j] - x[i]);
+                let d = if PERIODIC { self.domain.minimum_image(x[j] - x[i]) } else { x[j] - x[i] };
                 let (reach, d2) = (r[i] + r[j], D::dot(d, d));
                 let dist = if d2 > reach * reach * APART { f64::INFINITY } else { d2.sqrt() };
                 let overlap = reach - dist;
