@@ -6,25 +6,6 @@
 /// Particles per chunk: their state and rows (a few hundred kB) stay in a core's cache.
 pub const CHUNK: usize = 256;
 
-/// The chunks' slot ranges of a CSR layout's slot array `data` (rows `row_start`), one mutable
-/// slice per chunk; as many empty slices when `data` is empty (a per-slot array the scene does
-/// not keep).
-pub fn split_slots<'a, T>(mut data: &'a mut [T], row_start: &[u32]) -> Vec<&'a mut [T]> {
-    let n = row_start.len().saturating_sub(1);
-    let chunks = n.div_ceil(CHUNK);
-    if data.is_empty() {
-        return (0..chunks).map(|_| &mut [][..]).collect();
-    }
-    let mut out = Vec::with_capacity(chunks);
-    for c in (0..n).step_by(CHUNK) {
-        let end = (c + CHUNK).min(n);
-        let (head, rest) = data.split_at_mut((row_start[end] - row_start[c]) as usize);
-        out.push(head);
-        data = rest;
-    }
-    out
-}
-
 /// `data` cut into the rows of a CSR layout, one slice per row.
 pub fn split_rows<'a, T>(mut data: &'a mut [T], row_start: &[u32]) -> Vec<&'a mut [T]> {
     let mut rows = Vec::with_capacity(row_start.len().saturating_sub(1));
@@ -102,22 +83,5 @@ impl<'a, T: Copy> SlotView<'a, T> {
     pub unsafe fn get(&self, k: usize) -> T {
         debug_assert!(k < self.len, "slot {k} of {}", self.len);
         unsafe { self.data.add(k).read() }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn chunks_cover_the_slots_in_order() {
-        let n = 2 * CHUNK + 3;
-        let row_start: Vec<u32> = (0..=n as u32).map(|i| i * 2).collect();
-        let mut data: Vec<u32> = (0..2 * n as u32).collect();
-        let chunks = split_slots(&mut data, &row_start);
-        assert_eq!(chunks.iter().map(|c| c.len()).collect::<Vec<_>>(), vec![2 * CHUNK, 2 * CHUNK, 6]);
-        assert_eq!(chunks[2][0], 4 * CHUNK as u32);
-        let mut empty: Vec<u32> = vec![];
-        assert_eq!(split_slots(&mut empty, &row_start).len(), 3);
     }
 }
