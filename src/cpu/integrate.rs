@@ -142,23 +142,26 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
         let mut moved = 0.0;
         for (l, i) in chunk.enumerate() {
             let (force, torque) = self.resultant.of(i);
+            let a = force * inv_mass[l] + gravity;
+            let vh_new = vh[l] + a * kick;
+            let moved_to = x[l] + vh_new * dt;
+            let x_new = if PERIODIC { domain.wrap(moved_to) } else { moved_to };
+            if let Some(x0) = reference {
+                let d = if PERIODIC { domain.minimum_image(x_new - x0[l]) } else { x_new - x0[l] };
+                moved = largest(moved, D::dot(d, d));
+            }
             // SAFETY: particle i's entries of the new state are this chunk's alone (and in
             // bounds: sized to the particles).
             unsafe {
-                let a = force * inv_mass[l] + gravity;
-                let vh_new = vh[l] + a * kick;
-                let moved_to = x[l] + vh_new * dt;
-                let x_new = if PERIODIC { domain.wrap(moved_to) } else { moved_to };
                 self.position.write(i, x_new);
                 self.velocity_half.write(i, vh_new);
                 self.velocity.write(i, vh_new + a * half);
-                if let Some(x0) = reference {
-                    let d = if PERIODIC { domain.minimum_image(x_new - x0[l]) } else { x_new - x0[l] };
-                    moved = largest(moved, D::dot(d, d));
-                }
-                if rotation {
-                    let alpha = torque * inv_inertia[i];
-                    let wh_new = wh[i] + alpha * kick;
+            }
+            if rotation {
+                let alpha = torque * inv_inertia[i];
+                let wh_new = wh[i] + alpha * kick;
+                // SAFETY: as above.
+                unsafe {
                     self.angular_velocity_half.write(i, wh_new);
                     self.angular_velocity.write(i, wh_new + alpha * half);
                 }
