@@ -389,11 +389,10 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     let (listed, wall_slots) = (e.listed_pairs(), e.wall_slots().len());
     // Per slot: partner, mirror, force, f_n, the zero flag, and with friction the spring and
     // torque; per pair its upper slot and clearance; per wall slot force, f_n, and with friction
-    // the spring and torque; per particle the state integrate writes (r and two velocities, two
-    // spins with friction).
+    // the spring and torque.
     let (spring, torque) = if m.friction { (D::DIM * 8, D::ANG_DIM * 8) } else { (0, 0) };
     let slot = 4 + 4 + D::DIM * 8 + 8 + 1 + spring + torque;
-    let bytes = n * (crate::state::Particles::<D>::bytes_per_particle() + 3 * D::DIM * 8 + 2 * torque)
+    let bytes = n * crate::state::Particles::<D>::bytes_per_particle()
         + wall_slots * (D::DIM * 8 + 8 + spring + torque)
         + listed * slot
         + listed / 2 * (4 + 8);

@@ -8,6 +8,7 @@
 //! bit (such a sum is never −0).
 
 use super::chunks::{DisjointSlots, SlotView, CHUNK};
+use super::motion::Motion;
 use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
 use crate::contact::{contact_force, contact_velocity, lever, ContactForce, ContactPoint};
@@ -26,7 +27,7 @@ use rayon::prelude::*;
 /// skipped with the rest of its row, which is sorted by clearance.
 #[allow(clippy::too_many_arguments)]
 pub fn pairs<D: Dim>(
-    p: &Particles<D>,
+    p: &mut Particles<D>,
     domain: &Domain<D>,
     table: &PairTable,
     friction: bool,
@@ -36,14 +37,15 @@ pub fn pairs<D: Dim>(
     pair_slots: &mut PairSlots,
     outputs: (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
-    let stage = PairStage::new(p, domain, table, (friction, increment, closing), list, pair_slots, outputs);
+    let motion = Motion::of(p);
+    let stage = PairStage::new(&motion, domain, table, (friction, increment, closing), list, pair_slots, outputs);
     (0..stage.chunks()).into_par_iter().for_each(|c| stage.chunk(c));
 }
 
 /// [`pairs`] as a stage that evaluates one chunk's rows at a time ([`Self::chunk`]), in any order
 /// and on any thread: the rows of chunk c write their own upper slots and the mirrors of those.
 pub struct PairStage<'a, D: Dim> {
-    p: &'a Particles<D>,
+    p: &'a Motion<'a, D>,
     domain: &'a Domain<D>,
     table: &'a PairTable,
     friction: bool,
@@ -62,7 +64,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
     /// The stage over `list` and its `pair_slots`, writing `outputs` (force, torque and f_n per
     /// slot, sized here) and the springs; `(friction, increment, closing)` as in [`pairs`].
     pub fn new(
-        p: &'a Particles<D>,
+        p: &'a Motion<'a, D>,
         domain: &'a Domain<D>,
         table: &'a PairTable,
         (friction, increment, closing): (bool, f64, f64),
@@ -76,7 +78,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
         normal_force.resize(slots, 0.0);
         assert!(pair_slots.zero.len() == slots && pair_slots.mirror.len() == slots, "slot arrays of the list's length");
         assert!(!friction || list.spring.len() == slots, "a spring per slot");
-        assert!(list.row_start.len() == p.len() + 1 && pair_slots.upper_start.len() == p.len() + 1, "a row per particle");
+        assert!(list.row_start.len() == p.len + 1 && pair_slots.upper_start.len() == p.len + 1, "a row per particle");
         let out = SlotOutputs::<D> {
             slots,
             force: DisjointSlots::new(slot_force),
@@ -104,7 +106,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
     }
 
     pub fn chunks(&self) -> usize {
-        self.p.len().div_ceil(CHUNK)
+        self.p.len.div_ceil(CHUNK)
     }
 
     /// Evaluates the pairs of chunk c's rows.
@@ -120,13 +122,15 @@ impl<'a, D: Dim> PairStage<'a, D> {
     /// the minimum image) or without one (the same arithmetic, less the tests).
     #[inline(always)]
     fn rows<const PERIODIC: bool>(&self, c: usize) {
-        let (p, n, out, friction) = (self.p, self.p.len(), &self.out, self.friction);
+        let (p, n, out, friction) = (self.p, self.p.len, &self.out, self.friction);
         // Every array cut to its length here, so that one test of an index bounds all its reads.
-        let (x, r, inv_m, mat) = (&p.position[..n], &p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
-        let (v, w, vh, wh) = (&p.velocity[..n], &p.angular_velocity[..n], &p.velocity_half[..n], &p.angular_velocity_half[..n]);
+        let (r, inv_m, mat) = (&p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
         let (partner, mirror) = (&self.partner[..out.slots], &self.mirror[..out.slots]);
         for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
             let row = self.upper_start[i] as usize..self.upper_start[i + 1] as usize;
+            // SAFETY (the motion's reads, here and below): i and j are below n (j tested), and
+            // nothing moves the particles of this row and later ones while their pairs run.
+            let x_i = unsafe { p.position.read(i) };
             for (&k, &clearance) in self.upper[row.clone()].iter().zip(&self.clearance[row]) {
                 if clearance > self.closing {
                     break;
@@ -134,13 +138,15 @@ impl<'a, D: Dim> PairStage<'a, D> {
                 let (k, j) = (k as usize, partner[k as usize] as usize);
                 let slots = (k, mirror[k] as usize);
                 assert!(j < n && slots.1 < out.slots, "a list of the particles' length");
-                let d = if PERIODIC { self.domain.minimum_image(x[j] - x[i]) } else { x[j] - x[i] };
+                let x_j = unsafe { p.position.read(j) };
+                let d = if PERIODIC { self.domain.minimum_image(x_j - x_i) } else { x_j - x_i };
                 let (reach, d2) = (r[i] + r[j], D::dot(d, d));
                 let dist = if d2 > reach * reach * APART { f64::INFINITY } else { d2.sqrt() };
                 let overlap = reach - dist;
-                // SAFETY: k and its mirror are below `slots` (k from a row of the list, the mirror
-                // tested above); each slot belongs to one pair, and each pair is evaluated once, in
-                // the row of its lower particle, which writes its slot k and k's mirror.
+                // SAFETY (the slots' reads and writes): k and its mirror are below `slots` (k
+                // from a row of the list, the mirror tested above); each slot belongs to one pair,
+                // and each pair is evaluated once, in the row of its lower particle, which writes
+                // its slot k and k's mirror.
                 if overlap <= 0.0 || dist == 0.0 {
                     if !unsafe { out.zero.read(k) } {
                         unsafe { out.write(slots, None) };
@@ -149,12 +155,18 @@ impl<'a, D: Dim> PairStage<'a, D> {
                 }
                 let n = d * (1.0 / dist);
                 let (a_i, a_j) = (lever(r[i], overlap), lever(r[j], overlap));
-                let relative = |v: &[D::Vector], w: &[D::AngVector]| contact_velocity::<D>((v[i], w[i], a_i), (v[j], w[j], a_j), n);
+                let relative = |(v_i, w_i), (v_j, w_j)| contact_velocity::<D>((v_i, w_i, a_i), (v_j, w_j, a_j), n);
+                let now = unsafe { ((p.velocity.read(i), p.angular_velocity.read(i)), (p.velocity.read(j), p.angular_velocity.read(j))) };
                 let c = ContactPoint::<D> {
                     normal: n,
                     overlap,
-                    relative_velocity: relative(v, w),
-                    displacement: if friction { relative(vh, wh) * self.increment } else { D::zero() },
+                    relative_velocity: relative(now.0, now.1),
+                    displacement: if friction {
+                        let half = unsafe { ((p.velocity_half.read(i), p.angular_velocity_half.read(i)), (p.velocity_half.read(j), p.angular_velocity_half.read(j))) };
+                        relative(half.0, half.1) * self.increment
+                    } else {
+                        D::zero()
+                    },
                     reduced_mass: 1.0 / (inv_m[i] + inv_m[j]),
                 };
                 let spring = if friction { unsafe { out.spring.read(k) } } else { D::zero() };

@@ -1,41 +1,17 @@
 //! Leap-frog integration of translation and rotation (seed: "Leap-frog (Verlet) scheme").
 //! In f64 here; the GPU twin (`shaders/integrate.wgsl`) carries r and U(t + δt/2) as compensated
-//! f32 sums, which f64 does not need. The CPU writes the new state into a second set of arrays
-//! ([`Kinematics`]), swapped in after the step, so that the forces of later chunks can still read
-//! the state the step started from while earlier chunks move on ([`super::sweep`]).
+//! f32 sums, which f64 does not need. Each particle's motion is overwritten in place
+//! ([`Motion`]), once no pair left to evaluate reads it ([`super::sweep`]).
 
-use super::chunks::{DisjointSlots, CHUNK};
+use super::chunks::CHUNK;
 use super::forces::Resultant;
+use super::motion::Motion;
 use super::neighbors::largest;
 use crate::boundary::Domain;
 use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
-
-/// The state integrate writes: r, U(t + δt/2) and the estimate U(t + δt), and with rotation
-/// ω(t + δt/2) and ω(t + δt).
-#[derive(Default)]
-pub struct Kinematics<D: Dim> {
-    pub position: Vec<D::Vector>,
-    pub velocity_half: Vec<D::Vector>,
-    pub velocity: Vec<D::Vector>,
-    pub angular_velocity_half: Vec<D::AngVector>,
-    pub angular_velocity: Vec<D::AngVector>,
-}
-
-impl<D: Dim> Kinematics<D> {
-    /// Swaps what a step wrote into `p` (the old state stays here, to be overwritten).
-    pub fn swap_into(&mut self, p: &mut Particles<D>, rotation: bool) {
-        std::mem::swap(&mut self.position, &mut p.position);
-        std::mem::swap(&mut self.velocity_half, &mut p.velocity_half);
-        std::mem::swap(&mut self.velocity, &mut p.velocity);
-        if rotation {
-            std::mem::swap(&mut self.angular_velocity_half, &mut p.angular_velocity_half);
-            std::mem::swap(&mut self.angular_velocity, &mut p.angular_velocity);
-        }
-    }
-}
 
 /// One step per particle, from its contact force F(t) and torque, summed as it goes from the
 /// slots that `resultant` names:
@@ -47,55 +23,38 @@ impl<D: Dim> Kinematics<D> {
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<D: Dim>(
     p: &mut Particles<D>,
-    next: &mut Kinematics<D>,
     resultant: &Resultant<D>,
     domain: &Domain<D>,
     (gravity, dt, lag, rotation): (D::Vector, f64, f64, bool),
     reference: &[D::Vector],
 ) -> f64 {
-    let moved = {
-        let stage = IntegrateStage::new(p, next, *resultant, domain, (gravity, dt, lag, rotation), reference);
-        (0..stage.chunks()).into_par_iter().for_each(|c| stage.chunk(c));
-        stage.moved()
-    };
-    next.swap_into(p, rotation);
-    moved
+    let motion = Motion::of(p);
+    let stage = IntegrateStage::new(&motion, *resultant, domain, (gravity, dt, lag, rotation), reference);
+    (0..stage.chunks()).into_par_iter().for_each(|c| stage.chunk(c));
+    stage.moved()
 }
 
-/// [`integrate`] as a stage that advances one chunk of particles at a time ([`Self::chunk`]),
-/// reading the state the step started from and writing the chunk's part of [`Kinematics`].
+/// [`integrate`] as a stage that advances one chunk of particles at a time ([`Self::chunk`]).
 pub struct IntegrateStage<'a, D: Dim> {
-    p: &'a Particles<D>,
+    p: &'a Motion<'a, D>,
     resultant: Resultant<'a, D>,
     domain: &'a Domain<D>,
     step: (D::Vector, f64, f64, bool),
     reference: &'a [D::Vector],
-    position: DisjointSlots<'a, D::Vector>,
-    velocity_half: DisjointSlots<'a, D::Vector>,
-    velocity: DisjointSlots<'a, D::Vector>,
-    angular_velocity_half: DisjointSlots<'a, D::AngVector>,
-    angular_velocity: DisjointSlots<'a, D::AngVector>,
     /// Per chunk, the bits of its largest squared displacement.
     moved: Vec<AtomicU64>,
 }
 
 impl<'a, D: Dim> IntegrateStage<'a, D> {
-    /// `(gravity, dt, lag, rotation)` and the rest as in [`integrate`]; sizes `next`.
+    /// `(gravity, dt, lag, rotation)` and the rest as in [`integrate`].
     pub fn new(
-        p: &'a Particles<D>,
-        next: &'a mut Kinematics<D>,
+        p: &'a Motion<'a, D>,
         resultant: Resultant<'a, D>,
         domain: &'a Domain<D>,
         step: (D::Vector, f64, f64, bool),
         reference: &'a [D::Vector],
     ) -> Self {
-        let n = p.len();
-        let spins = if step.3 { n } else { 0 };
-        next.position.resize(n, D::zero());
-        next.velocity_half.resize(n, D::zero());
-        next.velocity.resize(n, D::zero());
-        next.angular_velocity_half.resize(spins, Default::default());
-        next.angular_velocity.resize(spins, Default::default());
+        let n = p.len;
         assert!(resultant.pairs.row_start.len() == n + 1 && resultant.wall_start.len() == n + 1, "a resultant of these particles");
         Self {
             p,
@@ -103,11 +62,6 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
             domain,
             step,
             reference,
-            position: DisjointSlots::new(&mut next.position),
-            velocity_half: DisjointSlots::new(&mut next.velocity_half),
-            velocity: DisjointSlots::new(&mut next.velocity),
-            angular_velocity_half: DisjointSlots::new(&mut next.angular_velocity_half),
-            angular_velocity: DisjointSlots::new(&mut next.angular_velocity),
             moved: (0..n.div_ceil(CHUNK)).map(|_| AtomicU64::new(0)).collect(),
         }
     }
@@ -135,35 +89,36 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
     fn advance<const PERIODIC: bool>(&self, c: usize) -> f64 {
         let (p, domain, (gravity, dt, lag, rotation)) = (self.p, self.domain, self.step);
         let (kick, half) = (0.5 * dt + lag, 0.5 * dt);
-        let chunk = c * CHUNK..(c * CHUNK + CHUNK).min(p.len());
-        let (x, vh, inv_mass) = (&p.position[chunk.clone()], &p.velocity_half[chunk.clone()], &p.inv_mass[chunk.clone()]);
-        let (wh, inv_inertia) = (&p.angular_velocity_half, &p.inv_inertia);
+        let chunk = c * CHUNK..(c * CHUNK + CHUNK).min(p.len);
+        let inv_mass = &p.inv_mass[chunk.clone()];
         let reference = self.reference.get(chunk.clone());
         let mut moved = 0.0;
         for (l, i) in chunk.enumerate() {
             let (force, torque) = self.resultant.of(i);
+            // SAFETY: i < len, and particle i's motion is this chunk's alone while it runs: every
+            // pair and wall that reads it has been evaluated.
+            let (x, vh) = unsafe { (p.position.read(i), p.velocity_half.read(i)) };
             let a = force * inv_mass[l] + gravity;
-            let vh_new = vh[l] + a * kick;
-            let moved_to = x[l] + vh_new * dt;
+            let vh_new = vh + a * kick;
+            let moved_to = x + vh_new * dt;
             let x_new = if PERIODIC { domain.wrap(moved_to) } else { moved_to };
             if let Some(x0) = reference {
                 let d = if PERIODIC { domain.minimum_image(x_new - x0[l]) } else { x_new - x0[l] };
                 moved = largest(moved, D::dot(d, d));
             }
-            // SAFETY: particle i's entries of the new state are this chunk's alone (and in
-            // bounds: sized to the particles).
+            // SAFETY: as above.
             unsafe {
-                self.position.write(i, x_new);
-                self.velocity_half.write(i, vh_new);
-                self.velocity.write(i, vh_new + a * half);
+                p.position.write(i, x_new);
+                p.velocity_half.write(i, vh_new);
+                p.velocity.write(i, vh_new + a * half);
             }
             if rotation {
-                let alpha = torque * inv_inertia[i];
-                let wh_new = wh[i] + alpha * kick;
+                let alpha = torque * p.inv_inertia[i];
                 // SAFETY: as above.
                 unsafe {
-                    self.angular_velocity_half.write(i, wh_new);
-                    self.angular_velocity.write(i, wh_new + alpha * half);
+                    let wh_new = p.angular_velocity_half.read(i) + alpha * kick;
+                    p.angular_velocity_half.write(i, wh_new);
+                    p.angular_velocity.write(i, wh_new + alpha * half);
                 }
             }
         }

@@ -9,6 +9,7 @@ pub mod chunks;
 pub mod forces;
 pub mod gear;
 pub mod integrate;
+pub mod motion;
 pub mod neighbors;
 pub mod prefix_sum;
 pub mod reorder;
@@ -56,8 +57,6 @@ pub struct CpuEngine<D: Dim> {
     wall_torque: Vec<D::AngVector>,
     wall_force: Vec<D::Vector>,
     wall_normal_force: Vec<f64>,
-    /// The state integrate writes, swapped in after each step.
-    next: integrate::Kinematics<D>,
     /// The last evaluation's force and torque on each particle are in the slots
     /// ([`Self::resultant`]: MD), not in `particles.force` and `particles.torque` (contact
     /// dynamics, or before any evaluation).
@@ -114,7 +113,6 @@ impl<D: Dim> CpuEngine<D> {
             wall_torque: vec![],
             wall_force: vec![],
             wall_normal_force: vec![],
-            next: Default::default(),
             forces_in_slots: false,
             position_at_build: vec![],
             wall_offsets_at_build: vec![],
@@ -236,11 +234,11 @@ impl<D: Dim> CpuEngine<D> {
         let increment = m.spring_increment(self.step);
         let t0 = self.stopwatch.start();
         let slots = (&mut self.slot_force, &mut self.slot_torque, &mut self.normal_force);
-        forces::pairs(&self.particles, &m.domain, &m.pairs, m.friction, increment, closing, &mut self.list, &mut self.pair_slots, slots);
+        forces::pairs(&mut self.particles, &m.domain, &m.pairs, m.friction, increment, closing, &mut self.list, &mut self.pair_slots, slots);
         self.stopwatch.stop("forces", t0);
         let t0 = self.stopwatch.start();
         let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
-        walls::walls(&self.particles, &m.walls, &m.pairs, m.friction, increment, t, &self.wall_slots, &mut self.wall_spring, wall_outputs);
+        walls::walls(&mut self.particles, &m.walls, &m.pairs, m.friction, increment, t, &self.wall_slots, &mut self.wall_spring, wall_outputs);
         self.stopwatch.stop("walls", t0);
         self.forces_in_slots = true;
     }
@@ -267,22 +265,21 @@ impl<D: Dim> CpuEngine<D> {
         let (m, t) = (&self.model, self.model.time(self.step));
         let (increment, lag) = (m.spring_increment(self.step), m.velocity_lag(self.step));
         let slots = (&mut self.slot_force, &mut self.slot_torque, &mut self.normal_force);
-        let pairs = forces::PairStage::new(&self.particles, &m.domain, &m.pairs, (m.friction, increment, closing), &mut self.list, &mut self.pair_slots, slots);
+        let motion = motion::Motion::of(&mut self.particles);
+        let pairs = forces::PairStage::new(&motion, &m.domain, &m.pairs, (m.friction, increment, closing), &mut self.list, &mut self.pair_slots, slots);
         let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
-        let walls = walls::WallStage::new(&self.particles, &m.walls, &m.pairs, (m.friction, increment, t), &self.wall_slots, &mut self.wall_spring, wall_outputs);
+        let walls = walls::WallStage::new(&motion, &m.walls, &m.pairs, (m.friction, increment, t), &self.wall_slots, &mut self.wall_spring, wall_outputs);
         // SAFETY: the sweep finishes (reads the sums of) a chunk only once every chunk up to it
         // has its pairs, and its walls just before; later chunks write no slot of its rows.
         let (pair_sums, (wall_start, wall_force, wall_torque)) = unsafe { (pairs.slot_sums(), walls.slot_sums()) };
         let resultant = forces::Resultant { pairs: pair_sums, wall_start, wall_force, wall_torque, friction: m.friction };
         let kinematics = (m.gravity, m.dt, lag, m.friction);
-        let stage = integrate::IntegrateStage::new(&self.particles, &mut self.next, resultant, &m.domain, kinematics, &self.position_at_build);
+        let stage = integrate::IntegrateStage::new(&motion, resultant, &m.domain, kinematics, &self.position_at_build);
         sweep::sweep(pairs.chunks(), &|c| pairs.chunk(c), &|c| {
             walls.chunk(c);
             stage.chunk(c);
         });
-        let moved = stage.moved();
-        self.next.swap_into(&mut self.particles, m.friction);
-        self.moved = Some(moved);
+        self.moved = Some(stage.moved());
         self.forces_in_slots = true;
         self.step += 1;
         self.stopwatch.stop("sweep", t0);
@@ -418,10 +415,10 @@ impl<D: Dim> CpuEngine<D> {
         match m.integrator {
             Integrator::LeapFrog => {
                 let (lag, reference) = (m.velocity_lag(self.step), &self.position_at_build);
-                let (mut p, mut next) = (std::mem::take(&mut self.particles), std::mem::take(&mut self.next));
+                let mut p = std::mem::take(&mut self.particles);
                 let kinematics = (m.gravity, m.dt, lag, m.friction);
-                self.moved = Some(integrate::integrate(&mut p, &mut next, &self.resultant(), &m.domain, kinematics, reference));
-                (self.particles, self.next) = (p, next);
+                self.moved = Some(integrate::integrate(&mut p, &self.resultant(), &m.domain, kinematics, reference));
+                self.particles = p;
             }
             Integrator::Gear => {
                 (self.particles.force, self.particles.torque) = self.stored_forces();

@@ -2,11 +2,11 @@
 //! nothing reads between the force evaluation and the integration: each chunk's pairs, and as
 //! soon as every chunk up to it has its pairs, its walls and its integration. A chunk's particles
 //! are then advanced while they are still in the core's cache from their pairs, instead of in a
-//! later pass over all particles. It is safe because each chunk's pairs write only slots of rows
-//! from their own chunk on (a pair sits in the row of its lower particle), integrate writes the
-//! next state into arrays of its own ([`super::integrate::Kinematics`]), and every stage computes
-//! each particle as the stage-by-stage step does: the results are the same bit for bit, whatever
-//! the threads and the order the chunks run in.
+//! later pass over all particles. It is safe because a pair sits in the row of its lower particle:
+//! each chunk's pairs read and write only particles and slots of rows from their own chunk on, so
+//! integrate can overwrite a chunk's particles in place ([`super::motion`]) once every chunk up to
+//! it has its pairs. Every stage computes each particle as the stage-by-stage step does: the
+//! results are the same bit for bit, whatever the threads and the order the chunks run in.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 

@@ -5,6 +5,7 @@
 //! Its slots are the short list of [`WallSlots`], one per wall in reach.
 
 use super::chunks::{DisjointSlots, SlotView, CHUNK};
+use super::motion::Motion;
 use crate::boundary::{Wall, WallSlots};
 use crate::contact::{contact_force, contact_velocity, lever, ContactPoint};
 use crate::material::PairTable;
@@ -18,7 +19,7 @@ use rayon::prelude::*;
 /// [`crate::cpu::forces::pairs`]. Only the walls in reach are visited; those apart get zeros.
 #[allow(clippy::too_many_arguments)]
 pub fn walls<D: Dim>(
-    p: &Particles<D>,
+    p: &mut Particles<D>,
     walls: &[Wall<D>],
     table: &PairTable,
     friction: bool,
@@ -28,14 +29,15 @@ pub fn walls<D: Dim>(
     spring: &mut [D::Vector],
     outputs: (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
-    let stage = WallStage::new(p, walls, table, (friction, increment, t), slots, spring, outputs);
-    (0..p.len().div_ceil(CHUNK)).into_par_iter().for_each(|c| stage.chunk(c));
+    let motion = Motion::of(p);
+    let stage = WallStage::new(&motion, walls, table, (friction, increment, t), slots, spring, outputs);
+    (0..motion.len.div_ceil(CHUNK)).into_par_iter().for_each(|c| stage.chunk(c));
 }
 
 /// [`walls`] as a stage that visits one chunk of particles at a time ([`Self::chunk`]), each
 /// chunk writing only its particles' slots.
 pub struct WallStage<'a, D: Dim> {
-    p: &'a Particles<D>,
+    p: &'a Motion<'a, D>,
     walls: &'a [Wall<D>],
     table: &'a PairTable,
     friction: bool,
@@ -52,7 +54,7 @@ impl<'a, D: Dim> WallStage<'a, D> {
     /// The stage writing `outputs` (force, torque and f_n per wall slot, sized here) and `spring`;
     /// `(friction, increment, t)` as in [`walls`].
     pub fn new(
-        p: &'a Particles<D>,
+        p: &'a Motion<'a, D>,
         walls: &'a [Wall<D>],
         table: &'a PairTable,
         (friction, increment, t): (bool, f64, f64),
@@ -64,7 +66,7 @@ impl<'a, D: Dim> WallStage<'a, D> {
         wall_force.resize(n, D::zero());
         wall_torque.resize(if friction { n } else { 0 }, Default::default());
         normal_force.resize(n, 0.0);
-        assert!(slots.start.len() == p.len() + 1 && (!friction || spring.len() == n), "wall slots of these particles");
+        assert!(slots.start.len() == p.len + 1 && (!friction || spring.len() == n), "wall slots of these particles");
         Self {
             p,
             walls,
@@ -83,21 +85,22 @@ impl<'a, D: Dim> WallStage<'a, D> {
     /// The wall contacts of chunk c's particles.
     pub fn chunk(&self, c: usize) {
         let (p, friction, t, slots) = (self.p, self.friction, self.t, self.slots);
-        let (x, r, inv_m, mat) = (&p.position, &p.radius, &p.inv_mass, &p.material);
-        let (v, w, vh, wh) = (&p.velocity, &p.angular_velocity, &p.velocity_half, &p.angular_velocity_half);
+        let (r, inv_m, mat) = (p.radius, p.inv_mass, p.material);
         if self.walls.is_empty() {
             return;
         }
-        for i in c * CHUNK..(c * CHUNK + CHUNK).min(p.len()) {
+        for i in c * CHUNK..(c * CHUNK + CHUNK).min(p.len) {
             if slots.start[i] == slots.start[i + 1] {
                 continue;
             }
+            // SAFETY: i < len, and nothing moves particle i while its chunk's walls run.
+            let x = unsafe { p.position.read(i) };
             assert!(slots.start[i + 1] as usize <= slots.len(), "wall slots in bounds");
             for (k, s) in slots.walls(i) {
                 // SAFETY: s is one of particle i's slots (in bounds, tested above), which only
                 // this chunk writes.
                 let wall = &self.walls[k];
-                let overlap = r[i] - wall.distance(x[i], t);
+                let overlap = r[i] - wall.distance(x, t);
                 if overlap <= 0.0 {
                     unsafe {
                         self.force.write(s, D::zero());
@@ -112,11 +115,13 @@ impl<'a, D: Dim> WallStage<'a, D> {
                 let n = -wall.normal;
                 let a = lever(r[i], overlap);
                 let at_wall = (wall.velocity, D::AngVector::default(), 0.0);
+                // SAFETY: as for x.
+                let (v, w, vh, wh) = unsafe { (p.velocity.read(i), p.angular_velocity.read(i), p.velocity_half.read(i), p.angular_velocity_half.read(i)) };
                 let c = ContactPoint::<D> {
                     normal: n,
                     overlap,
-                    relative_velocity: contact_velocity::<D>((v[i], w[i], a), at_wall, n),
-                    displacement: if friction { contact_velocity::<D>((vh[i], wh[i], a), at_wall, n) * self.increment } else { D::zero() },
+                    relative_velocity: contact_velocity::<D>((v, w, a), at_wall, n),
+                    displacement: if friction { contact_velocity::<D>((vh, wh, a), at_wall, n) * self.increment } else { D::zero() },
                     reduced_mass: 1.0 / inv_m[i],
                 };
                 let spring = if friction { unsafe { self.spring.read(s) } } else { D::zero() };
