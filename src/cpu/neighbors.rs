@@ -2,6 +2,7 @@
 //! carried over from the previous list.
 
 use super::bin_cells::{bin_cells, CellList};
+use super::chunks::CHUNK;
 pub use crate::neighbor::list::NeighborList;
 use super::prefix_sum::prefix_sum;
 use crate::boundary::Domain;
@@ -14,7 +15,7 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 /// Builds the list of particles stored in cell order (`reorder` has moved them: cell c holds the
 /// slots `cells.cell_start[c]..cells.cell_start[c + 1]`, and `cells.particles[k]` is the slot
 /// that k held before). Each particle finds the partners in its candidate cells (own and finer
-/// levels, higher slots only in its own) within r_i + r_j + skin, minimum image on periodic
+/// levels, higher slots only in its own; a run of consecutive cells is one run of slots) within r_i + r_j + skin, minimum image on periodic
 /// axes, so each pair is found once; the pairs are counted into both rows, scanned, scattered
 /// through atomic cursors and each row sorted by the partners' input index `index` (the GPU's
 /// algorithm); springs taken from `old`, the list before the move, by matching input indices
@@ -32,38 +33,53 @@ pub fn neighbors<D: Dim>(
     friction: bool,
 ) -> NeighborList<D> {
     let n = position.len();
-    let half: Vec<Vec<u32>> = (0..n)
+    // Per chunk of rows, the partners found from each row: the higher ones of its level and those
+    // of finer levels.
+    let half: Vec<ChunkRows<u32>> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
-        .map(|i| {
-            let mut row = Vec::new();
-            let (xi, ri) = (position[i], radius[i]);
-            grid.for_each_candidate_cell(xi, ri, |c, own| {
-                let (a, b) = (cells.cell_start[c as usize], cells.cell_start[c as usize + 1]);
-                for j in a..b {
-                    if own && j as usize <= i {
-                        continue;
+        .map(|c| {
+            let rows = c * CHUNK..(c * CHUNK + CHUNK).min(n);
+            let (mut partners, mut ends) = (Vec::with_capacity(4 * rows.len()), Vec::with_capacity(rows.len()));
+            for i in rows {
+                let (xi, ri) = (position[i], radius[i]);
+                grid.for_each_candidate_run(xi, ri, |first, count, own| {
+                    let (a, b) = (cells.cell_start[first as usize], cells.cell_start[(first + count) as usize]);
+                    let a = if own { a.max(i as u32 + 1) } else { a };
+                    for j in a..b {
+                        let d = domain.minimum_image(position[j as usize] - xi);
+                        let cut = ri + radius[j as usize] + grid.skin;
+                        if D::dot(d, d) < cut * cut {
+                            partners.push(j);
+                        }
                     }
-                    let d = domain.minimum_image(position[j as usize] - xi);
-                    let cut = ri + radius[j as usize] + grid.skin;
-                    if D::dot(d, d) < cut * cut {
-                        row.push(j);
-                    }
-                }
-            });
-            row
+                });
+                ends.push(partners.len() as u32);
+            }
+            (partners, ends)
         })
         .collect();
-    let count: Vec<AtomicU32> = half.iter().map(|r| AtomicU32::new(r.len() as u32)).collect();
-    half.par_iter().flatten().for_each(|&j| {
-        count[j as usize].fetch_add(1, Relaxed);
+    let rows_of = |c: usize| {
+        let (partners, ends) = &half[c];
+        (c * CHUNK..).zip(ends.iter().scan(0, move |start, &end| Some(&partners[std::mem::replace(start, end) as usize..end as usize])))
+    };
+    let count: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+    (0..half.len()).into_par_iter().for_each(|c| {
+        for (i, row) in rows_of(c) {
+            count[i].fetch_add(row.len() as u32, Relaxed);
+            for &j in row {
+                count[j as usize].fetch_add(1, Relaxed);
+            }
+        }
     });
     let row_start = prefix_sum(&count.into_iter().map(AtomicU32::into_inner).collect::<Vec<_>>());
     let cursor: Vec<AtomicU32> = row_start[..n].iter().map(|&s| AtomicU32::new(s)).collect();
     let slots: Vec<AtomicU32> = (0..row_start[n]).map(|_| AtomicU32::new(0)).collect();
-    half.par_iter().enumerate().for_each(|(i, row)| {
-        for &j in row {
-            slots[cursor[i].fetch_add(1, Relaxed) as usize].store(j, Relaxed);
-            slots[cursor[j as usize].fetch_add(1, Relaxed) as usize].store(i as u32, Relaxed);
+    (0..half.len()).into_par_iter().for_each(|c| {
+        for (i, row) in rows_of(c) {
+            for &j in row {
+                slots[cursor[i].fetch_add(1, Relaxed) as usize].store(j, Relaxed);
+                slots[cursor[j as usize].fetch_add(1, Relaxed) as usize].store(i as u32, Relaxed);
+            }
         }
     });
     let mut partner: Vec<u32> = slots.into_iter().map(AtomicU32::into_inner).collect();
@@ -89,6 +105,9 @@ pub fn neighbors<D: Dim>(
     };
     NeighborList { row_start, partner, spring }
 }
+
+/// A chunk's rows one after another, and where each row ends.
+type ChunkRows<T> = (Vec<T>, Vec<u32>);
 
 /// The list's pairs, each once, and the way back to them from every slot: `upper` lists, row
 /// by row (row i: `upper[upper_start[i]..upper_start[i + 1]]`), the slots whose partner is a
@@ -126,29 +145,32 @@ impl PairSlots {
                 })
             })
             .collect();
-        let rows: Vec<Vec<(f64, u32)>> = (0..n)
+        // Per chunk of rows, each row's upper slots sorted by clearance, one row after another.
+        let rows: Vec<ChunkRows<(f64, u32)>> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .map(|i| {
-                let mut row: Vec<(f64, u32)> = list
-                    .row(i)
-                    .filter(|&k| list.partner[k] as usize > i)
-                    .map(|k| {
+            .map(|c| {
+                let (mut upper, mut ends) = (vec![], vec![]);
+                for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
+                    let start = upper.len();
+                    upper.extend(list.row(i).filter(|&k| list.partner[k] as usize > i).map(|k| {
                         let j = list.partner[k] as usize;
                         let reach = radius[i] + radius[j];
                         (squared_distance(domain, position[j], position[i]).sqrt() - reach * (1.0 + CLEARANCE_MARGIN), k as u32)
-                    })
-                    .collect();
-                row.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                row
+                    }));
+                    upper[start..].sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    ends.push(upper.len() as u32);
+                }
+                (upper, ends)
             })
             .collect();
         let mut upper_start = Vec::with_capacity(n + 1);
         upper_start.push(0);
         let (mut upper, mut clearance) = (Vec::with_capacity(list.partner.len() / 2), Vec::with_capacity(list.partner.len() / 2));
-        for row in rows {
-            upper.extend(row.iter().map(|&(_, k)| k));
-            clearance.extend(row.iter().map(|&(c, _)| c));
-            upper_start.push(upper.len() as u32);
+        for (pairs, ends) in rows {
+            let base = upper.len() as u32;
+            upper.extend(pairs.iter().map(|&(_, k)| k));
+            clearance.extend(pairs.iter().map(|&(c, _)| c));
+            upper_start.extend(ends.iter().map(|&e| base + e));
         }
         let zero = vec![false; list.partner.len()];
         Self { upper_start, upper, clearance, mirror, zero }

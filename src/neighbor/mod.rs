@@ -90,17 +90,31 @@ impl<D: Dim> Grid<D> {
             (lo, (hi - lo + 1).max(0))
         }
     }
-    /// Calls `visit` once for each distinct cell holding positions within `h` of `x` (per axis).
+    /// Calls `visit(first, count)` for the runs of consecutive cells (in the linear order) that
+    /// together hold each distinct cell with positions within `h` of `x` (per axis) once: a run
+    /// per row of cells along the first axis, two where the row wraps around a periodic axis.
     #[inline]
-    pub fn for_each_cell_within(&self, x: D::Vector, h: f64, mut visit: impl FnMut(u32)) {
+    pub fn for_each_run_within(&self, x: D::Vector, h: f64, mut visit: impl FnMut(u32, u32)) {
         let r: [(i64, i64); 3] = std::array::from_fn(|a| self.axis_range(a, if a < D::DIM { x[a] } else { 0.0 }, h));
-        let wrap = |a: usize, k: i64| k.rem_euclid(self.dims[a] as i64) as u32;
-        for z in r[2].0..r[2].0 + r[2].1 {
-            for y in r[1].0..r[1].0 + r[1].1 {
-                for x in r[0].0..r[0].0 + r[0].1 {
-                    visit(self.linear([wrap(0, x), wrap(1, y), wrap(2, z)]));
+        // Each axis's first cell wrapped once; the next ones step on and wrap by a comparison
+        // (a range holds each cell of its axis at most once).
+        let first: [u32; 3] = std::array::from_fn(|a| r[a].0.rem_euclid(self.dims[a] as i64) as u32);
+        let step = |a: usize, k: u32| if k + 1 == self.dims[a] { 0 } else { k + 1 };
+        let (count, before_end) = (r[0].1 as u32, self.dims[0] - first[0]);
+        let mut z = first[2];
+        for _ in 0..r[2].1 {
+            let mut y = first[1];
+            for _ in 0..r[1].1 {
+                let row = self.linear([0, y, z]);
+                if count <= before_end {
+                    visit(row + first[0], count);
+                } else {
+                    visit(row + first[0], before_end);
+                    visit(row, count - before_end);
                 }
+                y = step(1, y);
             }
+            z = step(2, z);
         }
     }
 }
@@ -189,17 +203,18 @@ impl<D: Dim> Hierarchy<D> {
         let level = &self.levels[self.level_index(r)];
         level.first_cell + level.grid.cell_of(x)
     }
-    /// Calls `visit(cell, own)` with every cell (concatenated index) of the grain's own and finer
-    /// levels that may hold a partner of a grain of radius `r` at `x`: per level, the cells within
+    /// Calls `visit(first, count, own)` with runs of consecutive cells (concatenated indices) that
+    /// hold, once each, every cell of the grain's own and finer levels that may hold a partner of
+    /// a grain of radius `r` at `x`: per level, the cells within
     /// (r + R_ℓ + skin) of x; `own` marks the grain's own level. A pair of different levels is
     /// found from the coarser grain and a pair in one level from both (keep the higher index):
     /// each pair once, and a small grain never walks the cells of the coarse levels.
     #[inline]
-    pub fn for_each_candidate_cell(&self, x: D::Vector, r: f64, mut visit: impl FnMut(u32, bool)) {
+    pub fn for_each_candidate_run(&self, x: D::Vector, r: f64, mut visit: impl FnMut(u32, u32, bool)) {
         let own = self.level_index(r);
         for (l, level) in self.levels[..=own].iter().enumerate() {
             let h = (r + level.reach + self.skin) * REACH_MARGIN;
-            level.grid.for_each_cell_within(x, h, |c| visit(level.first_cell + c, l == own));
+            level.grid.for_each_run_within(x, h, |first, count| visit(level.first_cell + first, count, l == own));
         }
     }
 }
