@@ -325,6 +325,35 @@ fn results_do_not_depend_on_storage_order() {
     check_storage_order_independence::<D2>(pour_cd, 300);
 }
 
+/// The skin sets the list's length and the rebuild cadence, not the results: the frictional pour
+/// at a third of its skin and at three times it (the cell grid sized again with it) gives the
+/// state, series row and springs bit for bit, through the fused sweep.
+fn check_skin_independence<D: Dim>() {
+    let with_skin = |factor: f64| {
+        let e = pour::<D>();
+        let mut m = e.model.clone();
+        m.skin *= factor;
+        let mut e = CpuEngine::new(m, e.particles());
+        for _ in 0..3000 {
+            assert!(e.advance(), "positions stay finite");
+        }
+        e.compute_forces();
+        (e.rebuilds, e.listed_pairs(), e.particles(), e.observe(), e.history())
+    };
+    let (thin, thick) = (with_skin(1.0 / 3.0), with_skin(3.0));
+    assert!(thin.0 > 2 * thick.0 && thin.1 < thick.1, "{}D: the skins must differ in builds ({} against {}) and list ({} against {})", D::DIM, thin.0, thick.0, thin.1, thick.1);
+    assert!(thin.3.n_contacts > 0 && !thin.4.pairs.is_empty(), "the test must exercise contacts and springs");
+    assert!(thin.2 == thick.2, "{}D: the state differs with the skin", D::DIM);
+    assert_eq!(thin.3, thick.3);
+    assert!(thin.4 == thick.4, "{}D: the springs differ with the skin", D::DIM);
+}
+
+#[test]
+fn results_do_not_depend_on_the_skin() {
+    check_skin_independence::<D2>();
+    check_skin_independence::<D3>();
+}
+
 /// The fused sweep of a step that nothing observes (`advance`) gives the state, springs and next
 /// series row of the step run stage by stage, bit for bit, on 1 and 3 threads: the walled
 /// frictional pour, and the pour periodic along its first axis (its walls there removed).
