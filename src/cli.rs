@@ -367,7 +367,10 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         s.plan.output_every,
         s.plan.n_steps / s.plan.output_every + 1
     );
-    println!("skin            {:.4e} m", m.skin);
+    match s.skin_range {
+        Some((lo, hi)) => println!("skin            {:.4e} m to start; the CPU path chooses it at each list build, from {lo:.4e} to {hi:.4e} m", m.skin),
+        None => println!("skin            {:.4e} m", m.skin),
+    }
     let resolution = crate::gpu::position_resolution(&m.domain);
     println!(
         "f32 positions   compensated (hi + lo) on the GPU; its neighbour search reads hi, {resolution:.2e} m at the domain's farthest point ({:.2e} of the skin; warned above 0.05)",

@@ -24,6 +24,9 @@ pub trait Engine<D: Dim> {
     /// One full step whose forces nothing reads before they are integrated, fused where the
     /// backend can (the same results as `compute_forces` then `integrate`). False, with the
     /// forces computed and the step not integrated, when a position is no longer finite.
+    /// Lets the engine choose its skin within `range` (m) from what its lists cost; the GPU keeps
+    /// the model's.
+    fn adapt_skin(&mut self, _range: (f64, f64)) {}
     fn advance(&mut self) -> Result<bool, GpuError> {
         self.compute_forces()?;
         if !self.displacement().is_finite() {
@@ -90,6 +93,9 @@ impl<D: Dim> Engine<D> for CpuEngine<D> {
     }
     fn advance(&mut self) -> Result<bool, GpuError> {
         Ok(CpuEngine::advance(self))
+    }
+    fn adapt_skin(&mut self, range: (f64, f64)) {
+        CpuEngine::adapt_skin(self, range)
     }
     fn observe(&mut self) -> Result<Observation<D>, GpuError> {
         Ok(CpuEngine::observe(self))

@@ -226,11 +226,15 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let wall_margin = setup.wall_margin;
     let region = setup.region;
     let provenance = setup.provenance.clone();
+    let skin_range = setup.skin_range;
     for w in &setup.warnings {
         eprintln!("sable: warning: {w}");
     }
     let claim = claim(opts)?;
     let (mut e, carried) = engine(setup, opts.resume.as_deref(), opts.backend)?;
+    if let Some(range) = skin_range {
+        e.adapt_skin(range);
+    }
     if opts.profile && !e.profile(true) {
         eprintln!("sable: --profile: this adapter has no timestamps inside passes; only the run's total is timed");
     }
@@ -333,6 +337,9 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     }
                     e = make_engine(backend, e.model().clone(), q, step, &h)?;
                     e.profile(opts.profile);
+                    if let Some(range) = skin_range {
+                        e.adapt_skin(range);
+                    }
                 }
             }
             // Each output step keeps the state it starts from: to end there (stop criterion), or to

@@ -326,26 +326,35 @@ fn results_do_not_depend_on_storage_order() {
 }
 
 /// The skin sets the list's length and the rebuild cadence, not the results: the frictional pour
-/// at a third of its skin and at three times it (the cell grid sized again with it) gives the
-/// state, series row and springs bit for bit, through the fused sweep.
+/// at a third of its skin, at three times it (the cell grid sized again with it) and with the
+/// skin chosen by the engine at each build (`adapt_skin`) gives the state, series row and springs
+/// bit for bit, through the fused sweep.
 fn check_skin_independence<D: Dim>() {
-    let with_skin = |factor: f64| {
+    let with_skin = |factor: f64, adapt: bool| {
         let e = pour::<D>();
         let mut m = e.model.clone();
+        let skin = m.skin;
         m.skin *= factor;
         let mut e = CpuEngine::new(m, e.particles());
+        if adapt {
+            e.adapt_skin((0.1 * skin, 10.0 * skin));
+        }
         for _ in 0..3000 {
             assert!(e.advance(), "positions stay finite");
         }
         e.compute_forces();
-        (e.rebuilds, e.listed_pairs(), e.particles(), e.observe(), e.history())
+        (e.rebuilds, e.listed_pairs(), e.particles(), e.observe(), e.history(), e.model.skin / skin)
     };
-    let (thin, thick) = (with_skin(1.0 / 3.0), with_skin(3.0));
+    let (thin, thick, chosen) = (with_skin(1.0 / 3.0, false), with_skin(3.0, false), with_skin(1.0, true));
     assert!(thin.0 > 2 * thick.0 && thin.1 < thick.1, "{}D: the skins must differ in builds ({} against {}) and list ({} against {})", D::DIM, thin.0, thick.0, thin.1, thick.1);
+    assert!(chosen.5 != 1.0, "{}D: the engine must have chosen another skin", D::DIM);
+    eprintln!("{}D: skin chosen {:.3} of the scene's, {} builds", D::DIM, chosen.5, chosen.0);
     assert!(thin.3.n_contacts > 0 && !thin.4.pairs.is_empty(), "the test must exercise contacts and springs");
-    assert!(thin.2 == thick.2, "{}D: the state differs with the skin", D::DIM);
-    assert_eq!(thin.3, thick.3);
-    assert!(thin.4 == thick.4, "{}D: the springs differ with the skin", D::DIM);
+    for (other, name) in [(&thick, "three times the skin"), (&chosen, "the chosen skin")] {
+        assert!(thin.2 == other.2, "{}D: the state differs at {name}", D::DIM);
+        assert_eq!(thin.3, other.3, "{}D: the series row differs at {name}", D::DIM);
+        assert!(thin.4 == other.4, "{}D: the springs differ at {name}", D::DIM);
+    }
 }
 
 #[test]

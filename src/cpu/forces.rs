@@ -16,6 +16,7 @@ use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Evaluates the law of each pair in the row of its lower particle i (the slot of partner
 /// j > i, in `pair_slots.upper`), from the positions, both velocities and the slot's ξ_t, and
@@ -24,7 +25,8 @@ use rayon::prelude::*;
 /// velocities (`Model::spring_increment`). `closing` (m) bounds how far any two grains can have
 /// closed since the list's first evaluation (∞ at that evaluation): a pair whose clearance at the
 /// build is larger has stayed apart since, its slots hold that evaluation's zeros, and it is
-/// skipped with the rest of its row, which is sorted by clearance.
+/// skipped with the rest of its row, which is sorted by clearance. Returns how many of the pairs
+/// tested were apart ([`PairStage::apart`]).
 #[allow(clippy::too_many_arguments)]
 pub fn pairs<D: Dim>(
     p: &mut Particles<D>,
@@ -36,10 +38,11 @@ pub fn pairs<D: Dim>(
     list: &mut NeighborList<D>,
     pair_slots: &mut PairSlots,
     outputs: (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
-) {
+) -> u64 {
     let motion = Motion::of(p);
     let stage = PairStage::new(&motion, domain, table, (friction, increment, closing), list, pair_slots, outputs);
     (0..stage.chunks()).into_par_iter().for_each(|c| stage.chunk(c));
+    stage.apart()
 }
 
 /// [`pairs`] as a stage that evaluates one chunk's rows at a time ([`Self::chunk`]), in any order
@@ -58,6 +61,8 @@ pub struct PairStage<'a, D: Dim> {
     clearance: &'a [f64],
     row_start: &'a [u32],
     out: SlotOutputs<'a, D>,
+    /// Pairs tested and found apart, over the chunks evaluated.
+    apart: AtomicU64,
 }
 
 impl<'a, D: Dim> PairStage<'a, D> {
@@ -102,6 +107,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
             clearance: &pair_slots.clearance,
             row_start: &list.row_start,
             out,
+            apart: AtomicU64::new(0),
         }
     }
 
@@ -111,21 +117,25 @@ impl<'a, D: Dim> PairStage<'a, D> {
 
     /// Evaluates the pairs of chunk c's rows.
     pub fn chunk(&self, c: usize) {
-        if self.domain.periodic[..D::DIM].contains(&true) {
-            self.rows::<true>(c)
-        } else {
-            self.rows::<false>(c)
-        }
+        let apart = if self.domain.periodic[..D::DIM].contains(&true) { self.rows::<true>(c) } else { self.rows::<false>(c) };
+        self.apart.fetch_add(apart, Ordering::Relaxed);
+    }
+
+    /// How many of the pairs tested so far were apart: what the list's skin costs each step.
+    pub fn apart(&self) -> u64 {
+        self.apart.load(Ordering::Relaxed)
     }
 
     /// [`Self::chunk`], compiled for a domain with a periodic axis (`PERIODIC`: separations take
-    /// the minimum image) or without one (the same arithmetic, less the tests).
+    /// the minimum image) or without one (the same arithmetic, less the tests); returns how many
+    /// pairs it found apart.
     #[inline(always)]
-    fn rows<const PERIODIC: bool>(&self, c: usize) {
+    fn rows<const PERIODIC: bool>(&self, c: usize) -> u64 {
         let (p, n, out, friction) = (self.p, self.p.len, &self.out, self.friction);
         // Every array cut to its length here, so that one test of an index bounds all its reads.
         let (r, inv_m, mat) = (&p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
         let (partner, mirror) = (&self.partner[..out.slots], &self.mirror[..out.slots]);
+        let mut apart = 0;
         for i in c * CHUNK..(c * CHUNK + CHUNK).min(n) {
             let row = self.upper_start[i] as usize..self.upper_start[i + 1] as usize;
             // SAFETY (the motion's reads, here and below): i and j are below n (j tested), and
@@ -148,6 +158,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
                 // and each pair is evaluated once, in the row of its lower particle, which writes
                 // its slot k and k's mirror.
                 if overlap <= 0.0 || dist == 0.0 {
+                    apart += 1;
                     if !unsafe { out.zero.read(k) } {
                         unsafe { out.write(slots, None) };
                     }
@@ -174,6 +185,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
                 unsafe { out.write(slots, Some((cf, a_i, a_j))) };
             }
         }
+        apart
     }
 
     /// The pair half of each particle's resultant, read from the slots this stage writes.

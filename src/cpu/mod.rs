@@ -18,6 +18,11 @@ pub mod stopwatch;
 pub mod sweep;
 pub mod walls;
 
+/// What a list build costs a particle, in tests of pairs found apart (the CPU path's list build,
+/// binning and reorder against its pair loop; measured on the settling and pouring scenes of
+/// docs/performance.md, where it came out between 11 and 16).
+pub const BUILD_COST: f64 = 16.0;
+
 use crate::boundary::{wall_slots, WallSlots};
 use crate::math::Dim;
 use crate::model::{Integrator, Model};
@@ -74,6 +79,11 @@ pub struct CpuEngine<D: Dim> {
     /// How far (m) a grain may move in the coming half step (contact dynamics; 0 for MD): the
     /// list must hold every pair that can close before the next check.
     lookahead: f64,
+    /// Pairs tested and found apart since the list's build (what its skin costs).
+    apart_since_build: u64,
+    /// The range (m) the skin is chosen in at each build, when the scene leaves it to the engine
+    /// ([`Self::adapt_skin`]).
+    skin_range: Option<(f64, f64)>,
     /// Jacobi's convergence floor from the last check, N.
     cd_floor: f64,
     /// Gear's derivative history (`model.integrator` = Gear).
@@ -118,6 +128,8 @@ impl<D: Dim> CpuEngine<D> {
             wall_offsets_at_build: vec![],
             built: false,
             lookahead: 0.0,
+            apart_since_build: 0,
+            skin_range: None,
             displacement: 0.0,
             moved: None,
             moved_since_build: 0.0,
@@ -155,6 +167,10 @@ impl<D: Dim> CpuEngine<D> {
                 return 2.0 * self.moved_since_build;
             }
         }
+        if self.built {
+            self.choose_skin();
+        }
+        self.apart_since_build = 0;
         let t0 = self.stopwatch.start();
         let cells = bin_cells::bin_cells(&self.grid, &self.particles.position, &self.particles.radius);
         self.stopwatch.stop("bin_cells", t0);
@@ -184,6 +200,30 @@ impl<D: Dim> CpuEngine<D> {
         self.rebuilds += 1;
         self.moved_since_build = 0.0;
         f64::INFINITY
+    }
+
+    /// From now on, choose the skin at each list build within `range` (m), from what the last
+    /// list cost (MD only; contact dynamics sizes its skin itself). The results do not change:
+    /// the forces are summed over the touching pairs in partner order, whatever else the list holds.
+    pub fn adapt_skin(&mut self, range: (f64, f64)) {
+        if self.model.cd().is_none() {
+            self.skin_range = Some(range);
+        }
+    }
+
+    /// The skin for the next list: a build costs about [`BUILD_COST`] apart-pair tests a
+    /// particle, and a list tests its pairs apart each step once they may have closed; the first
+    /// cost falls as 1/skin (builds grow rarer) and the second grows with it (the shell of pairs
+    /// apart), so the cheapest skin spends as much on the one as on the other. The skin moves
+    /// towards that balance by at most a factor 1.5 a build.
+    fn choose_skin(&mut self) {
+        let Some((lo, hi)) = self.skin_range else { return };
+        let balance = BUILD_COST * self.particles.len() as f64 / self.apart_since_build.max(1) as f64;
+        let skin = (self.model.skin * balance.sqrt().clamp(1.0 / 1.5, 1.5)).clamp(lo, hi);
+        if skin != self.model.skin {
+            self.model.skin = skin;
+            self.grid = Hierarchy::new(&self.model.domain, &self.particles.radius, skin);
+        }
     }
 
     /// The walls each particle can reach until the next build (in contact dynamics, every
@@ -234,7 +274,7 @@ impl<D: Dim> CpuEngine<D> {
         let increment = m.spring_increment(self.step);
         let t0 = self.stopwatch.start();
         let slots = (&mut self.slot_force, &mut self.slot_torque, &mut self.normal_force);
-        forces::pairs(&mut self.particles, &m.domain, &m.pairs, m.friction, increment, closing, &mut self.list, &mut self.pair_slots, slots);
+        self.apart_since_build += forces::pairs(&mut self.particles, &m.domain, &m.pairs, m.friction, increment, closing, &mut self.list, &mut self.pair_slots, slots);
         self.stopwatch.stop("forces", t0);
         let t0 = self.stopwatch.start();
         let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
@@ -280,6 +320,7 @@ impl<D: Dim> CpuEngine<D> {
             stage.chunk(c);
         });
         self.moved = Some(stage.moved());
+        self.apart_since_build += pairs.apart();
         self.forces_in_slots = true;
         self.step += 1;
         self.stopwatch.stop("sweep", t0);

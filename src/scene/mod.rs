@@ -95,6 +95,9 @@ pub struct Setup<D: Dim> {
     pub contact_time: f64,
     /// Leap-frog stability limit on δt, s.
     pub stability_limit: f64,
+    /// Where the scene leaves the skin to the engine (no `[neighbor] skin`): the range it may
+    /// choose it in, m.
+    pub skin_range: Option<(f64, f64)>,
 }
 
 impl Scene {
@@ -507,6 +510,10 @@ impl Scene {
             Some(x) => positive("neighbor.skin", x)?,
             None => 0.1 * d_mean,
         };
+        // Unless the scene sets it, the engine may choose the skin from 0.02 to 0.5 mean
+        // diameters (and within what the periodic axes allow).
+        let widest = (0..D::DIM).filter(|&a| periodic[a]).map(|a| 0.5 * domain.length(a) - 2.0 * r_max).fold(0.5 * d_mean, f64::min);
+        let skin_range = s.neighbor.skin.is_none().then(|| (0.02 * d_mean, 0.99 * widest.max(skin)));
         for a in 0..D::DIM {
             if periodic[a] && domain.length(a) <= 2.0 * (2.0 * r_max + skin) {
                 return Err(self.err(
@@ -767,6 +774,7 @@ impl Scene {
             materials,
             contact_time,
             stability_limit,
+            skin_range,
         };
         setup.provenance = provenance(&setup);
         Ok(setup)

@@ -269,7 +269,8 @@ pub struct InitialSpec {
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NeighborSpec {
-    /// Verlet skin, m; default 0.1 × the mean diameter.
+    /// Verlet skin, m; without it 0.1 × the mean diameter to start, then chosen by the CPU path
+    /// at each list build.
     pub skin: Option<f64>,
 }
 
