@@ -18,11 +18,6 @@ pub mod stopwatch;
 pub mod sweep;
 pub mod walls;
 
-/// What a list build costs a particle, in tests of pairs found apart (the CPU path's list build,
-/// binning and reorder against its pair loop; measured on the settling and pouring scenes of
-/// docs/performance.md, where it came out between 11 and 16).
-pub const BUILD_COST: f64 = 16.0;
-
 use crate::boundary::{wall_slots, WallSlots};
 use crate::math::Dim;
 use crate::model::{Integrator, Model};
@@ -33,6 +28,11 @@ use crate::history::History;
 use crate::observation::Observation;
 use crate::order::{gather, Order};
 use neighbors::NeighborList;
+
+/// What a list build costs a particle, in tests of pairs found apart (the CPU path's list build,
+/// binning and reorder against its pair loop; measured on the settling and pouring scenes of
+/// docs/performance.md, where it came out between 11 and 16).
+pub const BUILD_COST: f64 = 16.0;
 
 /// The smooth-DEM step on the CPU: state plus the neighbour list and the last contact forces,
 /// stored in cell order and handed out in input order (`src/order.rs`).

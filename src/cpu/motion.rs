@@ -10,6 +10,7 @@ use super::chunks::DisjointSlots;
 use crate::math::Dim;
 use crate::state::Particles;
 
+/// One step's shared view of the particles: the motion writable slot by slot, the rest read-only.
 pub struct Motion<'a, D: Dim> {
     pub len: usize,
     pub position: DisjointSlots<'a, D::Vector>,
@@ -43,5 +44,4 @@ impl<'a, D: Dim> Motion<'a, D> {
             material: &p.material,
         }
     }
-
 }

@@ -15,8 +15,8 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 /// Builds the list of particles stored in cell order (`reorder` has moved them: cell c holds the
 /// slots `cells.cell_start[c]..cells.cell_start[c + 1]`, and `cells.particles[k]` is the slot
 /// that k held before). Each particle finds the partners in its candidate cells (own and finer
-/// levels, higher slots only in its own; a run of consecutive cells is one run of slots) within r_i + r_j + skin, minimum image on periodic
-/// axes, so each pair is found once; the pairs are counted into both rows, scanned, scattered
+/// levels, higher slots only in its own; a run of consecutive cells is one run of slots) within
+/// r_i + r_j + skin, minimum image on periodic axes, so each pair is found once; the pairs are counted into both rows, scanned, scattered
 /// through atomic cursors and each row sorted by the partners' input index `index` (the GPU's
 /// algorithm); springs taken from `old`, the list before the move, by matching input indices
 /// (`old_index`, the input index per slot before the move).
