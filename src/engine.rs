@@ -24,9 +24,6 @@ pub trait Engine<D: Dim> {
     /// One full step whose forces nothing reads before they are integrated, fused where the
     /// backend can (the same results as `compute_forces` then `integrate`). False, with the
     /// forces computed and the step not integrated, when a position is no longer finite.
-    /// Lets the engine choose its skin within `range` (m) from what its lists cost; the GPU keeps
-    /// the model's.
-    fn adapt_skin(&mut self, _range: (f64, f64)) {}
     fn advance(&mut self) -> Result<bool, GpuError> {
         self.compute_forces()?;
         if !self.displacement().is_finite() {
@@ -35,6 +32,9 @@ pub trait Engine<D: Dim> {
         self.integrate()?;
         Ok(true)
     }
+    /// Lets the engine choose its skin within `range` (m) from what its lists cost; the GPU keeps
+    /// the model's.
+    fn adapt_skin(&mut self, _range: (f64, f64)) {}
     /// The series row of the current step (after `compute_forces`).
     fn observe(&mut self) -> Result<Observation<D>, GpuError>;
     /// The particle state, with the forces of the last evaluation.

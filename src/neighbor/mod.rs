@@ -205,8 +205,8 @@ impl<D: Dim> Hierarchy<D> {
     }
     /// Calls `visit(first, count, own)` with runs of consecutive cells (concatenated indices) that
     /// hold, once each, every cell of the grain's own and finer levels that may hold a partner of
-    /// a grain of radius `r` at `x`: per level, the cells within
-    /// (r + R_ℓ + skin) of x; `own` marks the grain's own level. A pair of different levels is
+    /// a grain of radius `r` at `x`: per level, the cells within (r + R_ℓ + skin) of x; `own`
+    /// marks the grain's own level. A pair of different levels is
     /// found from the coarser grain and a pair in one level from both (keep the higher index):
     /// each pair once, and a small grain never walks the cells of the coarse levels.
     #[inline]

@@ -513,7 +513,7 @@ impl Scene {
         // Unless the scene sets it, the engine may choose the skin from 0.02 to 0.5 mean
         // diameters (and within what the periodic axes allow).
         let widest = (0..D::DIM).filter(|&a| periodic[a]).map(|a| 0.5 * domain.length(a) - 2.0 * r_max).fold(0.5 * d_mean, f64::min);
-        let skin_range = s.neighbor.skin.is_none().then(|| (0.02 * d_mean, 0.99 * widest.max(skin)));
+        let skin_range = s.neighbor.skin.is_none().then(|| (0.02 * d_mean, 0.99 * widest));
         for a in 0..D::DIM {
             if periodic[a] && domain.length(a) <= 2.0 * (2.0 * r_max + skin) {
                 return Err(self.err(
