@@ -271,14 +271,18 @@ fn deposition_stops_at_rest_and_seeds_another_scene() {
         "{head}[initial]\ncheckpoint = \"a/checkpoint.bin\"\nzero_velocities = true\n\n[time]\nduration = 0.01\noutput_interval = 0.01\n"
     );
     let path = write(dir.path(), "next.toml", &next);
-    let b = dir.path().join("b");
-    let o = sable(&["run", &path, "--out", b.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let series = std::fs::read_to_string(b.join("series.csv")).unwrap();
-    let first: Vec<f64> = series.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
-    assert_eq!(first[2], 61.0);
-    assert_eq!(first[3], settled_contacts, "the packing carries over, contacts and all");
-    assert_eq!(first[4], 0.0, "zero_velocities");
+    // On the GPU too: its first checkpoint, before any force evaluation, reads the springs
+    // without the slot forces (which have no room yet; reading them failed).
+    for backend in backends("deposition_stops_at_rest_and_seeds_another_scene") {
+        let b = dir.path().join(format!("b_{backend}"));
+        let o = sable(&["run", &path, "--out", b.to_str().unwrap(), "--frames", "none", "--backend", backend]);
+        assert!(o.status.success(), "{backend}: {}", String::from_utf8_lossy(&o.stderr));
+        let series = std::fs::read_to_string(b.join("series.csv")).unwrap();
+        let first: Vec<f64> = series.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(first[2], 61.0);
+        assert_eq!(first[3], settled_contacts, "{backend}: the packing carries over, contacts and all");
+        assert_eq!(first[4], 0.0, "zero_velocities");
+    }
 
     let both = format!("{}\n[initial]\ncheckpoint = \"a/checkpoint.bin\"\n", BASE);
     let path = write(dir.path(), "both.toml", &both);

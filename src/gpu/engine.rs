@@ -578,8 +578,10 @@ impl<D: Dim> GpuEngine<D> {
         &self.ctx
     }
 
+    /// The springs a checkpoint keeps; before the first force evaluation too (the slot forces
+    /// are not read: until then they have no room).
     pub fn history(&self) -> Result<History<D>, GpuError> {
-        let (list, _, _) = self.list()?;
+        let (list, _) = self.lists[self.current].read_springs(&self.ctx, &self.order()?, self.variant.friction)?;
         let (wall_spring, _, _) = self.wall_slots()?;
         let cd_floor = self.cd.as_ref().map_or(0.0, |cd| cd.floor);
         Ok(History { cd_floor, ..History::from_parts(&list, &wall_spring, self.n_walls as usize) })

@@ -279,16 +279,21 @@ impl List {
         }
     }
 
-    /// The list with its springs, and per slot the force and f_n (from `slot_force`), in input
-    /// order.
-    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, order: &Order, friction: bool) -> Result<ListReadback<D>, GpuError> {
+    /// The list with its springs in input order, and the stored slot of each of its slots.
+    pub fn read_springs<D: Dim>(&self, ctx: &GpuContext, order: &Order, friction: bool) -> Result<(NeighborList<D>, Vec<u32>), GpuError> {
         let n = order.index.len();
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
         let spring = if friction { read_f32x4(ctx, &self.spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
-        let (list, moved) = order.export_list(&NeighborList { row_start, partner, spring });
-        let forces = crate::order::gather(&moved, &read_f32x4(ctx, slot_force, slots)?);
+        Ok(order.export_list(&NeighborList { row_start, partner, spring }))
+    }
+
+    /// The list with its springs, and per slot the force and f_n (from `slot_force`, written by
+    /// the last force evaluation), in input order.
+    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, order: &Order, friction: bool) -> Result<ListReadback<D>, GpuError> {
+        let (list, moved) = self.read_springs(ctx, order, friction)?;
+        let forces = crate::order::gather(&moved, &read_f32x4(ctx, slot_force, moved.len())?);
         let normal_force = forces.iter().map(|v| v[3] as f64).collect();
         Ok((list, forces.iter().map(from4::<D>).collect(), normal_force))
     }
