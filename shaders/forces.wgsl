@@ -56,7 +56,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
             moved = contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a_i, vel_half[j].xyz, omega_half[j].xyz, a_j, n)
                 * params.increment;
         }
-        let c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), pairs[pair_params(mi, material[j])], s);
+        let c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), reduced_radius(xi.w, xj.w), pairs[pair_params(mi, material[j])], s);
         if (FRICTION) {
             spring[k] = vec4<f32>(c.spring, 0.0);
         }

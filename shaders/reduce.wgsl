@@ -34,11 +34,11 @@ struct Terms {
     ratio: f32,
 }
 
-fn contact_terms(overlap: f32, k_n: f32, k_t: f32, spring2: f32, smaller_radius: f32) -> Terms {
+fn contact_terms(overlap: f32, p: PairParams, spring2: f32, smaller_radius: f32, reduced_radius: f32) -> Terms {
     if (overlap <= 0.0) {
         return Terms(0.0, 0.0, 0.0);
     }
-    return Terms(1.0, 0.5 * k_n * overlap * overlap + 0.5 * k_t * spring2, overlap / (2.0 * smaller_radius));
+    return Terms(1.0, elastic_energy(p, overlap, reduced_radius, spring2), overlap / (2.0 * smaller_radius));
 }
 
 const BLOCK: u32 = 256u;
@@ -65,7 +65,7 @@ fn own_columns(i: u32) -> array<f32, 5> {
             s2 = dot(spring[k].xyz, spring[k].xyz);
         }
         let dist = length(minimum_image((xj.xyz - xi.xyz) + (pos_lo[j].xyz - pos_lo[i].xyz)));
-        let t = contact_terms(xi.w + xj.w - dist, p.normal_stiffness, p.tangential_stiffness, s2, min(xi.w, xj.w));
+        let t = contact_terms(xi.w + xj.w - dist, p, s2, min(xi.w, xj.w), reduced_radius(xi.w, xj.w));
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
     for (var wi = 0u; wi < params.n_walls; wi++) {
@@ -78,7 +78,7 @@ fn own_columns(i: u32) -> array<f32, 5> {
         }
         let point = wall.point.xyz + wall.velocity.xyz * params.time;
         let overlap = xi.w - (dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz));
-        let t = contact_terms(overlap, p.normal_stiffness, p.tangential_stiffness, s2, xi.w);
+        let t = contact_terms(overlap, p, s2, xi.w, xi.w);
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
     return array<f32, 5>(0.5 * dot(v, v) / inv_m, 0.5 * dot(w, w) / omega[i].w, acc.energy, acc.count, acc.ratio);

@@ -104,7 +104,7 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
             moved = contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a, wall.velocity.xyz, vec3<f32>(0.0), 0.0, n)
                 * params.increment;
         }
-        let c = contact_force(n, overlap, v_rel, moved, 1.0 / vi.w, pairs[pair_params(material[i], wall.material)], s);
+        let c = contact_force(n, overlap, v_rel, moved, 1.0 / vi.w, xi.w, pairs[pair_params(material[i], wall.material)], s);
         if (FRICTION) {
             wall_spring[slot] = vec4<f32>(c.spring, 0.0);
         }

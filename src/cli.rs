@@ -340,7 +340,10 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     match m.cd() {
         None => {
             println!("method          MD (smooth DEM, leap-frog)");
-            println!("contact time    t_c = {:.4e} s (lightest, stiffest pair)", s.contact_time);
+            match s.impact_speed {
+                Some(v) => println!("contact time    t_c = {:.4e} s (lightest, stiffest pair; Hertz, at an impact speed of {v:.4e} m/s)", s.contact_time),
+                None => println!("contact time    t_c = {:.4e} s (lightest, stiffest pair)", s.contact_time),
+            }
             println!("time step       dt = {:.4e} s = t_c / {:.1}", m.dt, s.contact_time / m.dt);
             println!("stability limit {:.4e} s (dt is {:.3} of it)", s.stability_limit, m.dt / s.stability_limit);
             if m.integrator == crate::model::Integrator::Gear {

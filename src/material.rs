@@ -1,6 +1,8 @@
 //! Contact parameters: materials, their pairwise mixing, damping from restitution, contact time and
-//! the stable time step (seed: "Linear dashpot model", "time step").
+//! the stable time step (seed: "Linear dashpot model", "the nonlinear Hertz law", "time step").
 
+use crate::contact::normal::{self, NormalLaw};
+use crate::contact::tangential::TangentialLaw;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -17,12 +19,16 @@ pub enum RestitutionMapping {
 }
 
 /// Parameters of one contact pair (particle–particle or particle–wall), after mixing.
-/// γ_n depends on the pair's reduced mass: γ_n = γ₀ + 2 ζ √(k_n m_eff).
+/// The stiffnesses at a contact are the coefficients times the laws' factors (1, or √(R* ξ_n) for
+/// Hertz and Mindlin); γ_n depends on the pair's reduced mass and that stiffness k:
+/// γ_n = γ₀ + 2 ζ √(k m_eff).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PairParams {
-    /// k_n, N/m.
+    pub normal_law: NormalLaw,
+    pub tangential_law: TangentialLaw,
+    /// k_n, N/m (linear), or K = 4/3 E*, Pa (Hertz).
     pub normal_stiffness: f64,
-    /// κ_t, N/m.
+    /// κ_t, N/m (linear), or K_t = 8 G*, Pa (Mindlin).
     pub tangential_stiffness: f64,
     /// Coulomb friction coefficient μ.
     pub friction: f64,
@@ -38,19 +44,67 @@ pub struct PairParams {
 }
 
 impl PairParams {
-    /// γ_n for a pair of reduced mass `m_eff` (kg).
-    pub fn normal_damping(&self, m_eff: f64) -> f64 {
-        self.damping_coefficient + 2.0 * self.damping_ratio * (self.normal_stiffness * m_eff).sqrt()
+    /// The normal and tangential stiffnesses (k, κ_t) at overlap ξ_n for reduced radius R* (m),
+    /// N/m.
+    #[inline(always)]
+    pub fn stiffness(&self, overlap: f64, reduced_radius: f64) -> (f64, f64) {
+        (
+            self.normal_stiffness * self.normal_law.stiffness_factor(overlap, reduced_radius),
+            self.tangential_stiffness * self.tangential_law.stiffness_factor(overlap, reduced_radius),
+        )
     }
-    /// ζ for a pair of reduced mass `m_eff`, counting both damping terms.
-    pub fn total_damping_ratio(&self, m_eff: f64) -> f64 {
-        self.normal_damping(m_eff) / (2.0 * (self.normal_stiffness * m_eff).sqrt())
+    /// γ_n for a pair of reduced mass `m_eff` (kg) at normal stiffness k (N/m).
+    #[inline(always)]
+    pub fn normal_damping(&self, m_eff: f64, stiffness: f64) -> f64 {
+        self.damping_coefficient + 2.0 * self.damping_ratio * (stiffness * m_eff).sqrt()
     }
-    /// Binary collision of the clamped law for reduced mass `m_eff`: (restitution, contact time in s).
-    pub fn binary_collision(&self, m_eff: f64) -> (f64, f64) {
-        let omega0 = (self.normal_stiffness / m_eff).sqrt();
-        let (e, t) = clamped_restitution(self.total_damping_ratio(m_eff));
-        (e, t / omega0)
+    /// The elastic energy of a contact at overlap ξ_n with spring |ξ_t|² = `spring2`, J.
+    pub fn elastic_energy(&self, overlap: f64, reduced_radius: f64, spring2: f64) -> f64 {
+        let (k_n, k_t) = self.stiffness(overlap, reduced_radius);
+        self.normal_law.energy(k_n, overlap) + 0.5 * k_t * spring2
+    }
+    /// Binary collision of the clamped law for reduced mass `m_eff` (kg), reduced radius R* (m)
+    /// and impact speed v (m/s): (restitution, contact time in s, largest overlap in m). The linear
+    /// law's do not depend on the speed (the overlap scales with it); Hertz's contact time falls
+    /// as v^{−1/5}.
+    pub fn binary_collision(&self, m_eff: f64, reduced_radius: f64, speed: f64) -> (f64, f64, f64) {
+        match self.normal_law {
+            NormalLaw::Linear => {
+                let omega0 = (self.normal_stiffness / m_eff).sqrt();
+                let zeta = self.normal_damping(m_eff, self.normal_stiffness) / (2.0 * (self.normal_stiffness * m_eff).sqrt());
+                let (e, t) = clamped_restitution(zeta);
+                // Undamped, the largest overlap is v/ω₀; damping only lowers it.
+                (e, t / omega0, speed / omega0)
+            }
+            NormalLaw::Hertz => {
+                let k_h = self.normal_stiffness * reduced_radius.sqrt();
+                let length = (m_eff * speed * speed / k_h).powf(0.4);
+                let (e, t, x) = normal::hertz_collision(self.damping_ratio);
+                (e, t * length / speed, x * length)
+            }
+        }
+    }
+    /// The tangent normal stiffness ∂f_n/∂ξ_n of a static contact carrying `force` (N) at reduced
+    /// radius R* (m), N/m: k_n (linear); 3/2 K √(R* ξ) at ξ = (f/(K √R*))^{2/3} (Hertz).
+    pub fn stiffness_under(&self, force: f64, reduced_radius: f64) -> f64 {
+        match self.normal_law {
+            NormalLaw::Linear => self.normal_stiffness,
+            NormalLaw::Hertz => {
+                let overlap = (force / (self.normal_stiffness * reduced_radius.sqrt())).powf(2.0 / 3.0);
+                1.5 * self.stiffness(overlap, reduced_radius).0
+            }
+        }
+    }
+    /// The tangent stiffnesses (∂f_n/∂ξ_n, κ_t) at the largest overlap of a collision at speed v
+    /// ([`Self::binary_collision`]), which bound the stable time step, N/m.
+    pub fn stiffness_at_impact(&self, m_eff: f64, reduced_radius: f64, speed: f64) -> (f64, f64) {
+        let overlap = self.binary_collision(m_eff, reduced_radius, speed).2;
+        let (k_n, k_t) = self.stiffness(overlap, reduced_radius);
+        let tangent = match self.normal_law {
+            NormalLaw::Linear => 1.0,
+            NormalLaw::Hertz => 1.5,
+        };
+        (tangent * k_n, k_t)
     }
 }
 
@@ -96,10 +150,15 @@ pub fn damping_ratio_clamped(restitution: f64) -> f64 {
         return 0.0;
     }
     // e(ζ) < 1/(ζ + s)² < 1/ζ² past ζ = 1 bounds the bracket: e(ζ_hi) < e.
-    let (mut lo, mut hi) = (0.0, 1.0 + 1.0 / restitution.sqrt());
-    for _ in 0..200 {
+    falling_root(|z| clamped_restitution(z).0, restitution, 1.0 + 1.0 / restitution.sqrt(), 200)
+}
+
+/// The ζ in [0, `hi`] where the falling `e(ζ)` equals `restitution`, by `iterations` bisections.
+pub fn falling_root(e: impl Fn(f64) -> f64, restitution: f64, hi: f64, iterations: u32) -> f64 {
+    let (mut lo, mut hi) = (0.0, hi);
+    for _ in 0..iterations {
         let mid = 0.5 * (lo + hi);
-        if clamped_restitution(mid).0 > restitution {
+        if e(mid) > restitution {
             lo = mid;
         } else {
             hi = mid;
@@ -114,11 +173,20 @@ pub struct Material {
     pub name: String,
     /// kg/m³ (2D disks have unit thickness, so their mass is ρ π r² · 1 m).
     pub density: f64,
-    pub normal_stiffness: f64,
-    pub tangential_stiffness: f64,
+    pub elasticity: Elasticity,
     pub friction: f64,
     pub damping: NormalDamping,
     pub tangential_damping_ratio: f64,
+}
+
+/// A material's elastic constants, which choose its laws.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Elasticity {
+    /// Linear springs: k_n and κ_t, N/m.
+    Springs { normal_stiffness: f64, tangential_stiffness: f64 },
+    /// Hertz's normal law and Mindlin's tangential stiffness from Young's modulus E (Pa) and
+    /// Poisson's ratio ν.
+    Moduli { youngs_modulus: f64, poisson_ratio: f64 },
 }
 
 /// The normal dashpot, given either way the seed allows.
@@ -128,10 +196,29 @@ pub enum NormalDamping {
     Coefficient(f64),
 }
 
-/// Mixing of two materials into pair parameters: stiffnesses in series (2k₁k₂/(k₁+k₂), so equal
-/// materials keep k), geometric means of μ and e_n, the arithmetic mean of γ₀ and γ_t/γ_n.
+/// Mixing of two materials into pair parameters: linear stiffnesses in series (2k₁k₂/(k₁+k₂), so
+/// equal materials keep k); for Hertz–Mindlin the effective moduli 1/E* = (1 − ν₁²)/E₁ + (1 −
+/// ν₂²)/E₂ and 1/G* = (2 − ν₁)/G₁ + (2 − ν₂)/G₂ with G = E/(2(1 + ν)); geometric means of μ and
+/// e_n, the arithmetic mean of γ₀ and γ_t/γ_n.
 pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
     let series = |x: f64, y: f64| if x + y > 0.0 { 2.0 * x * y / (x + y) } else { 0.0 };
+    let (normal_law, tangential_law, normal_stiffness, tangential_stiffness) = match (a.elasticity, b.elasticity) {
+        (Elasticity::Springs { normal_stiffness: ka, tangential_stiffness: ta }, Elasticity::Springs { normal_stiffness: kb, tangential_stiffness: tb }) => {
+            (NormalLaw::Linear, TangentialLaw::Linear, series(ka, kb), series(ta, tb))
+        }
+        (Elasticity::Moduli { youngs_modulus: ea, poisson_ratio: na }, Elasticity::Moduli { youngs_modulus: eb, poisson_ratio: nb }) => {
+            let e_star = 1.0 / ((1.0 - na * na) / ea + (1.0 - nb * nb) / eb);
+            let shear = |e: f64, nu: f64| e / (2.0 * (1.0 + nu));
+            let g_star = 1.0 / ((2.0 - na) / shear(ea, na) + (2.0 - nb) / shear(eb, nb));
+            (NormalLaw::Hertz, TangentialLaw::Mindlin, 4.0 / 3.0 * e_star, 8.0 * g_star)
+        }
+        _ => {
+            return Err(format!(
+                "materials '{}' and '{}' must both give normal_stiffness (linear springs) or both youngs_modulus (Hertz–Mindlin)",
+                a.name, b.name
+            ))
+        }
+    };
     let (damping_ratio, damping_coefficient, restitution) = match (a.damping, b.damping) {
         (
             NormalDamping::Restitution { restitution: ea, mapping: ma },
@@ -144,11 +231,18 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
                 ));
             }
             let e = (ea * eb).sqrt();
-            let z = match ma {
-                RestitutionMapping::Seed => damping_ratio_seed(e),
-                RestitutionMapping::Clamped => damping_ratio_clamped(e),
+            let z = match (normal_law, ma) {
+                (NormalLaw::Hertz, _) => normal::hertz_damping_ratio(e),
+                (NormalLaw::Linear, RestitutionMapping::Seed) => damping_ratio_seed(e),
+                (NormalLaw::Linear, RestitutionMapping::Clamped) => damping_ratio_clamped(e),
             };
             (z, 0.0, Some(e))
+        }
+        (NormalDamping::Coefficient(_), NormalDamping::Coefficient(_)) if normal_law == NormalLaw::Hertz => {
+            return Err(format!(
+                "materials '{}' and '{}' follow Hertz's law, whose dashpot is given by restitution, not normal_damping",
+                a.name, b.name
+            ))
         }
         (NormalDamping::Coefficient(ga), NormalDamping::Coefficient(gb)) => (0.0, 0.5 * (ga + gb), None),
         _ => {
@@ -159,8 +253,10 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
         }
     };
     Ok(PairParams {
-        normal_stiffness: series(a.normal_stiffness, b.normal_stiffness),
-        tangential_stiffness: series(a.tangential_stiffness, b.tangential_stiffness),
+        normal_law,
+        tangential_law,
+        normal_stiffness,
+        tangential_stiffness,
         friction: (a.friction * b.friction).sqrt(),
         damping_ratio,
         damping_coefficient,
@@ -192,6 +288,11 @@ impl PairTable {
     pub fn get(&self, a: u32, b: u32) -> &PairParams {
         &self.entries[a as usize * self.n_materials + b as usize]
     }
+    /// The normal and tangential laws, which every pair shares ([`mix`] refuses materials whose
+    /// laws differ).
+    pub fn laws(&self) -> (NormalLaw, TangentialLaw) {
+        self.entries.first().map_or(Default::default(), |p| (p.normal_law, p.tangential_law))
+    }
     /// True when some pair has friction: only then is tangential history kept.
     pub fn has_friction(&self) -> bool {
         self.entries.iter().any(|p| p.friction > 0.0)
@@ -201,11 +302,10 @@ impl PairTable {
 /// Leap-frog stability limit δt < 2/ω_max, with ω_max² ≤ 2 z_max k / m_min (Gershgorin's bound on
 /// the contact network's stiffness matrix; the seed's chain, z = 2, gives its 2ω₀). z_max is the
 /// kissing number (6 disks, 12 spheres); the tangential spring counts with its rolling lever,
-/// k_t (1 + m r²/I).
-pub fn stability_limit(pair: &PairParams, m_min: f64, max_contacts: f64, inertia_factor: f64) -> f64 {
-    let k = pair
-        .normal_stiffness
-        .max(pair.tangential_stiffness * (1.0 + 1.0 / inertia_factor));
+/// k_t (1 + m r²/I). `stiffness` is (k_n, κ_t): for Hertz–Mindlin, the tangent stiffnesses at the
+/// impact the scene expects ([`PairParams::stiffness_at_impact`]).
+pub fn stability_limit((k_n, k_t): (f64, f64), m_min: f64, max_contacts: f64, inertia_factor: f64) -> f64 {
+    let k = k_n.max(k_t * (1.0 + 1.0 / inertia_factor));
     2.0 / (2.0 * max_contacts * k / m_min).sqrt()
 }
 

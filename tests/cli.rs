@@ -120,6 +120,22 @@ fn bad_input_gets_a_clear_error_and_writes_nothing() {
         &BASE.replace("radius_min = 0.0006\nradius_max = 0.001", "grading = { kind = \"gaussian\", d_min = 1e-3 }"),
         &["unknown variant `gaussian`"],
     );
+    // Hertz–Mindlin: moduli instead of springs, each misuse named.
+    let hertz = |moduli: &str| BASE.replace("normal_stiffness = 1.0e5", moduli);
+    expect_error(&hertz("youngs_modulus = 1e8"), &["material[0].poisson_ratio", "is needed"]);
+    expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.5"), &["material[0].poisson_ratio", "[0, 0.5)"]);
+    expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.3\nnormal_stiffness = 1e5"), &["material[0].youngs_modulus", "not both"]);
+    expect_error(&hertz("poisson_ratio = 0.3"), &["material[0].youngs_modulus", "is needed"]);
+    expect_error(&hertz(""), &["material[0].normal_stiffness", "youngs_modulus"]);
+    expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.3\ntangential_stiffness = 1e4"), &["material[0].tangential_stiffness", "Mindlin"]);
+    expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.3\nrestitution_mapping = \"clamped\""), &["material[0].restitution_mapping", "linear springs"]);
+    expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.3").replace("restitution = 0.5", "restitution = 0.001"), &["material[0].restitution", "at least 0.01"]);
+    expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.3").replace("restitution = 0.5", "normal_damping = 0.1"), &["material[0].normal_damping", "takes restitution"]);
+    expect_error(&BASE.replace("duration = 0.02", "duration = 0.02\nimpact_speed = 1.0"), &["time.impact_speed", "linear springs"]);
+    expect_error(
+        &format!("{BASE}\n[[material]]\nname = \"soft\"\ndensity = 1000.0\nyoungs_modulus = 1e7\npoisson_ratio = 0.3\nrestitution = 0.5\n"),
+        &["material", "must both give normal_stiffness", "youngs_modulus"],
+    );
     expect_error(&format!("{BASE}\n[measure]\nregion = {{ lo = [0.0, 0.0], hi = [0.03, 0.01] }}\n"), &["measure.region", "inside the domain"]);
     expect_error("dimension = [", &["line 1"]);
 }
@@ -145,6 +161,11 @@ fn check_and_info_describe_the_run() {
     for needle in ["particles       61", "contact time", "t_c / 50.0", "stability limit", "memory"] {
         assert!(stdout.contains(needle), "{needle:?} in {stdout}");
     }
+    // Hertz's contact time at the impact speed the scene sets or implies.
+    let hertz = write(dir.path(), "hertz.toml", &BASE.replace("normal_stiffness = 1.0e5", "youngs_modulus = 1e8\npoisson_ratio = 0.3"));
+    let o = sable(&["check", &hertz]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && stdout.contains("Hertz, at an impact speed of 8.8589e-1 m/s"), "{stdout}");
     let o = sable(&["info"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("sable 0.1.0"));
     // The adapter probe says nothing of a display on a headless machine.
@@ -798,6 +819,7 @@ fn mutated_scenes_give_errors_not_panics() {
     let examples = [
         include_str!("../examples/pour_2d.toml"),
         include_str!("../examples/pour_3d.toml"),
+        include_str!("../examples/hertz_pour_3d.toml"),
         include_str!("../examples/compression_2d.toml"),
         include_str!("../examples/pile_cd_2d.toml"),
         include_str!("../examples/hard/elastic_gas_coarse_2d.toml"),

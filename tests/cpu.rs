@@ -210,6 +210,7 @@ fn check_pairs_once<D: Dim>() {
                     relative_velocity: rel(&p.velocity, &p.angular_velocity),
                     displacement: rel(&p.velocity_half, &p.angular_velocity_half) * increment,
                     reduced_mass: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
+                    reduced_radius: sable::contact::reduced_radius(r[i], r[j]),
                 };
                 let cf = contact_force(&c, table.get(p.material[i], p.material[j]), before.spring[k], true);
                 assert_eq!((slot_force[k], normal_force[k], list.spring[k]), (cf.force, cf.normal_force, cf.spring), "slot {k} of row {i}");
@@ -666,7 +667,7 @@ mod measurements {
         for x in sable::scene::packing::lattice::<D>(origin, &counts, 2.0 * r) {
             p.push(x, r * rng.gen_range(1.005..1.015), mat.density, D::zero(), Default::default(), 0);
         }
-        let dt = PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0).binary_collision(0.5 * p.mass(0)).1 / 50.0;
+        let dt = PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0).binary_collision(0.5 * p.mass(0), 0.0, 0.0).1 / 50.0;
         let mut e = CpuEngine::new(model(&mat, domain, walls, D::zero(), dt, 1e-4), p);
         for _ in 0..20_000 {
             e.step();

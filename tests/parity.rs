@@ -28,7 +28,7 @@ use sable::boundary::Wall;
 use sable::cpu::CpuEngine;
 use sable::engine::Backend;
 use sable::gpu::GpuEngine;
-use sable::material::{Material, RestitutionMapping};
+use sable::material::{Elasticity, Material, PairTable, RestitutionMapping};
 use sable::math::{Dim, D2, D3};
 use sable::model::Model;
 use sable::state::Particles;
@@ -73,8 +73,17 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
 
-fn check_kernels<D: Dim>(periodic: bool) {
-    let (model, p, mat) = packing::<D>(periodic, if D::DIM == 2 { 500 } else { 800 }, 7 + periodic as u64);
+/// Each kernel against its CPU twin over three rounds, with linear springs or Hertz–Mindlin (its
+/// moduli give about the linear law's stiffness at the overlaps of the packing's speeds).
+fn check_kernels<D: Dim>(periodic: bool, hertz: bool) {
+    let (mut model, p, _) = packing::<D>(periodic, if D::DIM == 2 { 500 } else { 800 }, 7 + periodic as u64);
+    if hertz {
+        let mut mat = material(1.0, 0.5, 0.4, RestitutionMapping::Seed);
+        mat.elasticity = Elasticity::Moduli { youngs_modulus: if D::DIM == 2 { 5e9 } else { 5e7 }, poisson_ratio: 0.25 };
+        mat.tangential_damping_ratio = 0.5;
+        model.pairs = PairTable::new(&[mat]).unwrap();
+    }
+    let pair = *model.pairs.get(0, 0);
     let mut cpu = CpuEngine::new(model.clone(), p.clone());
     let mut gpu = GpuEngine::new(model, p).unwrap();
     for round in 0..3 {
@@ -123,7 +132,9 @@ fn check_kernels<D: Dim>(periodic: bool) {
         let cp = &cpu.particles();
         let gp = gpu.snapshot().unwrap();
         let (d_max, l) = (0.0016, 0.02);
-        let per_contact = mat.normal_stiffness * 8.0 * EPS * (d_max + l);
+        // A position error δx makes a force error of the tangent stiffness times δx.
+        let stiffest = pair.stiffness_under(cfn.iter().cloned().fold(0.0, f64::max), 0.5 * d_max);
+        let per_contact = stiffest * 8.0 * EPS * (d_max + l);
         for i in 0..cp.len() {
             let n_contacts = cl.row(i).filter(|&k| cfn[k] > 0.0).count() + 2 * D::DIM;
             let scale = D::norm(cp.force[i]);
@@ -182,9 +193,11 @@ fn kernels_match_cpu_twins() {
         return;
     }
     for periodic in [false, true] {
-        check_kernels::<D2>(periodic);
-        check_kernels::<D3>(periodic);
+        check_kernels::<D2>(periodic, false);
+        check_kernels::<D3>(periodic, false);
     }
+    check_kernels::<D2>(false, true);
+    check_kernels::<D3>(false, true);
 }
 
 /// Span s = 0.97 (d_max/d_min ≈ 66, h(d) linear, a few grains of d_max added): the hierarchy's

@@ -7,7 +7,7 @@ use sable::cpu::reduce::velocities_at;
 use sable::cpu::CpuEngine;
 use sable::history::History;
 use sable::engine::{make_engine, Backend, Engine};
-use sable::material::{NormalDamping, PairTable, RestitutionMapping};
+use sable::material::{Elasticity, NormalDamping, PairTable, RestitutionMapping};
 use sable::model::Model;
 use sable::math::{Dim, D2, D3};
 use sable::state::Particles;
@@ -97,6 +97,82 @@ fn binary_collision_3d() {
     on_backends("binary_collision_3d", check_binary_collision::<D3>);
 }
 
+/// Glass by its moduli (E = 63 GPa, ν = 0.23): Hertz–Mindlin, restitution `e`.
+fn glass_moduli(e: f64) -> sable::material::Material {
+    let mut mat = material(1.0, e, 0.0, RestitutionMapping::Seed);
+    mat.elasticity = Elasticity::Moduli { youngs_modulus: 63e9, poisson_ratio: 0.23 };
+    mat
+}
+
+/// Two equal grains (r = 1 mm) meeting head-on at relative speed `v` under Hertz's law at
+/// δt = t_c/200: (restitution, contact time, largest overlap, largest force) measured, the contact's
+/// start and end taken at the steps where the overlap appears and goes.
+fn hertz_head_on<D: Dim>(backend: Backend, e: f64, v: f64) -> ((f64, f64, f64, f64), sable::material::PairParams, f64) {
+    let (r, mat) = (1e-3, glass_moduli(e));
+    let pair = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
+    let mut p = Particles::<D>::default();
+    let m_eff = 0.5 * 2500.0 * D::volume(r);
+    let t_c = pair.binary_collision(m_eff, 0.5 * r, v).1;
+    let dt = t_c / 200.0;
+    p.push(vec_of::<D>(&[-r - 0.5 * v * 7.3 * dt]), r, mat.density, vec_of::<D>(&[0.5 * v]), Default::default(), 0);
+    p.push(vec_of::<D>(&[r + 0.5 * v * 7.3 * dt]), r, mat.density, vec_of::<D>(&[-0.5 * v]), Default::default(), 0);
+    let mut eng = engine(backend, model(&mat, cube::<D>(-0.01, 0.01, false), vec![], D::zero(), dt, 0.1 * r), p);
+    let (mut start, mut end, mut deepest, mut strongest) = (None, None, 0.0f64, 0.0f64);
+    for step in 0..400 {
+        eng.compute_forces().unwrap();
+        let q = eng.snapshot().unwrap();
+        let overlap = 2.0 * r - D::norm(q.position[1] - q.position[0]);
+        deepest = deepest.max(overlap);
+        strongest = strongest.max(D::norm(q.force[0]));
+        if overlap > 0.0 && start.is_none() {
+            start = Some(step);
+        }
+        if overlap <= 0.0 && start.is_some() && end.is_none() {
+            end = Some(step);
+        }
+        eng.integrate().unwrap();
+    }
+    let (x, u) = state(&mut eng);
+    assert!(D::norm(x[1] - x[0]) > 2.0 * r, "the grains have parted");
+    let restitution = D::norm(u[1] - u[0]) / v;
+    let t = (end.expect("the contact ends") - start.expect("the grains meet")) as f64 * dt;
+    ((restitution, t, deepest, strongest), pair, m_eff)
+}
+
+/// Hertz's head-on collision against its closed forms (m*, R* the reduced mass and radius, E* =
+/// 3/4 K): the largest overlap ξ_max = (15 m* v²/(16 E* √R*))^{2/5}, the largest force
+/// 4/3 E* √R* ξ_max^{3/2}, the contact time 2.9432 ξ_max/v (2·2/5·B(2/5, 1/2) ξ_max/v), undamped
+/// to 0.2 % (the contact time to 0.5 %, a step of t_c/200) with the restitution kept to 10⁻³;
+/// damped, e_n = 0.5 as requested to 0.4 % at 0.02 and at 0.5 m/s, the speed not mattering
+/// (Tsuji's form).
+fn check_hertz_head_on<D: Dim>(backend: Backend) {
+    let v = 0.2;
+    let ((e, t, xi, f), pair, m_eff) = hertz_head_on::<D>(backend, 1.0, v);
+    let e_star = 0.75 * pair.normal_stiffness;
+    let r_eff: f64 = 0.5e-3;
+    let xi_max = (15.0 * m_eff * v * v / (16.0 * e_star * r_eff.sqrt())).powf(0.4);
+    let f_max = 4.0 / 3.0 * e_star * r_eff.sqrt() * xi_max.powf(1.5);
+    let t_c = 2.0 * 0.4 * 2.218_159_543_757_7 * std::f64::consts::PI.sqrt() / 1.068_628_702_119_3 * xi_max / v;
+    eprintln!("{backend:?} {}D Hertz: e {e:.6}, t_c {t:.4e} vs {t_c:.4e}, ξ_max {xi:.4e} vs {xi_max:.4e}, f_max {f:.4e} vs {f_max:.4e}", D::DIM);
+    assert!((e - 1.0).abs() < 1e-3, "{backend:?} undamped restitution {e}");
+    assert!((t - t_c).abs() < 5e-3 * t_c, "{backend:?} contact time {t} vs {t_c}");
+    assert!((xi - xi_max).abs() < 2e-3 * xi_max, "{backend:?} largest overlap {xi} vs {xi_max}");
+    assert!((f - f_max).abs() < 2e-3 * f_max, "{backend:?} largest force {f} vs {f_max}");
+    for v in [0.02, 0.5] {
+        let ((e, ..), ..) = hertz_head_on::<D>(backend, 0.5, v);
+        eprintln!("{backend:?} {}D Hertz e_n = 0.5 at {v} m/s: {e:.5}", D::DIM);
+        assert!((e - 0.5).abs() < 2e-3, "{backend:?} restitution {e} at {v} m/s");
+    }
+}
+
+#[test]
+fn hertz_head_on_collision() {
+    on_backends("hertz_head_on_collision", |b| {
+        check_hertz_head_on::<D2>(b);
+        check_hertz_head_on::<D3>(b);
+    });
+}
+
 /// A grain launched sliding along a floor ends rolling at 5/7 (sphere) or 2/3 (disk) of its speed,
 /// with the lever a = r − ξ_n/2 of the contact point at mid-overlap: v = v₀/(1 + I/(m a²)) (the
 /// disk rests at ξ_n = 7.7 % of r, which lowers its 2/3 by 2.7 %; the sphere at 10⁻⁴ r).
@@ -111,7 +187,7 @@ fn check_sliding_to_rolling<D: Dim>(backend: Backend) {
     p.push(vec_of::<D>(&[0.0, 0.0, 0.0]), r, density, vec_of::<D>(&[v0]), Default::default(), 0);
     p.position[0][D::DIM - 1] = rest;
     let params = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
-    let dt = params.binary_collision(mass).1 / 50.0;
+    let dt = params.binary_collision(mass, 0.0, 0.0).1 / 50.0;
     let mut domain = cube::<D>(-1.0, 1.0, false);
     domain.lo[D::DIM - 1] = 0.0;
     let mut eng = engine(backend, model(&mat, domain, vec![floor::<D>()], gravity::<D>(), dt, 0.1 * r), p);
@@ -153,7 +229,7 @@ fn sticking_impact<D: Dim>(backend: Backend, steps_per_contact: f64) -> (f64, f6
     let k = mass * (v_n / (1e-4 * r)).powi(2);
     let mut mat = elastic(k);
     mat.friction = 10.0;
-    mat.tangential_stiffness = k * D::INERTIA_FACTOR / (1.0 + D::INERTIA_FACTOR);
+    mat.elasticity = Elasticity::Springs { normal_stiffness: k, tangential_stiffness: k * D::INERTIA_FACTOR / (1.0 + D::INERTIA_FACTOR) };
     let mut p = Particles::<D>::default();
     let mut x = D::zero();
     x[D::DIM - 1] = r + 3.7e-8;
@@ -232,7 +308,7 @@ fn check_resting_column<D: Dim>(backend: Backend) {
     }
     let weight = p.mass(0) * 9.81;
     let params = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
-    let dt = params.binary_collision(0.5 * p.mass(0)).1 / 50.0;
+    let dt = params.binary_collision(0.5 * p.mass(0), 0.0, 0.0).1 / 50.0;
     let mut domain = cube::<D>(-0.01, 0.05, false);
     domain.lo[D::DIM - 1] = 0.0;
     let mut eng = engine(backend, model(&mat, domain, vec![floor::<D>()], gravity::<D>(), dt, 0.1 * r), p);
@@ -311,16 +387,21 @@ fn free_fall_3d() {
     check_free_fall::<D3>();
 }
 
-/// An elastic (γ_n = 0), frictionless dense gas in a periodic box: total energy KE + ½ k ξ² is
+/// An elastic (γ_n = 0), frictionless dense gas in a periodic box, with linear springs and with
+/// Hertz's law: total energy KE + ½ k ξ² (Hertz: 2/5 k(ξ) ξ², a wrong share fails it) is
 /// conserved up to leap-frog's bounded fluctuation. Its size is the energy error of one contact,
 /// of order (ω δt)² ≈ (π/50)² ≈ 4·10⁻³ of the energy stored in contacts, which is a small part of
 /// the total in a gas; and leap-frog is symplectic, so it does not drift. Bound: 10⁻³ of E(0).
-fn check_energy_conservation<D: Dim>() {
+fn check_energy_conservation<D: Dim>(hertz: bool) {
     use rand::{Rng, SeedableRng};
     // Stiffness for overlaps of about 2 % of the diameter at these speeds (2D grains are heavier).
     let (r, l) = (1e-3, 0.03);
     let k = if D::DIM == 2 { 1e6 } else { 1e3 };
-    let mat = elastic(k);
+    let mut mat = elastic(k);
+    if hertz {
+        mat = glass_moduli(1.0);
+        mat.elasticity = Elasticity::Moduli { youngs_modulus: if D::DIM == 2 { 1.5e10 } else { 2e7 }, poisson_ratio: 0.25 };
+    }
     let domain = cube::<D>(0.0, l, true);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let mut placer = sable::scene::packing::Placer::<D>::new(&domain, &[], &[], r);
@@ -335,7 +416,8 @@ fn check_energy_conservation<D: Dim>() {
         p.push(x, r, mat.density, v, Default::default(), 0);
     }
     let params = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
-    let dt = params.binary_collision(0.5 * p.mass(0)).1 / 50.0;
+    // Hertz's contact is shortest for the fastest pairs.
+    let dt = params.binary_collision(0.5 * p.mass(0), 0.5 * r, 1.5).1 / 50.0;
     let mut eng = CpuEngine::new(model(&mat, domain, vec![], D::zero(), dt, 0.2 * r), p);
     let (mut e0, mut worst, mut collisions) = (0.0, 0.0f64, 0usize);
     for s in 0..20_000 {
@@ -351,18 +433,20 @@ fn check_energy_conservation<D: Dim>() {
         }
         eng.integrate();
     }
-    eprintln!("{}D elastic gas, {n} grains, 20000 steps, {collisions} sampled contacts: max |E − E0|/E0 = {worst:.2e}", D::DIM);
+    eprintln!("{}D elastic gas (Hertz: {hertz}), {n} grains, 20000 steps, {collisions} sampled contacts: max |E − E0|/E0 = {worst:.2e}", D::DIM);
     assert!(collisions > 100, "the gas must collide");
     assert!(worst < 1e-3);
 }
 
 #[test]
 fn energy_conservation_2d() {
-    check_energy_conservation::<D2>();
+    check_energy_conservation::<D2>(false);
+    check_energy_conservation::<D2>(true);
 }
 #[test]
 fn energy_conservation_3d() {
-    check_energy_conservation::<D3>();
+    check_energy_conservation::<D3>(false);
+    check_energy_conservation::<D3>(true);
 }
 
 // ---- Contact dynamics ----------------------------------------------------------------------
@@ -834,7 +918,7 @@ fn md_tall_column_of_200() {
         let s = hard_scene::<D2>("column_md_2d.toml");
         let (n, r) = (s.particles.len(), s.particles.radius[0]);
         let weight = s.particles.mass(0) * 9.81;
-        let k = s.materials[0].normal_stiffness;
+        let k = s.model.pairs.get(0, 0).normal_stiffness;
         let steps = s.plan.n_steps;
         let mut e = engine(backend, s.model, s.particles);
         let mut max_overlap = 0.0f64;

@@ -54,6 +54,8 @@ struct PairParams {
 // Variants: one source, specialised by the scene.
 override FRICTION: bool = true;   // tangential springs and rotations
 override DIM: u32 = 3u;           // 2: disks in the xy plane (z stays 0)
+override HERTZ: bool = false;     // the normal law: linear (k_n) or Hertz (K √(R* ξ_n))
+override MINDLIN: bool = false;   // the tangential stiffness: linear (κ_t) or Mindlin's (K_t √(R* ξ_n))
 
 const WORKGROUP: u32 = 64u;
 const MAX_LEVELS: u32 = 12u;
@@ -185,7 +187,8 @@ fn contact_velocity(v_i: vec3<f32>, w_i: vec3<f32>, a_i: f32, v_j: vec3<f32>, w_
     return v_i - v_j + cross(w_i * a_i + w_j * a_j, n);
 }
 
-// The contact law (seed: linear spring-dashpot and regularized Coulomb), seen from the first grain.
+// The contact law (seed: linear spring-dashpot or Hertz, and regularized Coulomb), seen from the
+// first grain. keep in sync with src/contact/
 struct ContactForce {
     force: vec3<f32>,        // on the first grain, N
     moment: vec3<f32>,       // n × f; times a grain's lever: its torque
@@ -193,13 +196,33 @@ struct ContactForce {
     spring: vec3<f32>,       // updated ξ_t
 }
 
+// The stiffnesses (k_n, κ_t) at overlap ξ_n for reduced radius R*: the coefficients times 1 or
+// √(R* ξ_n) (src/material.rs: PairParams::stiffness).
+fn stiffness(p: PairParams, overlap: f32, reduced_radius: f32) -> vec2<f32> {
+    let contact = sqrt(reduced_radius * overlap);
+    return vec2<f32>(p.normal_stiffness * select(1.0, contact, HERTZ), p.tangential_stiffness * select(1.0, contact, MINDLIN));
+}
+
+// The elastic energy of a contact at overlap ξ_n with spring |ξ_t|² = spring2 (k ξ²/2, or 2/5 k ξ²
+// for Hertz).
+fn elastic_energy(p: PairParams, overlap: f32, reduced_radius: f32, spring2: f32) -> f32 {
+    let k = stiffness(p, overlap, reduced_radius);
+    return select(0.5, 0.4, HERTZ) * k.x * overlap * overlap + 0.5 * k.y * spring2;
+}
+
+// R* = r_i r_j / (r_i + r_j).
+fn reduced_radius(r_i: f32, r_j: f32) -> f32 {
+    return r_i * r_j / (r_i + r_j);
+}
+
 // v_rel: U(t) at the contact point (the dashpots); displacement: the contact point's motion over
 // the last step (the spring's increment).
 fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec3<f32>, reduced_mass: f32,
-                 p: PairParams, spring_in: vec3<f32>) -> ContactForce {
+                 reduced_radius: f32, p: PairParams, spring_in: vec3<f32>) -> ContactForce {
     let rate = dot(v_rel, n);
-    let gamma = p.damping_coefficient + 2.0 * p.damping_ratio * sqrt(p.normal_stiffness * reduced_mass);
-    let f_n = max(0.0, p.normal_stiffness * overlap + gamma * rate);
+    let k = stiffness(p, overlap, reduced_radius);
+    let gamma = p.damping_coefficient + 2.0 * p.damping_ratio * sqrt(k.x * reduced_mass);
+    let f_n = max(0.0, k.x * overlap + gamma * rate);
     var out: ContactForce;
     out.force = -f_n * n;
     out.moment = vec3<f32>(0.0);
@@ -218,15 +241,15 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec
     }
     s = s + (displacement - n * dot(displacement, n));
     let gamma_t = p.tangential_damping_ratio * gamma;
-    var f_t = -(s * p.tangential_stiffness) - u_t * gamma_t;
+    var f_t = -(s * k.y) - u_t * gamma_t;
     let trial = length(f_t);
     let limit = p.friction * f_n;
     if (trial > limit) {
         if (trial > 0.0) {
             f_t = f_t * (limit / trial);
         }
-        if (p.tangential_stiffness > 0.0) {
-            s = -(f_t + u_t * gamma_t) * (1.0 / p.tangential_stiffness);
+        if (k.y > 0.0) {
+            s = -(f_t + u_t * gamma_t) * (1.0 / k.y);
         }
     }
     out.force = out.force + f_t;

@@ -7,7 +7,7 @@ use crate::cpu::reduce::velocities_at;
 use crate::history::History;
 use crate::engine::{make_engine, Backend};
 use crate::gpu::context::GpuError;
-use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
+use crate::material::{Elasticity, Material, NormalDamping, PairTable, RestitutionMapping};
 use crate::math::Dim;
 use crate::model::{Integrator, Model};
 use crate::state::Particles;
@@ -58,8 +58,7 @@ pub fn collision_at<D: Dim>(
     let mat = Material {
         name: "glass".into(),
         density: 2500.0,
-        normal_stiffness: k,
-        tangential_stiffness: 2.0 / 7.0 * k,
+        elasticity: Elasticity::Springs { normal_stiffness: k, tangential_stiffness: 2.0 / 7.0 * k },
         friction: 0.0,
         damping,
         tangential_damping_ratio: 0.0,
@@ -74,7 +73,7 @@ pub fn collision_at<D: Dim>(
     let m_eff = 0.5 * p.mass(0);
     let pairs = PairTable::new(std::slice::from_ref(&mat)).expect("one material");
     let params = *pairs.get(0, 0);
-    let (expected_restitution, expected_contact_time) = params.binary_collision(m_eff);
+    let (expected_restitution, expected_contact_time, _) = params.binary_collision(m_eff, 0.5 * r, 2.0 * v);
     let dt = expected_contact_time / steps_per_contact;
     p.push(along_x(offset + 2.0 * r + 2.0 * v * 7.3 * dt), r, mat.density, along_x(-v), Default::default(), 0);
     let (mut lo, mut hi) = (D::zero(), D::zero());
@@ -97,7 +96,7 @@ pub fn collision_at<D: Dim>(
     };
     let clock = std::time::Instant::now();
     let mut eng = make_engine(backend, model, p, 0, &History::default())?;
-    let gamma = params.normal_damping(m_eff);
+    let gamma = params.normal_damping(m_eff, params.normal_stiffness);
     let (mut prev, mut start, mut end) = (None::<(f64, f64, f64)>, None, None);
     let state = |eng: &mut Box<dyn crate::engine::Engine<D>>| -> Result<(Vec<D::Vector>, Vec<D::Vector>), GpuError> {
         let p = eng.snapshot()?;

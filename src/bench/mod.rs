@@ -11,7 +11,7 @@ pub mod search;
 use crate::boundary::{Domain, Wall};
 use crate::history::History;
 use crate::engine::{make_engine, Backend, Engine};
-use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
+use crate::material::{Elasticity, Material, NormalDamping, PairTable, RestitutionMapping};
 use crate::math::{Dim, D2, D3};
 use crate::model::Model;
 use crate::scene::grading::Grading;
@@ -60,8 +60,7 @@ pub fn standard_scene<D: Dim>(n: usize, friction: bool, gravity: bool) -> (Model
     let mat = Material {
         name: "glass".into(),
         density: 2500.0,
-        normal_stiffness: 1e4,
-        tangential_stiffness: 2.0 / 7.0 * 1e4,
+        elasticity: Elasticity::Springs { normal_stiffness: 1e4, tangential_stiffness: 2.0 / 7.0 * 1e4 },
         friction: if friction { 0.5 } else { 0.0 },
         damping: NormalDamping::Restitution { restitution: 0.5, mapping: RestitutionMapping::Seed },
         tangential_damping_ratio: 0.5,
@@ -83,7 +82,7 @@ pub fn standard_scene<D: Dim>(n: usize, friction: bool, gravity: bool) -> (Model
     }
     let pairs = PairTable::new(&[mat]).unwrap();
     let m_min = 2500.0 * D::volume(0.5 * d_min);
-    let dt = pairs.get(0, 0).binary_collision(0.5 * m_min).1 / 50.0;
+    let dt = pairs.get(0, 0).binary_collision(0.5 * m_min, 0.25 * d_min, 0.1).1 / 50.0;
     let friction = pairs.has_friction();
     (Model { domain, walls, gravity: g, pairs, dt, skin: 0.2e-3, friction, method: Default::default(), integrator: Default::default() }, p)
 }

@@ -8,7 +8,7 @@ use crate::boundary::Domain;
 use crate::cpu::neighbors::list_of;
 use crate::neighbor::list::NeighborList;
 use crate::engine::Backend;
-use crate::material::{Material, NormalDamping, PairTable, RestitutionMapping};
+use crate::material::{Elasticity, Material, NormalDamping, PairTable, RestitutionMapping};
 use crate::math::{Dim, D2, D3};
 use crate::model::Model;
 use crate::neighbor::Hierarchy;
@@ -69,8 +69,7 @@ pub fn packing<D: Dim>(n: usize, span: f64) -> Result<(Model<D>, Particles<D>), 
     let mat = Material {
         name: "glass".into(),
         density: 2500.0,
-        normal_stiffness: 1e4,
-        tangential_stiffness: 0.0,
+        elasticity: Elasticity::Springs { normal_stiffness: 1e4, tangential_stiffness: 0.0 },
         friction: 0.0,
         damping: NormalDamping::Restitution { restitution: 0.5, mapping: RestitutionMapping::Seed },
         tangential_damping_ratio: 0.0,

@@ -1,5 +1,7 @@
 //! Stateless contact laws, composed from sub-models as in LAMMPS GRANULAR: a normal law
-//! ([`normal`]) and a tangential law ([`tangential`]). The GPU kernels use the same arithmetic.
+//! ([`normal`]: linear or Hertz) and a tangential law ([`tangential`]: a Coulomb spring, linear or
+//! Mindlin). The GPU kernels use the same arithmetic (`contact_force` in
+//! `shaders/shared/common.wgsl`), each sub-model chosen by an override constant.
 //!
 //! The contact point is the overlap's midpoint, x_i + (r_i − ξ_n/2) n: the point where the
 //! stress tensor's centre-to-centre branch vector ℓ = (a_i + a_j) n is split between the grains
@@ -48,6 +50,15 @@ pub struct ContactPoint<D: Dim> {
     pub displacement: D::Vector,
     /// Reduced mass m_i m_j / (m_i + m_j) (m_i for a wall), kg.
     pub reduced_mass: f64,
+    /// Reduced radius R* = r_i r_j / (r_i + r_j) (r_i for a wall), m: Hertz's and Mindlin's
+    /// contact radius is √(R* ξ_n).
+    pub reduced_radius: f64,
+}
+
+/// R* = r_i r_j / (r_i + r_j), m.
+#[inline]
+pub fn reduced_radius(r_i: f64, r_j: f64) -> f64 {
+    r_i * r_j / (r_i + r_j)
 }
 
 /// What one contact exerts on its first grain.
@@ -68,8 +79,9 @@ pub struct ContactForce<D: Dim> {
 pub fn contact_force<D: Dim>(c: &ContactPoint<D>, p: &PairParams, spring: D::Vector, friction: bool) -> ContactForce<D> {
     let n = c.normal;
     let overlap_rate = D::dot(c.relative_velocity, n);
-    let gamma_n = p.normal_damping(c.reduced_mass);
-    let f_n = normal::linear_spring_dashpot(p.normal_stiffness, gamma_n, c.overlap, overlap_rate);
+    let (k_n, k_t) = p.stiffness(c.overlap, c.reduced_radius);
+    let gamma_n = p.normal_damping(c.reduced_mass, k_n);
+    let f_n = normal::linear_spring_dashpot(k_n, gamma_n, c.overlap, overlap_rate);
     let normal_part = n * (-f_n);
     if !friction || p.friction == 0.0 {
         return ContactForce {
@@ -86,7 +98,7 @@ pub fn contact_force<D: Dim>(c: &ContactPoint<D>, p: &PairParams, spring: D::Vec
         increment,
         u_t,
         n,
-        p.tangential_stiffness,
+        k_t,
         p.tangential_damping_ratio * gamma_n,
         p.friction,
         f_n,

@@ -1,6 +1,32 @@
-//! Regularized Coulomb friction with a tangential spring (seed: "Regularized Coulomb law").
+//! Regularized Coulomb friction with a tangential spring (seed: "Regularized Coulomb law"), whose
+//! stiffness is constant (linear) or Mindlin's, κ_t = 8 G* √(R* ξ_n), growing with the contact
+//! radius as Hertz's normal stiffness does.
 
 use crate::math::Dim;
+use serde::{Deserialize, Serialize};
+
+/// How the tangential spring's stiffness follows the contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TangentialLaw {
+    /// κ_t, N/m.
+    #[default]
+    Linear,
+    /// κ_t = K_t √(R* ξ_n), K_t = 8 G* (Pa).
+    Mindlin,
+}
+
+impl TangentialLaw {
+    /// What the stiffness coefficient is multiplied by at overlap ξ_n and reduced radius R* (m):
+    /// 1 (linear) or √(R* ξ_n) (Mindlin, m).
+    #[inline(always)]
+    pub fn stiffness_factor(self, overlap: f64, reduced_radius: f64) -> f64 {
+        match self {
+            TangentialLaw::Linear => 1.0,
+            TangentialLaw::Mindlin => (reduced_radius * overlap).sqrt(),
+        }
+    }
+}
 
 /// f_t = −sign(u_t) min(|κ_t ξ_t + γ_t u_t|, μ f_n), with the spring ξ_t carried by the contact.
 ///

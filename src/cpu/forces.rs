@@ -11,7 +11,7 @@ use super::chunks::{DisjointSlots, SlotView, CHUNK};
 use super::motion::Motion;
 use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
-use crate::contact::{contact_force, contact_velocity, lever, ContactForce, ContactPoint};
+use crate::contact::{contact_force, contact_velocity, lever, reduced_radius, ContactForce, ContactPoint};
 use crate::material::PairTable;
 use crate::math::Dim;
 use crate::state::Particles;
@@ -179,6 +179,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
                         D::zero()
                     },
                     reduced_mass: 1.0 / (inv_m[i] + inv_m[j]),
+                    reduced_radius: reduced_radius(r[i], r[j]),
                 };
                 let spring = if friction { unsafe { out.spring.read(k) } } else { D::zero() };
                 let cf = contact_force(&c, self.table.get(mat[i], mat[j]), spring, friction);

@@ -6,7 +6,8 @@ use super::neighbors::NeighborList;
 use crate::observation::Observation;
 use crate::order::Order;
 use crate::boundary::{Domain, Wall, WallSlots};
-use crate::material::PairTable;
+use crate::contact::reduced_radius;
+use crate::material::{PairParams, PairTable};
 use crate::math::Dim;
 use crate::state::Particles;
 use rayon::prelude::*;
@@ -48,13 +49,14 @@ pub struct ReduceInput<'a, D: Dim> {
     pub time: f64,
 }
 
-/// (contacts, elastic energy, max overlap ratio) of a contact of overlap `ov` (ignored when ≤ 0).
+/// (contacts, elastic energy, max overlap ratio) of a contact of overlap `ov` (ignored when ≤ 0),
+/// with the smaller and the reduced radius.
 #[inline]
-fn contact_terms(ov: f64, k_n: f64, k_t: f64, spring2: f64, smaller_radius: f64) -> (usize, f64, f64) {
+fn contact_terms(ov: f64, pair: &PairParams, spring2: f64, (smaller_radius, reduced_radius): (f64, f64)) -> (usize, f64, f64) {
     if ov <= 0.0 {
         return (0, 0.0, 0.0);
     }
-    (1, 0.5 * k_n * ov * ov + 0.5 * k_t * spring2, ov / (2.0 * smaller_radius))
+    (1, pair.elastic_energy(ov, reduced_radius, spring2), ov / (2.0 * smaller_radius))
 }
 
 /// Adds (count, energy, max ratio) triples.
@@ -90,23 +92,17 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
                 }
                 let d = D::norm(q.domain.minimum_image(p.position[j] - p.position[i]));
                 let pp = q.table.get(p.material[i], p.material[j]);
-                let t = contact_terms(
-                    p.radius[i] + p.radius[j] - d,
-                    pp.normal_stiffness,
-                    pp.tangential_stiffness,
-                    spring2(&q.list.spring, k),
-                    p.radius[i].min(p.radius[j]),
-                );
+                let (r_i, r_j) = (p.radius[i], p.radius[j]);
+                let t = contact_terms(r_i + r_j - d, pp, spring2(&q.list.spring, k), (r_i.min(r_j), reduced_radius(r_i, r_j)));
                 acc = merge(acc, t);
             }
             for (w, wall) in q.walls.iter().enumerate() {
                 let pw = q.table.get(p.material[i], wall.material);
                 let t = contact_terms(
                     p.radius[i] - wall.distance(p.position[i], q.time),
-                    pw.normal_stiffness,
-                    pw.tangential_stiffness,
+                    pw,
                     q.wall_slots.slot(i, w).map_or(0.0, |s| spring2(q.wall_spring, s)),
-                    p.radius[i],
+                    (p.radius[i], p.radius[i]),
                 );
                 acc = merge(acc, t);
             }

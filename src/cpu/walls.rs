@@ -123,6 +123,7 @@ impl<'a, D: Dim> WallStage<'a, D> {
                     relative_velocity: contact_velocity::<D>((v, w, a), at_wall, n),
                     displacement: if friction { contact_velocity::<D>((vh, wh, a), at_wall, n) * self.increment } else { D::zero() },
                     reduced_mass: 1.0 / inv_m[i],
+                    reduced_radius: r[i],
                 };
                 let spring = if friction { unsafe { self.spring.read(s) } } else { D::zero() };
                 let cf = contact_force(&c, self.table.get(mat[i], wall.material), spring, friction);

@@ -96,8 +96,7 @@ impl<D: Dim> GpuEngine<D> {
     pub fn on(ctx: GpuContext, model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
         Self::supports(&model)?;
         let (n, n_walls) = (p.len(), model.walls.len());
-        // A per-slot vector is kept: the spring (MD) or the contact force (CD's warm start).
-        let variant = Variant { friction: model.keeps_history(), dim: D::DIM as u32 };
+        let variant = Variant::of(&model);
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
         // The wall slots to start with; every wall in reach for contact dynamics (which keeps
         // near contacts for its iterates) and where there are more walls than bits.

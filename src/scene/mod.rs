@@ -7,7 +7,7 @@ pub mod schema;
 
 use crate::boundary::{Domain, Wall};
 use crate::cpu::neighbors;
-use crate::material::{self, Material, NormalDamping, PairTable};
+use crate::material::{self, Elasticity, Material, NormalDamping, PairTable};
 use crate::math::Dim;
 use crate::model::{Method, Model};
 use crate::neighbor::Hierarchy;
@@ -95,6 +95,8 @@ pub struct Setup<D: Dim> {
     pub contact_time: f64,
     /// Leap-frog stability limit on δt, s.
     pub stability_limit: f64,
+    /// With Hertz's law, the impact speed its contact time and stability limit are taken at, m/s.
+    pub impact_speed: Option<f64>,
     /// Where the scene leaves the skin to the engine (no `[neighbor] skin`): the range it may
     /// choose it in, m.
     pub skin_range: Option<(f64, f64)>,
@@ -233,13 +235,50 @@ impl Scene {
             if s.materials[..k].iter().any(|o| o.name == m.name) {
                 return Err(self.err(f("name"), format!("'{}' is defined twice", m.name)));
             }
-            let normal_stiffness = positive(&f("normal_stiffness"), m.normal_stiffness)?;
+            let elasticity = match (m.normal_stiffness, m.youngs_modulus, m.poisson_ratio) {
+                (Some(k), None, None) => {
+                    let normal_stiffness = positive(&f("normal_stiffness"), k)?;
+                    Elasticity::Springs {
+                        normal_stiffness,
+                        tangential_stiffness: non_negative(
+                            &f("tangential_stiffness"),
+                            m.tangential_stiffness.unwrap_or(2.0 / 7.0 * normal_stiffness),
+                        )?,
+                    }
+                }
+                (None, Some(e), Some(nu)) => {
+                    if m.tangential_stiffness.is_some() {
+                        return Err(self.err(f("tangential_stiffness"), "is Mindlin's, from youngs_modulus and poisson_ratio: leave it out"));
+                    }
+                    if !(0.0..0.5).contains(&nu) {
+                        return Err(self.err(f("poisson_ratio"), format!("must be in [0, 0.5), got {nu}")));
+                    }
+                    Elasticity::Moduli { youngs_modulus: positive(&f("youngs_modulus"), e)?, poisson_ratio: nu }
+                }
+                (None, Some(_), None) => return Err(self.err(f("poisson_ratio"), "is needed with youngs_modulus")),
+                (None, None, Some(_)) => return Err(self.err(f("youngs_modulus"), "is needed with poisson_ratio")),
+                (None, None, None) => {
+                    return Err(self.err(f("normal_stiffness"), "give normal_stiffness (linear springs, N/m) or youngs_modulus and poisson_ratio (Hertz–Mindlin)"))
+                }
+                (Some(_), _, _) => return Err(self.err(f("youngs_modulus"), "give normal_stiffness or youngs_modulus and poisson_ratio, not both")),
+            };
+            let hertz = matches!(elasticity, Elasticity::Moduli { .. });
+            if hertz && m.restitution_mapping.is_some() {
+                return Err(self.err(f("restitution_mapping"), "is for linear springs: Hertz's dashpot always gives the requested restitution"));
+            }
             let damping = match (m.restitution, m.normal_damping) {
                 (Some(e), None) => {
                     if !(e > 0.0 && e <= 1.0) {
                         return Err(self.err(f("restitution"), format!("must be in (0, 1], got {e}")));
                     }
-                    NormalDamping::Restitution { restitution: e, mapping: m.restitution_mapping }
+                    let least = crate::contact::normal::HERTZ_LEAST_RESTITUTION;
+                    if hertz && e < least {
+                        return Err(self.err(f("restitution"), format!("must be at least {least} with Hertz's law (youngs_modulus), got {e}")));
+                    }
+                    NormalDamping::Restitution { restitution: e, mapping: m.restitution_mapping.unwrap_or_default() }
+                }
+                (None, Some(_)) if hertz => {
+                    return Err(self.err(f("normal_damping"), "Hertz's law (youngs_modulus) takes restitution, not a damping coefficient"))
                 }
                 (None, Some(g)) => NormalDamping::Coefficient(non_negative(&f("normal_damping"), g)?),
                 _ => return Err(self.err(f("restitution"), "give exactly one of restitution and normal_damping")),
@@ -247,11 +286,7 @@ impl Scene {
             materials.push(Material {
                 name: m.name.clone(),
                 density: positive(&f("density"), m.density)?,
-                normal_stiffness,
-                tangential_stiffness: non_negative(
-                    &f("tangential_stiffness"),
-                    m.tangential_stiffness.unwrap_or(2.0 / 7.0 * normal_stiffness),
-                )?,
+                elasticity,
                 friction: non_negative(&f("friction"), m.friction)?,
                 damping,
                 tangential_damping_ratio: non_negative(&f("tangential_damping_ratio"), m.tangential_damping_ratio)?,
@@ -573,13 +608,39 @@ impl Scene {
             }
         }
 
-        // Time step: from the lightest, stiffest pair.
+        // Time step: from the lightest, stiffest pair (the lightest grain of a material is its
+        // smallest); for Hertz's law, at the impact speed the scene expects.
         let n_mat = materials.len();
         let mut m_min = vec![f64::INFINITY; n_mat];
+        let mut r_min = vec![f64::INFINITY; n_mat];
         for i in 0..particles.len() {
             let m = &mut m_min[particles.material[i] as usize];
             *m = m.min(particles.mass(i));
+            let r = &mut r_min[particles.material[i] as usize];
+            *r = r.min(particles.radius[i]);
         }
+        let hertz = pairs.entries.iter().any(|p| p.normal_law == crate::contact::normal::NormalLaw::Hertz);
+        let impact_speed = match (s.time.impact_speed, hertz) {
+            (Some(_), false) => {
+                return Err(self.err("time.impact_speed", "sets Hertz's contact time (youngs_modulus); linear springs' does not depend on the speed"))
+            }
+            (Some(v), true) => Some(positive("time.impact_speed", v)?),
+            (None, false) => None,
+            (None, true) => {
+                let fastest = (0..particles.len()).map(|i| D::norm(particles.velocity[i])).chain(walls.iter().map(|w| D::norm(w.velocity)));
+                let g = D::norm(gravity);
+                let height = if g > 0.0 { (0..D::DIM).map(|a| (gravity[a] / g * domain.length(a)).abs()).sum::<f64>() } else { 0.0 };
+                let v = fastest.fold((2.0 * g * height).sqrt(), f64::max);
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(self.err(
+                        "time.impact_speed",
+                        "is needed: nothing in the scene moves (no gravity, initial or wall speeds) to set Hertz's contact time, which falls as v^(-1/5)",
+                    ));
+                }
+                Some(v)
+            }
+        };
+        let speed = impact_speed.unwrap_or(0.0);
         let mut contact_time = f64::INFINITY;
         let mut stability_limit = f64::INFINITY;
         let lightest = m_min.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -587,12 +648,13 @@ impl Scene {
         for a in (0..n_mat).filter(|&a| m_min[a].is_finite()) {
             let partners = (0..n_mat)
                 .filter(|&b| m_min[b].is_finite())
-                .map(|b| (b, m_min[a] * m_min[b] / (m_min[a] + m_min[b])))
-                .chain(walls.iter().map(|w| (w.material as usize, m_min[a])));
-            for (b, m_eff) in partners {
+                .map(|b| (b, m_min[a] * m_min[b] / (m_min[a] + m_min[b]), crate::contact::reduced_radius(r_min[a], r_min[b])))
+                .chain(walls.iter().map(|w| (w.material as usize, m_min[a], r_min[a])));
+            for (b, m_eff, r_eff) in partners {
                 let p = pairs.get(a as u32, b as u32);
-                contact_time = contact_time.min(p.binary_collision(m_eff).1);
-                stability_limit = stability_limit.min(material::stability_limit(p, lightest, max_contacts, D::INERTIA_FACTOR));
+                contact_time = contact_time.min(p.binary_collision(m_eff, r_eff, speed).1);
+                let stiffness = p.stiffness_at_impact(m_eff, r_eff, speed);
+                stability_limit = stability_limit.min(material::stability_limit(stiffness, lightest, max_contacts, D::INERTIA_FACTOR));
             }
         }
         let method = self.method(&pairs, &materials)?;
@@ -708,8 +770,11 @@ impl Scene {
                     Some(0) => return Err(self.err("compression.interval", "must be ≥ 1")),
                     k => k.unwrap_or(20),
                 };
-                let k_wall = pairs.get(particles.material[0], walls[walls_idx[0]].material).normal_stiffness;
                 let heaviest = (0..particles.len()).max_by(|&a, &b| particles.mass(a).total_cmp(&particles.mass(b))).unwrap_or(0);
+                let stress = positive("compression.stress", c.stress)?;
+                // The wall's contact stiffness under the target stress on the heaviest grain.
+                let load = stress * (2.0 * particles.radius[heaviest]).powi(D::DIM as i32 - 1);
+                let k_wall = pairs.get(particles.material[0], walls[walls_idx[0]].material).stiffness_under(load, particles.radius[heaviest]);
                 let approach_speed = match c.approach_speed {
                     Some(v) => positive("compression.approach_speed", v)?,
                     None => 0.004 * particles.radius[heaviest] * (k_wall / particles.mass(heaviest)).sqrt(),
@@ -719,7 +784,7 @@ impl Scene {
                     wall_stiffness: k_wall / d_mean.powi(D::DIM as i32 - 1),
                     period: interval as f64 * dt,
                     interval,
-                    stress: positive("compression.stress", c.stress)?,
+                    stress,
                     walls: walls_idx,
                     max_speed: positive("compression.max_speed", c.max_speed)?,
                     gain: positive("compression.gain", c.gain.unwrap_or(0.5))?,
@@ -774,6 +839,7 @@ impl Scene {
             materials,
             contact_time,
             stability_limit,
+            impact_speed,
             skin_range,
         };
         setup.provenance = provenance(&setup);

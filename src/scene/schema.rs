@@ -143,18 +143,23 @@ pub struct MaterialSpec {
     pub name: String,
     /// kg/m³.
     pub density: f64,
-    /// k_n, N/m.
-    pub normal_stiffness: f64,
-    /// e_n (give this or `normal_damping`).
+    /// k_n, N/m: linear springs (give this, or `youngs_modulus` and `poisson_ratio`).
+    pub normal_stiffness: Option<f64>,
+    /// E, Pa: Hertz's normal law and Mindlin's tangential stiffness.
+    pub youngs_modulus: Option<f64>,
+    /// ν, with `youngs_modulus`; in [0, 0.5).
+    pub poisson_ratio: Option<f64>,
+    /// e_n (give this or `normal_damping`; Hertz's law takes this).
     pub restitution: Option<f64>,
-    #[serde(default)]
-    pub restitution_mapping: RestitutionMapping,
+    /// Linear springs only (Hertz's dashpot always gives the requested e_n); default "seed".
+    pub restitution_mapping: Option<RestitutionMapping>,
     /// γ_n, N s/m.
     pub normal_damping: Option<f64>,
     /// μ; default 0 (frictionless: no tangential state at all).
     #[serde(default)]
     pub friction: f64,
-    /// κ_t, N/m; default 2/7 k_n (equal normal and tangential periods for spheres).
+    /// κ_t, N/m (linear springs); default 2/7 k_n (equal normal and tangential periods for
+    /// spheres).
     pub tangential_stiffness: Option<f64>,
     /// γ_t / γ_n; default 0 (the seed's law has no tangential dashpot).
     #[serde(default)]
@@ -236,6 +241,10 @@ pub struct TimeSpec {
     pub dt: Option<f64>,
     /// n in δt = t_c / n; default 50.
     pub steps_per_contact: Option<f64>,
+    /// Hertz's law (youngs_modulus): the impact speed its contact time and stable step are taken
+    /// at, m/s; default the largest of the initial and wall speeds and √(2 g H), H the domain's
+    /// extent along gravity.
+    pub impact_speed: Option<f64>,
     /// MD integrator: "leap_frog" (default, CPU and GPU) or "gear" (Gear's five-value
     /// predictor-corrector, the CPU only).
     pub integrator: Option<crate::model::Integrator>,

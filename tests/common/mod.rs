@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use sable::boundary::{Domain, Wall};
-use sable::material::{Material, NormalDamping, PairTable, RestitutionMapping};
+use sable::material::{Elasticity, Material, NormalDamping, PairTable, RestitutionMapping};
 use sable::math::Dim;
 use sable::model::Model;
 
@@ -11,8 +11,7 @@ pub fn material(normal_stiffness: f64, restitution: f64, friction: f64, mapping:
     Material {
         name: "m".into(),
         density: 2500.0,
-        normal_stiffness,
-        tangential_stiffness: 2.0 / 7.0 * normal_stiffness,
+        elasticity: Elasticity::Springs { normal_stiffness, tangential_stiffness: 2.0 / 7.0 * normal_stiffness },
         friction,
         damping: NormalDamping::Restitution { restitution, mapping },
         tangential_damping_ratio: 0.0,

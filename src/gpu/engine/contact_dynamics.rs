@@ -53,7 +53,7 @@ impl CdState {
     pub(super) fn new<D: Dim>(e: &GpuEngine<D>, params: CdParams, floor: f64) -> Self {
         let n = e.n as u64;
         let zeros = |label: &str, bytes: u64| storage_buffer(&e.ctx.device, label, bytes);
-        let variant = Variant { friction: e.model.friction, dim: D::DIM as u32 };
+        let variant = Variant { friction: e.model.friction, ..Variant::of(&e.model) };
         let buf = CdBuffers {
             cd: e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("cd info"),

@@ -70,18 +70,35 @@ pub const ALL: &[&KernelSpec] = &[
 pub struct Variant {
     pub friction: bool,
     pub dim: u32,
+    /// Hertz's normal law and Mindlin's tangential stiffness (else linear springs).
+    pub hertz_mindlin: bool,
 }
 
 impl Variant {
     /// Every variant there is, for the shader tests.
-    pub const ALL: [Variant; 4] = [
-        Variant { friction: false, dim: 2 },
-        Variant { friction: true, dim: 2 },
-        Variant { friction: false, dim: 3 },
-        Variant { friction: true, dim: 3 },
-    ];
-    pub fn constants(&self) -> [(&'static str, f64); 2] {
-        [("FRICTION", if self.friction { 1.0 } else { 0.0 }), ("DIM", self.dim as f64)]
+    pub const ALL: [Variant; 8] = {
+        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false }; 8];
+        let mut k = 0;
+        while k < 8 {
+            all[k] = Variant { friction: k % 2 == 1, dim: 2 + (k / 2 % 2) as u32, hertz_mindlin: k >= 4 };
+            k += 1;
+        }
+        all
+    };
+    /// The variant `model` needs: a per-slot vector where it keeps one (the spring in MD, the
+    /// contact force for CD's warm start), its dimension and its laws.
+    pub fn of<D: crate::math::Dim>(model: &crate::model::Model<D>) -> Self {
+        let hertz_mindlin = model.pairs.laws().0 == crate::contact::normal::NormalLaw::Hertz;
+        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin }
+    }
+    pub fn constants(&self) -> [(&'static str, f64); 4] {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        [
+            ("FRICTION", flag(self.friction)),
+            ("DIM", self.dim as f64),
+            ("HERTZ", flag(self.hertz_mindlin)),
+            ("MINDLIN", flag(self.hertz_mindlin)),
+        ]
     }
 }
 
