@@ -59,6 +59,7 @@ struct Contact {
     w_n: f32,
     w_t: f32,
     friction: f32,
+    adhesion: f32,          // f_a when touching (gap ≤ 0), else 0
     target_n: f32,
     target_t: vec3<f32>,
 }
@@ -115,6 +116,7 @@ fn pair_contact(i: u32, j: u32) -> Contact {
     c.w_t = c.w_n + (rotational(i) + rotational(j));
     let p = pairs[pair_params(material[i], material[j])];
     c.friction = select(0.0, p.friction, FRICTION);
+    c.adhesion = select(0.0, p.adhesion, ADHESION && c.gap <= 0.0);
     let spin = omega_minus[i].xyz * xi.w + omega_minus[j].xyz * xj.w;
     set_targets(&c, relative(vel_minus[i].xyz, spin, vel_minus[j].xyz, c.normal), p.restitution);
     return c;
@@ -131,6 +133,7 @@ fn wall_contact(i: u32, w: u32) -> Contact {
     c.w_t = c.w_n + rotational(i);
     let p = pairs[pair_params(material[i], wall.material)];
     c.friction = select(0.0, p.friction, FRICTION);
+    c.adhesion = select(0.0, p.adhesion, ADHESION && c.gap <= 0.0);
     set_targets(&c, relative(vel_minus[i].xyz, omega_minus[i].xyz * xi.w, wall.velocity.xyz, c.normal), p.restitution);
     return c;
 }
@@ -139,7 +142,7 @@ fn wall_eligible(c: Contact) -> bool {
     return c.gap <= params.skin || c.gap <= -c.target_n * params.dt;
 }
 
-// The local solution of src/cd/local.rs (solve): breaking, rolling or sliding.
+// The local solution of src/cd/local.rs (solve): breaking, rolling or sliding, shifted by f_a.
 fn local_solve(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> vec3<f32> {
     let n = c.normal;
     let fn_old = dot(f_old, n);
@@ -148,15 +151,15 @@ fn local_solve(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> vec3<f32> {
     let u_t = u - n * u_n;
     let b_n = u_n - params.dt * c.w_n * fn_old;
     let g_n = (c.target_n - b_n) / (params.dt * c.w_n);
-    if (g_n <= 0.0) {
-        return vec3<f32>(0.0);
+    if (g_n <= -c.adhesion) {
+        return select(vec3<f32>(0.0), -c.adhesion * n, c.adhesion > 0.0);
     }
     if (c.friction == 0.0) {
         return n * g_n;
     }
     let b_t = u_t - ft_old * (params.dt * c.w_t);
     let g_t = (c.target_t - b_t) * (1.0 / (params.dt * c.w_t));
-    let limit = c.friction * g_n;
+    let limit = c.friction * (g_n + c.adhesion);
     let size = length(g_t);
     var f_t = g_t;
     if (size > limit) {

@@ -41,6 +41,8 @@ pub struct PairParams {
     /// e_n as given (the geometric mean of the materials'), for contact dynamics; none when the
     /// materials give a damping coefficient.
     pub restitution: Option<f64>,
+    /// f_a, the constant pull of a touching contact, N ([`crate::contact::adhesion`]).
+    pub adhesion: f64,
 }
 
 impl PairParams {
@@ -177,6 +179,8 @@ pub struct Material {
     pub friction: f64,
     pub damping: NormalDamping,
     pub tangential_damping_ratio: f64,
+    /// f_a, N: the pull of a touching contact (0: none).
+    pub adhesion: f64,
 }
 
 /// A material's elastic constants, which choose its laws.
@@ -199,7 +203,7 @@ pub enum NormalDamping {
 /// Mixing of two materials into pair parameters: linear stiffnesses in series (2k₁k₂/(k₁+k₂), so
 /// equal materials keep k); for Hertz–Mindlin the effective moduli 1/E* = (1 − ν₁²)/E₁ + (1 −
 /// ν₂²)/E₂ and 1/G* = (2 − ν₁)/G₁ + (2 − ν₂)/G₂ with G = E/(2(1 + ν)); geometric means of μ and
-/// e_n, the arithmetic mean of γ₀ and γ_t/γ_n.
+/// e_n, the arithmetic mean of γ₀ and γ_t/γ_n; f_a by geometric mean (none with a material without).
 pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
     let series = |x: f64, y: f64| if x + y > 0.0 { 2.0 * x * y / (x + y) } else { 0.0 };
     let (normal_law, tangential_law, normal_stiffness, tangential_stiffness) = match (a.elasticity, b.elasticity) {
@@ -262,6 +266,7 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
         damping_coefficient,
         tangential_damping_ratio: 0.5 * (a.tangential_damping_ratio + b.tangential_damping_ratio),
         restitution,
+        adhesion: (a.adhesion * b.adhesion).sqrt(),
     })
 }
 

@@ -132,6 +132,7 @@ fn bad_input_gets_a_clear_error_and_writes_nothing() {
     expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.3").replace("restitution = 0.5", "restitution = 0.001"), &["material[0].restitution", "at least 0.01"]);
     expect_error(&hertz("youngs_modulus = 1e8\npoisson_ratio = 0.3").replace("restitution = 0.5", "normal_damping = 0.1"), &["material[0].normal_damping", "takes restitution"]);
     expect_error(&BASE.replace("duration = 0.02", "duration = 0.02\nimpact_speed = 1.0"), &["time.impact_speed", "linear springs"]);
+    expect_error(&BASE.replace("friction = 0.5", "friction = 0.5\nadhesion = -1.0"), &["material[0].adhesion", "must be ≥ 0"]);
     expect_error(
         &format!("{BASE}\n[[material]]\nname = \"soft\"\ndensity = 1000.0\nyoungs_modulus = 1e7\npoisson_ratio = 0.3\nrestitution = 0.5\n"),
         &["material", "must both give normal_stiffness", "youngs_modulus"],
@@ -820,6 +821,7 @@ fn mutated_scenes_give_errors_not_panics() {
         include_str!("../examples/pour_2d.toml"),
         include_str!("../examples/pour_3d.toml"),
         include_str!("../examples/hertz_pour_3d.toml"),
+        include_str!("../examples/adhesive_pour_2d.toml"),
         include_str!("../examples/compression_2d.toml"),
         include_str!("../examples/pile_cd_2d.toml"),
         include_str!("../examples/hard/elastic_gas_coarse_2d.toml"),

@@ -74,13 +74,15 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 }
 
 /// Each kernel against its CPU twin over three rounds, with linear springs or Hertz–Mindlin (its
-/// moduli give about the linear law's stiffness at the overlaps of the packing's speeds).
+/// moduli give about the linear law's stiffness at the overlaps of the packing's speeds) with
+/// adhesion.
 fn check_kernels<D: Dim>(periodic: bool, hertz: bool) {
     let (mut model, p, _) = packing::<D>(periodic, if D::DIM == 2 { 500 } else { 800 }, 7 + periodic as u64);
     if hertz {
         let mut mat = material(1.0, 0.5, 0.4, RestitutionMapping::Seed);
         mat.elasticity = Elasticity::Moduli { youngs_modulus: if D::DIM == 2 { 5e9 } else { 5e7 }, poisson_ratio: 0.25 };
         mat.tangential_damping_ratio = 0.5;
+        mat.adhesion = if D::DIM == 2 { 1.0 } else { 1e-3 };
         model.pairs = PairTable::new(&[mat]).unwrap();
     }
     let pair = *model.pairs.get(0, 0);

@@ -173,6 +173,68 @@ fn hertz_head_on_collision() {
     });
 }
 
+/// A grain (r = 1 mm, linear springs k_n = 10⁴ N/m, e_n = 0.5, μ = 0.5) at rest against a
+/// ceiling, which it touches, under gravity, with adhesion f_a = `pull` × its weight and the
+/// method `cd` (None: MD): (its overlap with the ceiling, its speed, g t) after 20 contact times.
+fn hanging_grain<D: Dim>(backend: Backend, pull: f64, cd: Option<sable::cd::Solver>) -> (f64, f64, f64) {
+    let r = 1e-3;
+    let mut mat = material(1e4, 0.5, 0.5, RestitutionMapping::Seed);
+    let mass = mat.density * D::volume(r);
+    mat.adhesion = pull * mass * 9.81;
+    // The ceiling at height 0, where f32 resolves the starting overlap of 2 nm.
+    let mut ceiling = floor::<D>();
+    ceiling.normal = -ceiling.normal;
+    let mut p = Particles::<D>::default();
+    let mut x = vec_of::<D>(&[-0.05, -0.05, -0.05]);
+    x[D::DIM - 1] = -r + 2e-9;
+    p.push(x, r, mat.density, D::zero(), Default::default(), 0);
+    let t_c = std::f64::consts::PI * (mass / 1e4).sqrt();
+    let mut m = model(&mat, cube::<D>(-0.1, 0.0, false), vec![ceiling], gravity::<D>(), t_c / 50.0, 0.1 * r);
+    if let Some(solver) = cd {
+        m = cd_model(m, solver, 1e-6);
+    }
+    let mut eng = engine(backend, m, p);
+    for _ in 0..1000 {
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
+    }
+    let (x, u) = state(&mut eng);
+    (r + x[0][D::DIM - 1], D::norm(u[0]), 9.81 * 20.0 * t_c)
+}
+
+/// Adhesion (f_a, a touching contact's constant pull): a grain held to a ceiling by f_a = 2 m g
+/// hangs at the overlap where its spring carries the difference, ξ_n = (f_a − m g)/k_n = m g/k_n,
+/// to 10⁻³ in MD (on the GPU, plus two f32 ulps of the radius); in contact dynamics (rigid) it stays at rest where it touches, on Gauss–Seidel and
+/// Jacobi. With f_a = m g/2 it falls off in either method: after 20 contact times it is apart and
+/// falling at more than half the free fall's speed.
+fn check_hanging_grain<D: Dim>(backend: Backend) {
+    let r: f64 = 1e-3;
+    let weight_overlap = 2500.0 * D::volume(r) * 9.81 / 1e4;
+    let (overlap, speed, _) = hanging_grain::<D>(backend, 2.0, None);
+    eprintln!("{backend:?} {}D MD, f_a = 2 m g: overlap {overlap:.4e} against m g/k = {weight_overlap:.4e}, speed {speed:.1e}", D::DIM);
+    // f32 resolves an overlap to about an ulp of the radius (10 nm of overlap in 3D is 80 ulps).
+    let resolution = if backend == Backend::Gpu { 2.0 * r * f32::EPSILON as f64 } else { 0.0 };
+    assert!((overlap - weight_overlap).abs() < 1e-3 * weight_overlap + resolution, "{backend:?} MD: it hangs at m g/k");
+    let (overlap, speed, free) = hanging_grain::<D>(backend, 0.5, None);
+    assert!(overlap < 0.0 && speed > 0.5 * free, "{backend:?} MD, f_a = m g/2: it falls ({overlap:e}, {speed} of {free})");
+    let solvers = if backend == Backend::Cpu { vec![sable::cd::Solver::GaussSeidel, sable::cd::Solver::Jacobi] } else { vec![sable::cd::Solver::Jacobi] };
+    for solver in solvers {
+        let (overlap, speed, _) = hanging_grain::<D>(backend, 2.0, Some(solver));
+        eprintln!("{backend:?} {}D CD {solver:?}, f_a = 2 m g: overlap {overlap:.2e}, speed {speed:.1e}", D::DIM);
+        assert!(speed < 1e-6 && (overlap - 2e-9).abs() < 1e-9, "{backend:?} CD {solver:?}: it stays ({overlap:e}, {speed:e})");
+        let (overlap, speed, free) = hanging_grain::<D>(backend, 0.5, Some(solver));
+        assert!(overlap < 0.0 && speed > 0.5 * free, "{backend:?} CD {solver:?}, f_a = m g/2: it falls ({overlap:e}, {speed} of {free})");
+    }
+}
+
+#[test]
+fn adhesion_holds_a_grain_up_to_its_pull() {
+    on_backends("adhesion_holds_a_grain_up_to_its_pull", |b| {
+        check_hanging_grain::<D2>(b);
+        check_hanging_grain::<D3>(b);
+    });
+}
+
 /// A grain launched sliding along a floor ends rolling at 5/7 (sphere) or 2/3 (disk) of its speed,
 /// with the lever a = r − ξ_n/2 of the contact point at mid-overlap: v = v₀/(1 + I/(m a²)) (the
 /// disk rests at ξ_n = 7.7 % of r, which lowers its 2/3 by 2.7 %; the sphere at 10⁻⁴ r).

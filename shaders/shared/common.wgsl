@@ -48,7 +48,7 @@ struct PairParams {
     damping_coefficient: f32,
     tangential_damping_ratio: f32,
     restitution: f32,       // e_n (contact dynamics)
-    pad0: f32,
+    adhesion: f32,          // f_a, N
 }
 
 // Variants: one source, specialised by the scene.
@@ -56,6 +56,7 @@ override FRICTION: bool = true;   // tangential springs and rotations
 override DIM: u32 = 3u;           // 2: disks in the xy plane (z stays 0)
 override HERTZ: bool = false;     // the normal law: linear (k_n) or Hertz (K √(R* ξ_n))
 override MINDLIN: bool = false;   // the tangential stiffness: linear (κ_t) or Mindlin's (K_t √(R* ξ_n))
+override ADHESION: bool = false;  // a touching contact's constant pull f_a
 
 const WORKGROUP: u32 = 64u;
 const MAX_LEVELS: u32 = 12u;
@@ -222,7 +223,8 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec
     let rate = dot(v_rel, n);
     let k = stiffness(p, overlap, reduced_radius);
     let gamma = p.damping_coefficient + 2.0 * p.damping_ratio * sqrt(k.x * reduced_mass);
-    let f_n = max(0.0, k.x * overlap + gamma * rate);
+    let repulsion = max(0.0, k.x * overlap + gamma * rate);
+    let f_n = repulsion - select(0.0, p.adhesion, ADHESION);
     var out: ContactForce;
     out.force = -f_n * n;
     out.moment = vec3<f32>(0.0);
@@ -243,7 +245,7 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec
     let gamma_t = p.tangential_damping_ratio * gamma;
     var f_t = -(s * k.y) - u_t * gamma_t;
     let trial = length(f_t);
-    let limit = p.friction * f_n;
+    let limit = p.friction * repulsion;
     if (trial > limit) {
         if (trial > 0.0) {
             f_t = f_t * (limit / trial);

@@ -62,6 +62,7 @@ pub fn collision_at<D: Dim>(
         friction: 0.0,
         damping,
         tangential_damping_ratio: 0.0,
+        adhesion: 0.0,
     };
     let along_x = |x: f64| {
         let mut a = D::zero();

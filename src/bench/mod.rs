@@ -64,6 +64,7 @@ pub fn standard_scene<D: Dim>(n: usize, friction: bool, gravity: bool) -> (Model
         friction: if friction { 0.5 } else { 0.0 },
         damping: NormalDamping::Restitution { restitution: 0.5, mapping: RestitutionMapping::Seed },
         tangential_damping_ratio: 0.5,
+        adhesion: 0.0,
     };
     let (diameters, _) = Grading::UniformVolume { d_min, d_max }.sample(n, 20, D::DIM, &mut rng);
     let radii: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();

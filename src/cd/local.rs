@@ -22,6 +22,9 @@ pub struct Contact<D: Dim> {
     pub w_n: f64,
     pub w_t: f64,
     pub friction: f64,
+    /// f_a, N, of a touching contact (g ≤ 0; 0 when open): the shift of Signorini's condition,
+    /// f_n ≥ −f_a (`contact::adhesion`).
+    pub adhesion: f64,
     /// The normal condition u_n⁺ ≥ s_n, m/s (see [`targets`]).
     pub target_n: f64,
     /// u_t⁺ of a sticking contact, −e_t u_t⁻, m/s.
@@ -57,6 +60,8 @@ pub fn targets<D: Dim>(gap: f64, u_before: D::Vector, normal: D::Vector, e_n: f6
 /// g_n = (s_n − b_n)/(δt W_nn), g_t = (u_t* − b_t)/(δt W_tt) and the seed's three cases:
 /// g_n ≤ 0 breaking (f = 0); |g_t| ≤ μ g_n rolling (sticking: f_t = g_t); else sliding,
 /// f_t = μ f_n g_t/|g_t| (the projection onto the Coulomb cone, exact as W_tt is isotropic).
+/// With adhesion the cases are shifted by f_a: g_n ≤ −f_a breaks with f_n = −f_a, and the cone's
+/// limit is μ (g_n + f_a).
 #[inline]
 pub fn solve<D: Dim>(c: &Contact<D>, u: D::Vector, f_old: D::Vector, dt: f64) -> D::Vector {
     let n = c.normal;
@@ -66,15 +71,15 @@ pub fn solve<D: Dim>(c: &Contact<D>, u: D::Vector, f_old: D::Vector, dt: f64) ->
     let u_t = u - n * u_n;
     let b_n = u_n - dt * c.w_n * fn_old;
     let g_n = (c.target_n - b_n) / (dt * c.w_n);
-    if g_n <= 0.0 {
-        return D::zero();
+    if g_n <= -c.adhesion {
+        return if c.adhesion > 0.0 { n * (-c.adhesion) } else { D::zero() };
     }
     if c.friction == 0.0 {
         return n * g_n;
     }
     let b_t = u_t - ft_old * (dt * c.w_t);
     let g_t = (c.target_t - b_t) * (1.0 / (dt * c.w_t));
-    let limit = c.friction * g_n;
+    let limit = c.friction * (g_n + c.adhesion);
     let size = D::norm(g_t);
     let f_t = if size <= limit { g_t } else { g_t * (limit / size) };
     n * g_n + f_t

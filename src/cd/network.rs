@@ -132,10 +132,12 @@ impl<D: Dim> Input<'_, D> {
             w_n,
             w_t: w_n + (rot(i) + rot(j)),
             friction: if self.rotation { pp.friction } else { 0.0 },
+            adhesion: 0.0,
             target_n: 0.0,
             target_t: D::zero(),
         };
         self.set_targets(&mut c, pp.restitution.unwrap_or(0.0));
+        c.adhesion = if c.gap <= 0.0 { pp.adhesion } else { 0.0 };
         c
     }
 
@@ -155,10 +157,12 @@ impl<D: Dim> Input<'_, D> {
             w_n: p.inv_mass[i],
             w_t: p.inv_mass[i] + rot,
             friction: if self.rotation { pw.friction } else { 0.0 },
+            adhesion: 0.0,
             target_n: 0.0,
             target_t: D::zero(),
         };
         self.set_targets(&mut c, pw.restitution.unwrap_or(0.0));
+        c.adhesion = if c.gap <= 0.0 { pw.adhesion } else { 0.0 };
         c
     }
 

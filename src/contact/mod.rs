@@ -1,6 +1,6 @@
 //! Stateless contact laws, composed from sub-models as in LAMMPS GRANULAR: a normal law
-//! ([`normal`]: linear or Hertz) and a tangential law ([`tangential`]: a Coulomb spring, linear or
-//! Mindlin). The GPU kernels use the same arithmetic (`contact_force` in
+//! ([`normal`]: linear or Hertz), a tangential law ([`tangential`]: a Coulomb spring, linear or
+//! Mindlin) and [`adhesion`]. The GPU kernels use the same arithmetic (`contact_force` in
 //! `shaders/shared/common.wgsl`), each sub-model chosen by an override constant.
 //!
 //! The contact point is the overlap's midpoint, x_i + (r_i − ξ_n/2) n: the point where the
@@ -9,6 +9,7 @@
 //! from it ([`lever`]), so the two grains' torques refer to one point and a contact conserves
 //! angular momentum exactly.
 
+pub mod adhesion;
 pub mod normal;
 pub mod tangential;
 
@@ -68,7 +69,7 @@ pub struct ContactForce<D: Dim> {
     pub force: D::Vector,
     /// n × f: multiplied by a grain's [`lever`] this is that grain's torque.
     pub moment_arm_torque: D::AngVector,
-    /// Normal force f_n ≥ 0, N.
+    /// Normal force f_n, N: ≥ 0, or down to −f_a with adhesion.
     pub normal_force: f64,
     /// Updated tangential spring ξ_t.
     pub spring: D::Vector,
@@ -81,7 +82,8 @@ pub fn contact_force<D: Dim>(c: &ContactPoint<D>, p: &PairParams, spring: D::Vec
     let overlap_rate = D::dot(c.relative_velocity, n);
     let (k_n, k_t) = p.stiffness(c.overlap, c.reduced_radius);
     let gamma_n = p.normal_damping(c.reduced_mass, k_n);
-    let f_n = normal::linear_spring_dashpot(k_n, gamma_n, c.overlap, overlap_rate);
+    let repulsion = normal::linear_spring_dashpot(k_n, gamma_n, c.overlap, overlap_rate);
+    let f_n = adhesion::normal_force(repulsion, p.adhesion);
     let normal_part = n * (-f_n);
     if !friction || p.friction == 0.0 {
         return ContactForce {
@@ -101,7 +103,7 @@ pub fn contact_force<D: Dim>(c: &ContactPoint<D>, p: &PairParams, spring: D::Vec
         k_t,
         p.tangential_damping_ratio * gamma_n,
         p.friction,
-        f_n,
+        repulsion,
     );
     ContactForce { force: normal_part + f_t, moment_arm_torque: D::cross(n, f_t), normal_force: f_n, spring }
 }

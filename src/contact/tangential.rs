@@ -36,7 +36,8 @@ impl TangentialLaw {
 /// so a sticking elastic contact stores and returns its energy to second order; the extrapolated
 /// u_t(t) would make it first order). The dashpot reads u_t(t). When the trial force exceeds the
 /// Coulomb limit the contact slides: the force is truncated to μ f_n and the spring shortened to
-/// match it, so sticking resumes without a jump. Returns (f_t on the first grain, new ξ_t).
+/// match it, so sticking resumes without a jump. `normal_force` is what the limit is taken on: f_n,
+/// or f_n + f_a with adhesion. Returns (f_t on the first grain, new ξ_t).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn coulomb_spring<D: Dim>(

@@ -76,7 +76,8 @@ wgsl_struct! {
         pub tangential_damping_ratio: f32,
         /// e_n, for contact dynamics.
         pub restitution: f32,
-        pub pad: f32,
+        /// f_a, N.
+        pub adhesion: f32,
     }
 }
 

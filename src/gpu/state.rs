@@ -431,7 +431,7 @@ impl From<&crate::material::PairParams> for layout::PairParams {
             damping_coefficient: q.damping_coefficient as f32,
             tangential_damping_ratio: q.tangential_damping_ratio as f32,
             restitution: q.restitution.unwrap_or(0.0) as f32,
-            pad: 0.0,
+            adhesion: q.adhesion as f32,
         }
     }
 }

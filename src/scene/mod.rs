@@ -290,6 +290,7 @@ impl Scene {
                 friction: non_negative(&f("friction"), m.friction)?,
                 damping,
                 tangential_damping_ratio: non_negative(&f("tangential_damping_ratio"), m.tangential_damping_ratio)?,
+                adhesion: non_negative(&f("adhesion"), m.adhesion)?,
             });
         }
         let pairs = PairTable::new(&materials).map_err(|e| self.err("material", e))?;

@@ -164,6 +164,10 @@ pub struct MaterialSpec {
     /// γ_t / γ_n; default 0 (the seed's law has no tangential dashpot).
     #[serde(default)]
     pub tangential_damping_ratio: f64,
+    /// f_a, N: a touching contact's constant pull (adhesion; the pair's is the geometric mean of
+    /// its materials'); default 0.
+    #[serde(default)]
+    pub adhesion: f64,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -15,6 +15,7 @@ pub fn material(normal_stiffness: f64, restitution: f64, friction: f64, mapping:
         friction,
         damping: NormalDamping::Restitution { restitution, mapping },
         tangential_damping_ratio: 0.0,
+        adhesion: 0.0,
     }
 }
 

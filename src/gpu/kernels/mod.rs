@@ -72,15 +72,17 @@ pub struct Variant {
     pub dim: u32,
     /// Hertz's normal law and Mindlin's tangential stiffness (else linear springs).
     pub hertz_mindlin: bool,
+    /// Some pair has adhesion.
+    pub adhesion: bool,
 }
 
 impl Variant {
     /// Every variant there is, for the shader tests.
-    pub const ALL: [Variant; 8] = {
-        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false }; 8];
+    pub const ALL: [Variant; 16] = {
+        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false }; 16];
         let mut k = 0;
-        while k < 8 {
-            all[k] = Variant { friction: k % 2 == 1, dim: 2 + (k / 2 % 2) as u32, hertz_mindlin: k >= 4 };
+        while k < 16 {
+            all[k] = Variant { friction: k & 1 == 1, dim: 2 + (k >> 1 & 1) as u32, hertz_mindlin: k & 4 != 0, adhesion: k & 8 != 0 };
             k += 1;
         }
         all
@@ -89,15 +91,17 @@ impl Variant {
     /// contact force for CD's warm start), its dimension and its laws.
     pub fn of<D: crate::math::Dim>(model: &crate::model::Model<D>) -> Self {
         let hertz_mindlin = model.pairs.laws().0 == crate::contact::normal::NormalLaw::Hertz;
-        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin }
+        let adhesion = model.pairs.entries.iter().any(|p| p.adhesion > 0.0);
+        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion }
     }
-    pub fn constants(&self) -> [(&'static str, f64); 4] {
+    pub fn constants(&self) -> [(&'static str, f64); 5] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("FRICTION", flag(self.friction)),
             ("DIM", self.dim as f64),
             ("HERTZ", flag(self.hertz_mindlin)),
             ("MINDLIN", flag(self.hertz_mindlin)),
+            ("ADHESION", flag(self.adhesion)),
         ]
     }
 }
