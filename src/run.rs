@@ -250,7 +250,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     }
     .map_err(io(&series_path))?;
     // Frame k belongs to row k: a resumed run writes its frames again from its first row on.
-    dir.cut_frames(series.rows).map_err(io(&frames_dir))?;
+    dir.cut_frames(series.rows()).map_err(io(&frames_dir))?;
     if !gradings.is_empty() {
         crate::output::grading::write(&opts.out, &gradings, D::DIM).map_err(io(&opts.out))?;
     }
@@ -441,11 +441,12 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 // This step's row, frame, and at the end the force distribution. A write that
                 // fails stops the run: the row is cut off again, a whole file is never half
                 // replaced, and the state this step started from is kept if it can be.
-                let frame_index = series.rows;
+                let frame_index = series.rows();
                 let written = (|| -> Result<(), (PathBuf, std::io::Error)> {
                     series.write(&o, &measured, cd_totals).map_err(|e| (series_path.clone(), e))?;
                     let (v, w) = velocities_at(&p, gravity, m.velocity_lag(step));
                     let frame = Frame::<D> {
+                        time: o.time,
                         id: &p.id,
                         position: &p.position,
                         radius: &p.radius,
@@ -457,7 +458,9 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     frame.write(opts.frames, &stem).map_err(|e| (stem.clone(), e))?;
                     if opts.frames == FrameFormat::Vtu {
                         let path = frames_dir.join(format!("{frame_index:06}_contacts.vtu"));
-                        crate::output::frames::write_network_vtu(&path, &p, &m.domain, &contacts).map_err(|e| (path, e))?;
+                        crate::output::frames::write_network_vtu(&path, &p, &m.domain, &contacts, o.time).map_err(|e| (path, e))?;
+                        let path = opts.out.join(crate::output::frames::COLLECTION);
+                        crate::output::frames::write_collection(&path, &series.times).map_err(|e| (path, e))?;
                     }
                     if step == plan.n_steps || at_rest {
                         let path = opts.out.join("forces.csv");

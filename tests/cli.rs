@@ -270,6 +270,26 @@ fn vtu_frames_carry_the_contact_network() {
     assert!(cells > 10 && cells < contacts, "{cells} pair lines, {contacts} contacts with walls");
     let types = net.split(r#"Name="types""#).nth(1).unwrap().split("</DataArray>").next().unwrap();
     assert_eq!(types.lines().filter(|l| *l == "3").count(), cells, "one line cell (type 3) per pair");
+    // ParaView's time axis: frames.pvd lists every frame, particles and contacts, at its row's
+    // time, which each frame also carries as TimeValue; a resumed run writes the same collection.
+    let times: Vec<f64> = series.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert_eq!(times.len(), 41);
+    let pvd = std::fs::read_to_string(out.join("frames.pvd")).unwrap();
+    for (k, t) in times.iter().enumerate() {
+        for file in [format!("frames/{k:06}.vtu"), format!("frames/{k:06}_contacts.vtu")] {
+            assert!(pvd.contains(&format!(r#"timestep="{t:?}""#)) && pvd.contains(&format!(r#"file="{file}""#)), "frame {k} at {t} in {pvd}");
+            let frame = std::fs::read_to_string(out.join(&file)).unwrap();
+            assert!(frame.contains(&format!(r#"Name="TimeValue" NumberOfTuples="1" format="ascii">{t:?}<"#)), "{file}");
+        }
+    }
+    assert_eq!(pvd.matches("<DataSet ").count(), 2 * times.len());
+    let half = write(dir.path(), "half.toml", &BASE.replace("duration = 0.02", "duration = 0.05"));
+    let resumed = dir.path().join("resumed");
+    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(sable(&["run", &half, "--out", resumed.to_str().unwrap(), "--backend", "cpu"]));
+    let ckpt = resumed.join("checkpoint.bin");
+    ok(sable(&["run", &path, "--out", resumed.to_str().unwrap(), "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]));
+    assert_eq!(std::fs::read_to_string(resumed.join("frames.pvd")).unwrap(), pvd);
 }
 
 /// Deposition until at rest, then a second scene that starts from the prepared packing.

@@ -12,8 +12,16 @@ use std::path::{Path, PathBuf};
 pub const LOCK: &str = ".sable.lock";
 
 /// The files sable writes at the top of an output directory (frames go in `frames/`).
-const TOP_LEVEL: [&str; 7] =
-    ["series.csv", "checkpoint.bin", "forces.csv", "forces.png", "grading.csv", "grading_summary.csv", "grading.png"];
+const TOP_LEVEL: [&str; 8] = [
+    "series.csv",
+    "checkpoint.bin",
+    "forces.csv",
+    "forces.png",
+    "grading.csv",
+    "grading_summary.csv",
+    "grading.png",
+    super::frames::COLLECTION,
+];
 
 /// How a run takes its directory.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

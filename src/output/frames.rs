@@ -1,5 +1,7 @@
 //! Particle frames: VTK XML unstructured grids (`.vtu`, one vertex per particle, for ParaView)
-//! or CSV (`id,x,y,z,r,vx,vy,vz,wx,wy,wz,fx,fy,fz`, zeros for the missing 2D components).
+//! or CSV (`id,x,y,z,r,vx,vy,vz,wx,wy,wz,fx,fy,fz`, zeros for the missing 2D components). The
+//! `.vtu` frames carry their time (field data `TimeValue`) and are listed with it, particles and
+//! contacts, in the collection `frames.pvd`, which ParaView opens as one time series.
 
 use super::write_atomic;
 use crate::math::Dim;
@@ -8,6 +10,8 @@ use std::path::Path;
 
 /// What a frame shows of each particle, at the frame's time.
 pub struct Frame<'a, D: Dim> {
+    /// s.
+    pub time: f64,
     pub id: &'a [u32],
     pub position: &'a [D::Vector],
     pub radius: &'a [f64],
@@ -60,6 +64,7 @@ impl<D: Dim> Frame<'_, D> {
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
         writeln!(w, r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#)?;
         writeln!(w, "<UnstructuredGrid>")?;
+        time_value(w, self.time)?;
         writeln!(w, r#"<Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)?;
         writeln!(w, r#"<PointData Scalars="radius" Vectors="velocity">"#)?;
         writeln!(w, r#"<DataArray type="Float64" Name="radius" format="ascii">"#)?;
@@ -101,14 +106,39 @@ impl<D: Dim> Frame<'_, D> {
     }
 }
 
+/// The collection of a run's `.vtu` frames, beside `frames/`.
+pub const COLLECTION: &str = "frames.pvd";
+
+/// A frame's time as the field data ParaView reads for it.
+fn time_value(w: &mut dyn Write, time: f64) -> std::io::Result<()> {
+    writeln!(w, r#"<FieldData><DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" format="ascii">{time:?}</DataArray></FieldData>"#)
+}
+
+/// The collection (`.pvd`) of frames 0..`times.len()`: frame k, its particles (part 0) and its
+/// contacts (part 1), at time `times[k]` (s).
+pub fn write_collection(path: &Path, times: &[f64]) -> std::io::Result<()> {
+    write_atomic(path, |w| {
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(w, r#"<VTKFile type="Collection" version="1.0" byte_order="LittleEndian">"#)?;
+        writeln!(w, "<Collection>")?;
+        for (k, t) in times.iter().enumerate() {
+            writeln!(w, r#"<DataSet timestep="{t:?}" part="0" file="frames/{k:06}.vtu"/>"#)?;
+            writeln!(w, r#"<DataSet timestep="{t:?}" part="1" file="frames/{k:06}_contacts.vtu"/>"#)?;
+        }
+        writeln!(w, "</Collection>")?;
+        writeln!(w, "</VTKFile>")
+    })
+}
+
 /// The contact network of a frame for ParaView: one line cell per touching particle pair (each
 /// pair once) from centre to centre, the partner's periodic image where the pair crosses a
-/// periodic boundary, with f_n (N) and |f| (N) as cell data.
+/// periodic boundary, with f_n (N) and |f| (N) as cell data, at `time` (s).
 pub fn write_network_vtu<D: Dim>(
     path: &Path,
     p: &crate::state::Particles<D>,
     domain: &crate::boundary::Domain<D>,
     c: &crate::contacts::ContactState<D>,
+    time: f64,
 ) -> std::io::Result<()> {
     let mut points: Vec<[f64; 3]> = p.position.iter().map(|&x| D::to_xyz(x)).collect();
     let mut lines: Vec<(usize, usize, f64, f64)> = vec![];
@@ -126,6 +156,7 @@ pub fn write_network_vtu<D: Dim>(
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
         writeln!(w, r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#)?;
         writeln!(w, "<UnstructuredGrid>")?;
+        time_value(w, time)?;
         writeln!(w, r#"<Piece NumberOfPoints="{}" NumberOfCells="{}">"#, points.len(), lines.len())?;
         writeln!(w, r#"<CellData Scalars="normal_force">"#)?;
         for (name, pick) in [("normal_force", 2usize), ("force_magnitude", 3)] {

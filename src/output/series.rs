@@ -52,8 +52,9 @@ pub struct SeriesWriter {
     file: File,
     /// The file's length: whole rows.
     length: u64,
-    /// Rows written, by this run and (resumed) the one before.
-    pub rows: u64,
+    /// The time of each row written, by this run and (resumed) the one before, s: frame k is
+    /// row k's.
+    pub times: Vec<f64>,
     /// The CD totals at the previous row.
     previous: Totals,
     /// CD totals since the previous row that a resumed run takes over from its checkpoint.
@@ -63,7 +64,7 @@ pub struct SeriesWriter {
 impl SeriesWriter {
     /// A new file with its header.
     pub fn create<D: Dim>(path: &Path, n_walls: usize) -> std::io::Result<Self> {
-        let mut w = Self { file: File::create(path)?, length: 0, rows: 0, previous: Default::default(), carried: Default::default() };
+        let mut w = Self { file: File::create(path)?, length: 0, times: vec![], previous: Default::default(), carried: Default::default() };
         w.append(record(&header::<D>(n_walls)).as_bytes())?;
         Ok(w)
     }
@@ -88,13 +89,16 @@ impl SeriesWriter {
                 "its header is not this scene's: it is not the series of the checkpoint's run",
             ));
         }
-        let (mut length, mut rows) = (head.len(), 0);
+        let (mut length, mut times) = (head.len(), vec![]);
         for line in text[head.len()..].split_inclusive(|&b| b == b'\n') {
-            let before = std::str::from_utf8(line).ok().and_then(|l| l.strip_suffix('\n')).and_then(|l| l.split(',').next()?.parse::<u64>().ok());
-            match before {
-                Some(s) if s < step => {
+            let row = std::str::from_utf8(line).ok().and_then(|l| l.strip_suffix('\n')).and_then(|l| {
+                let mut fields = l.split(',');
+                Some((fields.next()?.parse::<u64>().ok()?, fields.next()?.parse::<f64>().ok()?))
+            });
+            match row {
+                Some((s, t)) if s < step => {
                     length += line.len();
-                    rows += 1;
+                    times.push(t);
                 }
                 _ => break,
             }
@@ -102,7 +106,7 @@ impl SeriesWriter {
         let mut file = OpenOptions::new().write(true).open(path)?;
         file.set_len(length as u64)?;
         std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
-        Ok(Self { file, length: length as u64, rows, previous: Default::default(), carried })
+        Ok(Self { file, length: length as u64, times, previous: Default::default(), carried })
     }
 
     /// The CD totals since the previous row, for a checkpoint, given the engine's totals now.
@@ -185,8 +189,13 @@ impl SeriesWriter {
         if let Some(t) = cd {
             (self.previous, self.carried) = (t, Totals::default());
         }
-        self.rows += 1;
+        self.times.push(o.time);
         Ok(())
+    }
+
+    /// Rows written, by this run and (resumed) the one before.
+    pub fn rows(&self) -> u64 {
+        self.times.len() as u64
     }
 }
 
