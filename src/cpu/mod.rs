@@ -1,6 +1,6 @@
 //! The CPU reference path: one file per GPU kernel, same name, same buffers, same loop shape,
 //! computed in f64 and parallel per element with rayon (results do not depend on the threads).
-//! Where it parts from the kernels, and why: docs/layout.md (each pair once, the forces summed
+//! Where it parts from the kernels, and why: docs/architecture.md (each pair once, the forces summed
 //! inside integrate, and [`sweep`], the step's stages fused on steps nothing observes).
 
 pub mod bin_cells;
