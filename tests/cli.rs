@@ -292,6 +292,48 @@ fn vtu_frames_carry_the_contact_network() {
     assert_eq!(std::fs::read_to_string(resumed.join("frames.pvd")).unwrap(), pvd);
 }
 
+/// A frame written with `--frames csv` starts another scene (`[initial] particles`): the same
+/// grains at the same places, so the same contacts; a malformed file is refused with its line
+/// and column.
+#[test]
+fn particles_come_in_from_a_csv_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "pour.toml", BASE);
+    let a = dir.path().join("a");
+    let o = sable(&["run", &path, "--out", a.to_str().unwrap(), "--frames", "csv", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let series = std::fs::read_to_string(a.join("series.csv")).unwrap();
+    let last: Vec<String> = series.lines().last().unwrap().split(',').map(String::from).collect();
+    let frame = format!("a/frames/{:06}.csv", series.lines().count() - 2);
+    let head = BASE.split("[[particle]]").next().unwrap();
+    let next = format!("{head}[initial]\nparticles = \"{frame}\"\n\n[check]\noverlap_tolerance = 0.05\n\n[time]\nduration = 0.0025\noutput_interval = 0.0025\n");
+    let path = write(dir.path(), "next.toml", &next);
+    let b = dir.path().join("b");
+    let o = sable(&["run", &path, "--out", b.to_str().unwrap(), "--frames", "none", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let first: Vec<String> = std::fs::read_to_string(b.join("series.csv")).unwrap().lines().nth(1).unwrap().split(',').map(String::from).collect();
+    assert_eq!((&first[2], &first[3]), (&last[2], &last[3]), "the same grains and contacts");
+    let bad = |name: &str, text: &str, needles: &[&str]| {
+        write(dir.path(), name, text);
+        let scene = write(dir.path(), &format!("{name}.toml"), &next.replace(&frame, name));
+        let o = sable(&["check", &scene]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{name} must be refused");
+        for needle in needles {
+            assert!(stderr.contains(needle), "{needle:?} in {stderr}");
+        }
+    };
+    bad("negative.csv", "x,y,r\n0.005,0.01,0.001\n0.01,0.01,-0.001\n", &["initial.particles", "line 3, column 'r'", "must be > 0"]);
+    bad("word.csv", "x,y,r\n0.005,0.01,big\n", &["line 2, column 'r'", "'big' is not a finite number"]);
+    bad("no_radius.csv", "x,y\n0.005,0.01\n", &["no column 'r'"]);
+    bad("stone.csv", "x,y,r,material\n0.005,0.01,0.001,stone\n", &["column 'material'", "no material named 'stone'"]);
+    bad("outside.csv", "x,y,r\n0.5,0.01,0.001\n", &["initial.particles (line 2).position", "outside the domain"]);
+    bad("ids.csv", "id,x,y,r\n1,0.005,0.01,0.001\n", &["column 'id'", "expected 0"]);
+    let both = write(dir.path(), "both.toml", &next.replace("[initial]\n", "[initial]\ncheckpoint = \"a/checkpoint.bin\"\n"));
+    let o = sable(&["check", &both]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("one of the two"));
+}
+
 /// Deposition until at rest, then a second scene that starts from the prepared packing.
 #[test]
 fn deposition_stops_at_rest_and_seeds_another_scene() {

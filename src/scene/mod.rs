@@ -3,6 +3,7 @@
 
 pub mod grading;
 pub mod packing;
+pub mod particles_csv;
 pub mod schema;
 
 use crate::boundary::{Domain, Wall};
@@ -504,24 +505,35 @@ impl Scene {
             if !particles.is_empty() {
                 return Err(self.err("initial", "give an initial packing or [[particle]], [[lattice]], [[random]], not both"));
             }
-            let path = self.path.parent().unwrap_or(Path::new(".")).join(&init.checkpoint);
-            let c = crate::output::checkpoint::Checkpoint::<D>::load(&path)
-                .map_err(|e| self.err("initial.checkpoint", e.to_string()))?;
-            let q = c.particles;
-            for i in 0..q.len() {
-                let m = q.material[i];
-                if m as usize >= materials.len() {
-                    return Err(self.err("initial.checkpoint", format!("particle {i} has material {m}; the scene has {}", materials.len())));
+            let relative = |name: &str| self.path.parent().unwrap_or(Path::new(".")).join(name);
+            let start_at = |v: D::Vector, w: D::AngVector| if init.zero_velocities { (D::zero(), Default::default()) } else { (v, w) };
+            match (&init.checkpoint, &init.particles) {
+                (Some(checkpoint), None) => {
+                    let c = crate::output::checkpoint::Checkpoint::<D>::load(&relative(checkpoint))
+                        .map_err(|e| self.err("initial.checkpoint", e.to_string()))?;
+                    let q = c.particles;
+                    for i in 0..q.len() {
+                        let m = q.material[i];
+                        if m as usize >= materials.len() {
+                            return Err(self.err("initial.checkpoint", format!("particle {i} has material {m}; the scene has {}", materials.len())));
+                        }
+                        let (v, w) = start_at(q.velocity[i], q.angular_velocity[i]);
+                        particles.push(q.position[i], q.radius[i], density(m), v, w, m);
+                        origin.push("initial".into());
+                    }
+                    history = c.history;
                 }
-                let (v, w) = if init.zero_velocities {
-                    (D::zero(), Default::default())
-                } else {
-                    (q.velocity[i], q.angular_velocity[i])
-                };
-                particles.push(q.position[i], q.radius[i], density(m), v, w, m);
-                origin.push("initial".into());
+                (None, Some(file)) => {
+                    let names: Vec<String> = materials.iter().map(|m| m.name.clone()).collect();
+                    let rows = particles_csv::read::<D>(&relative(file), &names).map_err(|e| self.err("initial.particles", e))?;
+                    for row in rows {
+                        let (v, w) = start_at(row.velocity, row.angular_velocity);
+                        particles.push(row.position, row.radius, density(row.material), v, w, row.material);
+                        origin.push(format!("initial.particles (line {})", row.line));
+                    }
+                }
+                _ => return Err(self.err("initial", "give checkpoint (a prepared packing, with its springs) or particles (a CSV file), one of the two")),
             }
-            history = c.history;
         }
         if particles.is_empty() {
             return Err(self.err("particle", "the scene has no particles ([[particle]], [[lattice]], [[random]] or [initial])"));
@@ -571,8 +583,8 @@ impl Scene {
         };
         let grid = Hierarchy::new(&domain, &particles.radius, 0.0);
         let touching = neighbors::list_of(&grid, &domain, &particles.position, &particles.radius);
-        // A prepared packing is a physical state: its overlaps are not checked.
-        let checked = if s.initial.is_some() { 0 } else { particles.len() };
+        // A prepared packing is a physical state: its overlaps are not checked (a CSV file's are).
+        let checked = if s.initial.as_ref().is_some_and(|i| i.checkpoint.is_some()) { 0 } else { particles.len() };
         for (i, j) in (0..checked).flat_map(|i| touching.row(i).map(move |k| (i, k))) {
             let j = touching.partner[j] as usize;
             if j < i {

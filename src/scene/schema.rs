@@ -273,7 +273,10 @@ pub struct TimeSpec {
 pub struct InitialSpec {
     /// A `checkpoint.bin` (relative to the scene file): its positions, radii, materials,
     /// velocities and contact springs; masses follow this scene's densities.
-    pub checkpoint: String,
+    pub checkpoint: Option<String>,
+    /// Or a CSV file of particles (relative to the scene file; `scene::particles_csv`), checked
+    /// as `[[particle]]` tables are.
+    pub particles: Option<String>,
     /// Start at rest; default false.
     #[serde(default)]
     pub zero_velocities: bool,
