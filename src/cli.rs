@@ -337,6 +337,15 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         (false, _) => "no (no tangential state)",
     };
     println!("friction        {friction}");
+    let (normal, tangential) = m.pairs.laws();
+    let mut laws = vec![format!("{normal:?} normal law, {tangential:?} tangential stiffness")];
+    if m.pairs.entries.iter().any(|p| p.adhesion > 0.0) {
+        laws.push("adhesion".into());
+    }
+    if m.pairs.has_rolling() {
+        laws.push("rolling resistance (the CPU path only, for now)".into());
+    }
+    println!("contact law     {}", laws.join(", "));
     match m.cd() {
         None => {
             println!("method          MD (smooth DEM, leap-frog)");

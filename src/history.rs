@@ -13,23 +13,32 @@ use crate::neighbor::list::NeighborList;
 pub struct History<D: Dim> {
     pub pairs: Vec<[u32; 2]>,
     pub pair_spring: Vec<D::Vector>,
+    /// The rolling springs' torques of `pairs` (empty unless some pair resists rolling).
+    pub pair_rolling: Vec<D::AngVector>,
     pub wall_pairs: Vec<[u32; 2]>,
     pub wall_spring: Vec<D::Vector>,
+    pub wall_rolling: Vec<D::AngVector>,
     /// N; 0 outside Jacobi contact dynamics.
     pub cd_floor: f64,
 }
 
 impl<D: Dim> History<D> {
-    /// The nonzero springs of a neighbour list and of the wall slots (`n_walls` per particle).
-    pub fn from_parts(list: &NeighborList<D>, wall_spring: &[D::Vector], n_walls: usize) -> Self {
-        let (pairs, pair_spring) = list.nonzero_springs();
-        let (mut wall_pairs, mut springs) = (vec![], vec![]);
+    /// The nonzero springs of a neighbour list and of the wall slots (`n_walls` per particle, a
+    /// spring and, or none, a rolling spring each).
+    pub fn from_parts(list: &NeighborList<D>, wall_spring: &[D::Vector], wall_rolling: &[D::AngVector], n_walls: usize) -> Self {
+        let (pairs, pair_spring, pair_rolling) = list.nonzero_springs();
+        let (mut wall_pairs, mut springs, mut rolling) = (vec![], vec![], vec![]);
+        let zero = D::AngVector::default();
         for (k, &s) in wall_spring.iter().enumerate() {
-            if s != D::zero() {
+            let turned = wall_rolling.get(k).copied().unwrap_or(zero);
+            if s != D::zero() || turned != zero {
                 wall_pairs.push([(k / n_walls) as u32, (k % n_walls) as u32]);
                 springs.push(s);
+                if !wall_rolling.is_empty() {
+                    rolling.push(turned);
+                }
             }
         }
-        History { pairs, pair_spring, wall_pairs, wall_spring: springs, cd_floor: 0.0 }
+        History { pairs, pair_spring, pair_rolling, wall_pairs, wall_spring: springs, wall_rolling: rolling, cd_floor: 0.0 }
     }
 }

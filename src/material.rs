@@ -43,6 +43,10 @@ pub struct PairParams {
     pub restitution: Option<f64>,
     /// f_a, the constant pull of a touching contact, N ([`crate::contact::adhesion`]).
     pub adhesion: f64,
+    /// μ_r, the rolling friction ([`crate::contact::rolling`]); 0: no rolling resistance.
+    pub rolling_friction: f64,
+    /// η_r, the rolling dashpot's ratio to its critical damping.
+    pub rolling_damping: f64,
 }
 
 impl PairParams {
@@ -181,6 +185,9 @@ pub struct Material {
     pub tangential_damping_ratio: f64,
     /// f_a, N: the pull of a touching contact (0: none).
     pub adhesion: f64,
+    /// μ_r (0: none) and η_r of the rolling resistance.
+    pub rolling_friction: f64,
+    pub rolling_damping: f64,
 }
 
 /// A material's elastic constants, which choose its laws.
@@ -203,7 +210,8 @@ pub enum NormalDamping {
 /// Mixing of two materials into pair parameters: linear stiffnesses in series (2k₁k₂/(k₁+k₂), so
 /// equal materials keep k); for Hertz–Mindlin the effective moduli 1/E* = (1 − ν₁²)/E₁ + (1 −
 /// ν₂²)/E₂ and 1/G* = (2 − ν₁)/G₁ + (2 − ν₂)/G₂ with G = E/(2(1 + ν)); geometric means of μ and
-/// e_n, the arithmetic mean of γ₀ and γ_t/γ_n; f_a by geometric mean (none with a material without).
+/// e_n, the arithmetic mean of γ₀ and γ_t/γ_n; f_a and μ_r by geometric mean (none with a material
+/// without), η_r by arithmetic mean.
 pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
     let series = |x: f64, y: f64| if x + y > 0.0 { 2.0 * x * y / (x + y) } else { 0.0 };
     let (normal_law, tangential_law, normal_stiffness, tangential_stiffness) = match (a.elasticity, b.elasticity) {
@@ -267,6 +275,8 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
         tangential_damping_ratio: 0.5 * (a.tangential_damping_ratio + b.tangential_damping_ratio),
         restitution,
         adhesion: (a.adhesion * b.adhesion).sqrt(),
+        rolling_friction: (a.rolling_friction * b.rolling_friction).sqrt(),
+        rolling_damping: 0.5 * (a.rolling_damping + b.rolling_damping),
     })
 }
 
@@ -297,6 +307,10 @@ impl PairTable {
     /// laws differ).
     pub fn laws(&self) -> (NormalLaw, TangentialLaw) {
         self.entries.first().map_or(Default::default(), |p| (p.normal_law, p.tangential_law))
+    }
+    /// True when some pair resists rolling: only then is rolling history kept.
+    pub fn has_rolling(&self) -> bool {
+        self.entries.iter().any(|p| p.rolling_friction > 0.0)
     }
     /// True when some pair has friction: only then is tangential history kept.
     pub fn has_friction(&self) -> bool {

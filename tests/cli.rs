@@ -539,6 +539,38 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// Rolling resistance runs on the CPU (auto says so; the GPU refuses it with the reason), a run
+/// resumed from a checkpoint equals the uninterrupted one bit for bit (the rolling springs are in
+/// the checkpoint), and a scene where it cannot act is refused.
+#[test]
+fn rolling_resistance_runs_on_the_cpu_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough for the grains to land: resumed at 0.05 s, with ten contacts rolling.
+    let rolling = BASE.replace("friction = 0.5", "friction = 0.5\nrolling_friction = 0.2");
+    let whole = write(dir.path(), "whole.toml", &rolling.replace("duration = 0.02", "duration = 0.06"));
+    let half = write(dir.path(), "half.toml", &rolling.replace("duration = 0.02", "duration = 0.05"));
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let o = sable(&["run", &whole, "--out", a.to_str().unwrap(), "--frames", "csv"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    if common::gpu_available("rolling_resistance_runs_on_the_cpu_and_resumes") {
+        let o = sable(&["run", &whole, "--out", dir.path().join("g").to_str().unwrap(), "--backend", "gpu"]);
+        assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("rolling_friction"), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--frames", "csv", "--backend", "cpu"]));
+    let ckpt = b.join("checkpoint.bin");
+    ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--frames", "csv", "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]));
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "final states differ");
+    assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")));
+    let no_friction = write(dir.path(), "slick.toml", &rolling.replace("friction = 0.5\n", ""));
+    let o = sable(&["check", &no_friction]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("needs friction > 0"));
+    let cd = rolling.replace("dimension = 2", "dimension = 2\nmethod = \"cd\"").replace("[time]\n", "[time]\ndt = 1e-5\n");
+    let o = sable(&["check", &write(dir.path(), "cd.toml", &cd)]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("contact dynamics is not built yet"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// `sable check` states the resolution of the f32 positions the GPU's neighbour search reads, and
 /// `check` and `run` warn where it exceeds 5 % of the skin: not for
 /// `examples/hard/far_collision_3d.toml` (10⁴ diameters out), but for it moved to 2 km.
@@ -884,6 +916,7 @@ fn mutated_scenes_give_errors_not_panics() {
         include_str!("../examples/pour_3d.toml"),
         include_str!("../examples/hertz_pour_3d.toml"),
         include_str!("../examples/adhesive_pour_2d.toml"),
+        include_str!("../examples/rolling_pour_2d.toml"),
         include_str!("../examples/compression_2d.toml"),
         include_str!("../examples/pile_cd_2d.toml"),
         include_str!("../examples/hard/elastic_gas_coarse_2d.toml"),
@@ -895,6 +928,9 @@ fn mutated_scenes_give_errors_not_panics() {
         for _ in 0..300 {
             let mut lines: Vec<String> = example.lines().map(str::to_string).collect();
             for _ in 0..rng.gen_range(1..4) {
+                if lines.is_empty() {
+                    break;
+                }
                 let k = rng.gen_range(0..lines.len());
                 match rng.gen_range(0..5) {
                     0 => {
@@ -936,6 +972,24 @@ fn mutated_scenes_give_errors_not_panics() {
     }
     eprintln!("{built} mutated scenes built, {refused} refused with an error");
     assert!(refused > 0 && built > 0);
+}
+
+/// A checkpoint of format 4 (sable before rolling springs; `tests/data/format4_2d.bin`, BASE run
+/// for 0.06 s by that version) loads, its springs kept and no rolling springs, and seeds a scene
+/// as a prepared packing.
+#[test]
+fn format_4_checkpoints_are_read() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/format4_2d.bin");
+    let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&path).unwrap();
+    assert_eq!(c.particles.len(), 61);
+    assert!(!c.history.pairs.is_empty() && !c.history.wall_pairs.is_empty(), "the file has pair and wall springs");
+    assert_eq!(c.history.pairs.len(), c.history.pair_spring.len());
+    assert!(c.history.pair_rolling.is_empty() && c.history.wall_rolling.is_empty());
+    let dir = tempfile::tempdir().unwrap();
+    let head = BASE.split("[[particle]]").next().unwrap();
+    let scene = format!("{head}[initial]\ncheckpoint = \"{}\"\n\n[time]\nduration = 0.0025\noutput_interval = 0.0025\n", path.display());
+    let o = sable(&["run", &write(dir.path(), "next.toml", &scene), "--out", dir.path().join("o").to_str().unwrap(), "--backend", "cpu", "--frames", "none"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 /// A checkpoint cut short or with bytes flipped loads as an error (or, rarely, as a valid

@@ -239,8 +239,18 @@ fn each_pair_once_equals_every_slot_from_its_row() {
 
 /// A small frictional, agitated packing under gravity in a box, for the determinism and resume tests.
 fn pour<D: Dim>() -> CpuEngine<D> {
+    pour_of(0.0)
+}
+
+/// The pour with rolling resistance (μ_r, η_r = 0.3).
+fn rolling_pour<D: Dim>() -> CpuEngine<D> {
+    pour_of(0.2)
+}
+
+fn pour_of<D: Dim>(rolling_friction: f64) -> CpuEngine<D> {
     let mut mat = material(if D::DIM == 2 { 1e5 } else { 1e3 }, 0.5, 0.5, RestitutionMapping::Seed);
     mat.tangential_damping_ratio = 0.5;
+    (mat.rolling_friction, mat.rolling_damping) = (rolling_friction, 0.3);
     let mut domain = cube::<D>(0.0, 0.02, false);
     domain.hi[D::DIM - 1] = if D::DIM == 2 { 0.06 } else { 0.02 };
     let mut walls = vec![floor::<D>()];
@@ -314,6 +324,8 @@ fn check_storage_order_independence<D: Dim>(make: fn() -> CpuEngine<D>, steps: u
     assert!(natural.order().index.windows(2).any(|w| w[0] > w[1]), "{}D: particles moved into cell order", D::DIM);
     assert!(natural.observe().n_contacts > 0, "the test must exercise contacts");
     assert!(!natural.history().wall_pairs.is_empty(), "the test must exercise wall contacts");
+    let rolling = natural.history().pair_rolling;
+    assert!(!natural.model.pairs.has_rolling() || rolling.iter().any(|&m| m != Default::default()), "the rolling pour must exercise rolling springs");
     assert!(natural.particles() == often.particles(), "{}D: state differs with the storage order", D::DIM);
     assert_eq!(natural.observe(), often.observe());
     assert!(natural.history() == often.history(), "{}D: springs differ with the storage order", D::DIM);
@@ -324,6 +336,8 @@ fn results_do_not_depend_on_storage_order() {
     check_storage_order_independence::<D2>(pour, 3000);
     check_storage_order_independence::<D3>(pour, 3000);
     check_storage_order_independence::<D2>(pour_cd, 300);
+    check_storage_order_independence::<D2>(rolling_pour, 3000);
+    check_storage_order_independence::<D3>(rolling_pour, 3000);
 }
 
 /// The skin sets the list's length and the rebuild cadence, not the results: the frictional pour

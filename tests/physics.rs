@@ -235,6 +235,67 @@ fn adhesion_holds_a_grain_up_to_its_pull() {
     });
 }
 
+/// A grain (r = 1 mm, k_n = 10⁴ N/m, e_n = 0.5, μ = 0.5, γ_t/γ_n = 0.5) on a floor, under gravity tilted by θ
+/// along x (tan θ = `slope`), with rolling friction μ_r = 0.1 and η_r = 0.3, launched rolling without slip at
+/// `v0` along x: (its displacement along x, its speed) after `seconds`.
+fn rolling_grain<D: Dim>(v0: f64, slope: f64, seconds: f64) -> (f64, f64) {
+    let r = 1e-3;
+    let mut mat = material(1e4, 0.5, 0.5, RestitutionMapping::Seed);
+    (mat.rolling_friction, mat.rolling_damping) = (0.1, 0.3);
+    mat.tangential_damping_ratio = 0.5;
+    let mass = mat.density * D::volume(r);
+    let weight = mass * 9.81;
+    let mut x = vec_of::<D>(&[0.0]);
+    x[D::DIM - 1] = r - weight / 1e4;
+    let mut u = vec_of::<D>(&[v0]);
+    u[D::DIM - 1] = 0.0;
+    // Rolling without slip: the contact point, r below the centre, at rest.
+    let spin = if D::ANG_DIM == 1 { vec![-v0 / r] } else { vec![0.0, v0 / r, 0.0] };
+    let mut p = Particles::<D>::default();
+    p.push(x, r, mat.density, u, D::ang_from_slice(&spin).unwrap(), 0);
+    let theta = slope.atan();
+    let mut g = vec_of::<D>(&[9.81 * theta.sin()]);
+    g[D::DIM - 1] = -9.81 * theta.cos();
+    let t_c = std::f64::consts::PI * (mass / 1e4).sqrt();
+    let mut domain = cube::<D>(-1.0, 1.0, false);
+    domain.lo[D::DIM - 1] = 0.0;
+    let mut eng = CpuEngine::new(model(&mat, domain, vec![floor::<D>()], g, t_c / 50.0, 0.1 * r), p);
+    for _ in 0..(seconds / (t_c / 50.0)) as usize {
+        eng.compute_forces();
+        eng.integrate();
+    }
+    let q = eng.particles();
+    (q.position[0][0], D::norm(q.velocity[0]))
+}
+
+/// Rolling resistance (Ai et al.'s model C; CPU): a grain rolling on a floor at v₀ = 0.1 m/s stops
+/// where the capped rolling torque μ_r r f_n has taken its energy, after
+/// v₀² (1 + I/(m r²))/(2 μ_r g) (7.14 mm for the sphere, 7.65 mm for the disk), to 1 %, and stays
+/// there; on an incline it stays at rest below tan θ = μ_r (at 0.8 μ_r, leaning on its springs by
+/// less than twice the rolling spring's angle, at rest after 0.2 s) and rolls above it (at 1.2 μ_r,
+/// down the slope).
+fn check_rolling_resistance<D: Dim>() {
+    let (v0, mu_r) = (0.1, 0.1);
+    let expected = v0 * v0 * (1.0 + D::INERTIA_FACTOR) / (2.0 * mu_r * 9.81);
+    let (distance, speed) = rolling_grain::<D>(v0, 0.0, 0.25);
+    eprintln!("{}D rolling resistance: stops after {distance:.5e} m against {expected:.5e} m, speed {speed:.1e} m/s", D::DIM);
+    assert!((distance - expected).abs() < 0.01 * expected, "{}D: {distance} against {expected}", D::DIM);
+    assert!(speed < 1e-4, "{}D: it stays stopped ({speed} m/s)", D::DIM);
+    // Held, the grain leans on its springs: the rolling spring's angle M/k_r at M = m g sin θ r.
+    let lean = 0.8 * mu_r * 9.81 * 2500.0 * D::volume(1e-3) * 1e-3 / (2.25 * 1e4 * (mu_r * 1e-3f64).powi(2)) * 1e-3;
+    let (held, speed) = rolling_grain::<D>(0.0, 0.8 * mu_r, 0.2);
+    let (rolled, _) = rolling_grain::<D>(0.0, 1.2 * mu_r, 0.2);
+    eprintln!("{}D on an incline: {held:.2e} m (the spring's lean {lean:.2e} m) at {speed:.1e} m/s at tan θ = 0.8 μ_r, {rolled:.2e} m at 1.2 μ_r", D::DIM);
+    assert!(held.abs() < 2.0 * lean && speed < 1e-4, "{}D: held at 0.8 μ_r ({held} m, {speed} m/s)", D::DIM);
+    assert!(rolled > 1e-3, "{}D: rolls at 1.2 μ_r ({rolled} m)", D::DIM);
+}
+
+#[test]
+fn rolling_resistance_stops_a_grain_where_its_torque_says() {
+    check_rolling_resistance::<D2>();
+    check_rolling_resistance::<D3>();
+}
+
 /// A grain launched sliding along a floor ends rolling at 5/7 (sphere) or 2/3 (disk) of its speed,
 /// with the lever a = r − ξ_n/2 of the contact point at mid-overlap: v = v₀/(1 + I/(m a²)) (the
 /// disk rests at ξ_n = 7.7 % of r, which lowers its 2/3 by 2.7 %; the sphere at 10⁻⁴ r).

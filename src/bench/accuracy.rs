@@ -63,6 +63,8 @@ pub fn collision_at<D: Dim>(
         damping,
         tangential_damping_ratio: 0.0,
         adhesion: 0.0,
+        rolling_friction: 0.0,
+        rolling_damping: 0.0,
     };
     let along_x = |x: f64| {
         let mut a = D::zero();

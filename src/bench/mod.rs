@@ -65,6 +65,8 @@ pub fn standard_scene<D: Dim>(n: usize, friction: bool, gravity: bool) -> (Model
         damping: NormalDamping::Restitution { restitution: 0.5, mapping: RestitutionMapping::Seed },
         tangential_damping_ratio: 0.5,
         adhesion: 0.0,
+        rolling_friction: 0.0,
+        rolling_damping: 0.0,
     };
     let (diameters, _) = Grading::UniformVolume { d_min, d_max }.sample(n, 20, D::DIM, &mut rng);
     let radii: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();

@@ -74,6 +74,8 @@ pub fn packing<D: Dim>(n: usize, span: f64) -> Result<(Model<D>, Particles<D>), 
         damping: NormalDamping::Restitution { restitution: 0.5, mapping: RestitutionMapping::Seed },
         tangential_damping_ratio: 0.0,
         adhesion: 0.0,
+        rolling_friction: 0.0,
+        rolling_damping: 0.0,
     };
     let grow = (if D::DIM == 2 { 0.85 / 0.45 } else { 0.6 / 0.3f64 }).powf(1.0 / D::DIM as f64);
     let mut p = Particles::<D>::default();

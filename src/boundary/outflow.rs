@@ -27,17 +27,19 @@ pub fn remove<D: Dim>(p: &Particles<D>, h: &History<D>, keep: &[bool]) -> (Parti
         index[i] = n as u32;
     }
     let mut g = History { cd_floor: h.cd_floor, ..Default::default() };
-    for (&[i, j], &s) in h.pairs.iter().zip(&h.pair_spring) {
+    for (k, (&[i, j], &s)) in h.pairs.iter().zip(&h.pair_spring).enumerate() {
         let (a, b) = (index[i as usize], index[j as usize]);
         if a != u32::MAX && b != u32::MAX {
             g.pairs.push([a, b]);
             g.pair_spring.push(s);
+            g.pair_rolling.extend(h.pair_rolling.get(k));
         }
     }
-    for (&[i, w], &s) in h.wall_pairs.iter().zip(&h.wall_spring) {
+    for (k, (&[i, w], &s)) in h.wall_pairs.iter().zip(&h.wall_spring).enumerate() {
         if index[i as usize] != u32::MAX {
             g.wall_pairs.push([index[i as usize], w]);
             g.wall_spring.push(s);
+            g.wall_rolling.extend(h.wall_rolling.get(k));
         }
     }
     (q, g)
@@ -64,11 +66,13 @@ mod tests {
             pair_spring: vec![DVec2::X, DVec2::Y, DVec2::ONE],
             wall_pairs: vec![[1, 0], [2, 1]],
             wall_spring: vec![DVec2::X, DVec2::Y],
+            pair_rolling: vec![1.0, 2.0, 3.0],
+            wall_rolling: vec![4.0, 5.0],
             cd_floor: 0.5,
         };
         let (q, g) = remove(&p, &h, &keep);
         assert_eq!(q.id, [0, 2]);
-        assert_eq!((g.pairs, g.pair_spring), (vec![[0, 1]], vec![DVec2::Y]));
-        assert_eq!((g.wall_pairs, g.wall_spring, g.cd_floor), (vec![[1, 1]], vec![DVec2::Y], 0.5));
+        assert_eq!((g.pairs, g.pair_spring, g.pair_rolling), (vec![[0, 1]], vec![DVec2::Y], vec![2.0]));
+        assert_eq!((g.wall_pairs, g.wall_spring, g.wall_rolling, g.cd_floor), (vec![[1, 1]], vec![DVec2::Y], vec![5.0], 0.5));
     }
 }

@@ -1,6 +1,6 @@
 //! Stateless contact laws, composed from sub-models as in LAMMPS GRANULAR: a normal law
 //! ([`normal`]: linear or Hertz), a tangential law ([`tangential`]: a Coulomb spring, linear or
-//! Mindlin) and [`adhesion`]. The GPU kernels use the same arithmetic (`contact_force` in
+//! Mindlin), [`adhesion`] and [`rolling`] resistance. The GPU kernels use the same arithmetic (`contact_force` in
 //! `shaders/shared/common.wgsl`), each sub-model chosen by an override constant.
 //!
 //! The contact point is the overlap's midpoint, x_i + (r_i − ξ_n/2) n: the point where the
@@ -11,6 +11,7 @@
 
 pub mod adhesion;
 pub mod normal;
+pub mod rolling;
 pub mod tangential;
 
 use crate::material::PairParams;

@@ -5,7 +5,10 @@
 //! μ_r R* f_n (the grains roll over each other at that torque), and a dashpot
 //! −η_r 2√(I_r k_r) ω_r while the spring holds (none once it slides), with I_r the reduced
 //! moment of inertia of the grains about the contact point, 1/I_r = Σ 1/(I + m r²). The spring's
-//! torque M^k is the contact's rolling history.
+//! torque M^k is the contact's rolling history. Unlike Ai et al., who cap the spring alone, the
+//! whole torque is capped at μ_r R* f_n: their dashpot exceeds the limit while a fast-spinning
+//! contact loads its spring (13 times over for a disk arriving at 100 rad/s), which is not what
+//! μ_r says.
 
 use crate::math::Dim;
 
@@ -36,5 +39,45 @@ pub fn elastic_plastic<D: Dim>(
         let capped = if size > 0.0 { trial * (limit / size) } else { trial };
         return (capped, capped);
     }
-    (trial - rolling(spin) * damping, trial)
+    let torque = trial - rolling(spin) * damping;
+    let total = D::ang_dot(torque, torque).sqrt();
+    (if total > limit { torque * (limit / total) } else { torque }, trial)
+}
+
+/// The relative rotation of a contact's grains.
+#[derive(Clone, Copy, Debug)]
+pub struct Spin<D: Dim> {
+    /// ω_i − ω_j at t (a wall: ω_i), rad/s: what the dashpot sees.
+    pub rate: D::AngVector,
+    /// (ω_i − ω_j)(t − δt/2) times the spring's increment time (δt; 0 at a run's first step), rad.
+    pub turned: D::AngVector,
+    /// I_r, 1/I_r = Σ 1/(I + m r²) over the grains (a wall counts none), kg m².
+    pub inertia: f64,
+}
+
+/// The rolling torque on the first grain of contact `c` and its new spring torque, for pair
+/// parameters `p`, the contact's normal force f_n (N) and the last step's spring torque.
+#[inline]
+pub fn contact_torque<D: Dim>(
+    c: &super::ContactPoint<D>,
+    spin: &Spin<D>,
+    p: &crate::material::PairParams,
+    normal_force: f64,
+    spring: D::AngVector,
+) -> (D::AngVector, D::AngVector) {
+    let (stiffness, lever) = stiffness(p, c.overlap, c.reduced_radius);
+    let damping = p.rolling_damping * 2.0 * (spin.inertia * stiffness).sqrt();
+    elastic_plastic::<D>(spring, spin.turned, spin.rate, c.normal, stiffness, damping, lever * (normal_force + p.adhesion))
+}
+
+/// (k_r = 2.25 k_n (μ_r R*)², μ_r R*) at overlap ξ_n and reduced radius R*: N m/rad, m.
+fn stiffness(p: &crate::material::PairParams, overlap: f64, reduced_radius: f64) -> (f64, f64) {
+    let lever = p.rolling_friction * reduced_radius;
+    (2.25 * p.stiffness(overlap, reduced_radius).0 * lever * lever, lever)
+}
+
+/// The energy the rolling spring holds, |M^k|²/(2 k_r), J.
+pub fn energy<D: Dim>(p: &crate::material::PairParams, overlap: f64, reduced_radius: f64, spring: D::AngVector) -> f64 {
+    let (stiffness, _) = stiffness(p, overlap, reduced_radius);
+    if stiffness > 0.0 { 0.5 * D::ang_dot(spring, spring) / stiffness } else { 0.0 }
 }

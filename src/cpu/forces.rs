@@ -11,6 +11,7 @@ use super::chunks::{DisjointSlots, SlotView, CHUNK};
 use super::motion::Motion;
 use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
+use crate::contact::rolling::{self, Spin};
 use crate::contact::{contact_force, contact_velocity, lever, reduced_radius, ContactForce, ContactPoint};
 use crate::material::PairTable;
 use crate::math::Dim;
@@ -83,6 +84,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
         normal_force.resize(slots, 0.0);
         assert!(pair_slots.zero.len() == slots && pair_slots.mirror.len() == slots, "slot arrays of the list's length");
         assert!(!friction || list.spring.len() == slots, "a spring per slot");
+        assert!(list.rolling.is_empty() || (friction && list.rolling.len() == slots), "a rolling spring per slot, or none");
         assert!(list.row_start.len() == p.len + 1 && pair_slots.upper_start.len() == p.len + 1, "a row per particle");
         let out = SlotOutputs::<D> {
             slots,
@@ -90,6 +92,8 @@ impl<'a, D: Dim> PairStage<'a, D> {
             torque: DisjointSlots::new(slot_torque),
             normal_force: DisjointSlots::new(normal_force),
             spring: DisjointSlots::new(if friction { &mut list.spring[..] } else { &mut [] }),
+            rolls: !list.rolling.is_empty(),
+            rolling: DisjointSlots::new(&mut list.rolling[..]),
             zero: DisjointSlots::new(&mut pair_slots.zero),
             friction,
         };
@@ -160,7 +164,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
                 if overlap <= 0.0 || dist == 0.0 {
                     apart += 1;
                     if !unsafe { out.zero.read(k) } {
-                        unsafe { out.write(slots, None) };
+                        unsafe { out.write(slots, None, None) };
                     }
                     continue;
                 }
@@ -182,8 +186,19 @@ impl<'a, D: Dim> PairStage<'a, D> {
                     reduced_radius: reduced_radius(r[i], r[j]),
                 };
                 let spring = if friction { unsafe { out.spring.read(k) } } else { D::zero() };
-                let cf = contact_force(&c, self.table.get(mat[i], mat[j]), spring, friction);
-                unsafe { out.write(slots, Some((cf, a_i, a_j))) };
+                let pair = self.table.get(mat[i], mat[j]);
+                let cf = contact_force(&c, pair, spring, friction);
+                let rolled = out.rolls.then(|| {
+                    let (w, wh) = unsafe { ((p.angular_velocity.read(i), p.angular_velocity.read(j)), (p.angular_velocity_half.read(i), p.angular_velocity_half.read(j))) };
+                    let about_contact = |k: usize, a: f64| 1.0 / p.inv_inertia[k] + a * a / inv_m[k];
+                    let spin = Spin::<D> {
+                        rate: w.0 - w.1,
+                        turned: (wh.0 - wh.1) * self.increment,
+                        inertia: 1.0 / (1.0 / about_contact(i, a_i) + 1.0 / about_contact(j, a_j)),
+                    };
+                    rolling::contact_torque(&c, &spin, pair, cf.normal_force, unsafe { out.rolling.read(k) })
+                });
+                unsafe { out.write(slots, Some((cf, a_i, a_j)), rolled) };
             }
         }
         apart
@@ -216,20 +231,24 @@ struct SlotOutputs<'a, D: Dim> {
     torque: DisjointSlots<'a, D::AngVector>,
     normal_force: DisjointSlots<'a, f64>,
     spring: DisjointSlots<'a, D::Vector>,
+    /// The rolling springs' torques M^k, when some pair resists rolling (else empty).
+    rolling: DisjointSlots<'a, D::AngVector>,
+    rolls: bool,
     zero: DisjointSlots<'a, bool>,
     friction: bool,
 }
 
 impl<D: Dim> SlotOutputs<'_, D> {
     /// Writes a pair's slots (k, its mirror): the contact `cf` with the two grains' levers, as the
-    /// grain of row k sees it and, negated where the law is odd, as its partner does; zeros on
-    /// both sides when the grains do not touch, flagged as such.
+    /// grain of row k sees it and, negated where the law is odd, as its partner does, with the
+    /// rolling torque on row k's grain and its new spring (`rolled`, when it resists rolling);
+    /// zeros on both sides when the grains do not touch, flagged as such.
     ///
     /// # Safety
     /// Both slots are below `slots`, and no other thread reads or writes them meanwhile.
     #[inline(always)]
-    unsafe fn write(&self, (k, twin): (usize, usize), cf: Option<(ContactForce<D>, f64, f64)>) {
-        let (force, twin_force, normal_force, spring, twin_spring, torque, twin_torque) = match cf {
+    unsafe fn write(&self, (k, twin): (usize, usize), cf: Option<(ContactForce<D>, f64, f64)>, rolled: Option<(D::AngVector, D::AngVector)>) {
+        let (force, twin_force, normal_force, spring, twin_spring, mut torque, mut twin_torque) = match cf {
             Some((cf, a_k, a_twin)) => {
                 (cf.force, -cf.force, cf.normal_force, cf.spring, -cf.spring, cf.moment_arm_torque * a_k, cf.moment_arm_torque * a_twin)
             }
@@ -242,6 +261,12 @@ impl<D: Dim> SlotOutputs<'_, D> {
             self.force.write(twin, twin_force);
             self.normal_force.write(k, normal_force);
             self.normal_force.write(twin, normal_force);
+            if self.rolls {
+                let (moment, turned) = rolled.unwrap_or_default();
+                (torque, twin_torque) = (torque + moment, twin_torque - moment);
+                self.rolling.write(k, turned);
+                self.rolling.write(twin, -turned);
+            }
             if self.friction {
                 self.spring.write(k, spring);
                 self.spring.write(twin, twin_spring);

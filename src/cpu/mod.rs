@@ -59,6 +59,8 @@ pub struct CpuEngine<D: Dim> {
     /// Per wall slot: ξ_t and the torque on the particle (both empty when frictionless), the
     /// force on it, f_n.
     wall_spring: Vec<D::Vector>,
+    /// Per wall slot: the rolling spring's torque (empty unless some pair resists rolling).
+    wall_rolling: Vec<D::AngVector>,
     wall_torque: Vec<D::AngVector>,
     wall_force: Vec<D::Vector>,
     wall_normal_force: Vec<f64>,
@@ -106,8 +108,20 @@ impl<D: Dim> CpuEngine<D> {
                 wall_spring[i as usize * nw + w as usize] = s;
             }
         }
+        let rolls = model.pairs.has_rolling();
+        let mut wall_rolling = vec![Default::default(); if rolls { n * nw } else { 0 }];
+        if rolls {
+            for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_rolling) {
+                wall_rolling[i as usize * nw + w as usize] = s;
+            }
+        }
+        let pair_rolling = match rolls {
+            true if history.pair_rolling.len() == history.pairs.len() => history.pair_rolling.clone(),
+            true => vec![Default::default(); history.pairs.len()],
+            false => vec![],
+        };
         Self {
-            list: NeighborList::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone()),
+            list: NeighborList::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone(), pair_rolling),
             order: Order::identity(n),
             model,
             particles,
@@ -120,6 +134,7 @@ impl<D: Dim> CpuEngine<D> {
             normal_force: vec![],
             wall_slots: WallSlots::every_wall(n, nw),
             wall_spring,
+            wall_rolling,
             wall_torque: vec![],
             wall_force: vec![],
             wall_normal_force: vec![],
@@ -191,6 +206,9 @@ impl<D: Dim> CpuEngine<D> {
             &old_index,
             m.keeps_history(),
         );
+        if m.pairs.has_rolling() && self.list.rolling.is_empty() {
+            self.list.rolling = vec![Default::default(); self.list.partner.len()];
+        }
         self.pair_slots = neighbors::PairSlots::of(&self.list, &self.order.index, &m.domain, &p.position, &p.radius);
         self.position_at_build = self.particles.position.clone();
         self.reach_walls(t, &old_walls, &cells.particles);
@@ -239,6 +257,7 @@ impl<D: Dim> CpuEngine<D> {
             WallSlots::from_reach(wall_slots::reach(&p.position, &p.radius, &m.walls, t, m.skin), nw)
         };
         self.wall_spring = if m.keeps_history() { self.wall_slots.carry(old, &self.wall_spring, map) } else { vec![] };
+        self.wall_rolling = if m.pairs.has_rolling() { self.wall_slots.carry(old, &self.wall_rolling, map) } else { vec![] };
         self.wall_force = vec![D::zero(); self.wall_slots.len()];
         self.wall_torque = vec![Default::default(); if m.friction { self.wall_slots.len() } else { 0 }];
         self.wall_normal_force = vec![0.0; self.wall_slots.len()];
@@ -278,7 +297,7 @@ impl<D: Dim> CpuEngine<D> {
         self.stopwatch.stop("forces", t0);
         let t0 = self.stopwatch.start();
         let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
-        walls::walls(&mut self.particles, &m.walls, &m.pairs, m.friction, increment, t, &self.wall_slots, &mut self.wall_spring, wall_outputs);
+        walls::walls(&mut self.particles, &m.walls, &m.pairs, m.friction, increment, t, &self.wall_slots, (&mut self.wall_spring, &mut self.wall_rolling), wall_outputs);
         self.stopwatch.stop("walls", t0);
         self.forces_in_slots = true;
     }
@@ -308,7 +327,7 @@ impl<D: Dim> CpuEngine<D> {
         let motion = motion::Motion::of(&mut self.particles);
         let pairs = forces::PairStage::new(&motion, &m.domain, &m.pairs, (m.friction, increment, closing), &mut self.list, &mut self.pair_slots, slots);
         let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
-        let walls = walls::WallStage::new(&motion, &m.walls, &m.pairs, (m.friction, increment, t), &self.wall_slots, &mut self.wall_spring, wall_outputs);
+        let walls = walls::WallStage::new(&motion, &m.walls, &m.pairs, (m.friction, increment, t), &self.wall_slots, (&mut self.wall_spring, &mut self.wall_rolling), wall_outputs);
         // SAFETY: the sweep finishes (reads the sums of) a chunk only once every chunk up to it
         // has its pairs, and its walls just before; later chunks write no slot of its rows.
         let (pair_sums, (wall_start, wall_force, wall_torque)) = unsafe { (pairs.slot_sums(), walls.slot_sums()) };
@@ -503,6 +522,7 @@ impl<D: Dim> CpuEngine<D> {
                 order: &self.order,
                 wall_slots: &self.wall_slots,
                 wall_spring: &self.wall_spring,
+                wall_rolling: &self.wall_rolling,
                 wall_force: &self.wall_force,
                 step: self.step,
                 time: self.time(),
@@ -597,6 +617,7 @@ impl<D: Dim> CpuEngine<D> {
         let (list, _) = self.order.export_list(&self.list);
         let nw = self.model.walls.len();
         let wall_spring = self.dense_wall_slots(&self.wall_spring);
-        History { cd_floor: self.cd_floor, ..History::from_parts(&list, &wall_spring, nw) }
+        let wall_rolling = if self.wall_rolling.is_empty() { vec![] } else { self.dense_wall_slots(&self.wall_rolling) };
+        History { cd_floor: self.cd_floor, ..History::from_parts(&list, &wall_spring, &wall_rolling, nw) }
     }
 }

@@ -91,19 +91,23 @@ pub fn neighbors<D: Dim>(
         rest = tail;
     }
     rows.into_par_iter().for_each(|row| row.sort_unstable_by_key(|&j| index[j as usize]));
-    let spring = if friction {
-        (0..n)
+    // Each slot's springs from the old list's slot of the same pair, zero when it had none.
+    let (spring, rolling) = if friction {
+        let slots: Vec<Option<usize>> = (0..n)
             .into_par_iter()
             .flat_map_iter(|i| {
                 let r = row_start[i] as usize..row_start[i + 1] as usize;
                 let was = cells.particles[i] as usize;
-                partner[r].iter().map(move |&j| carried(old, old_index, was, index[j as usize]))
+                partner[r].iter().map(move |&j| old_slot(old, old_index, was, index[j as usize]))
             })
-            .collect()
+            .collect();
+        let spring = slots.par_iter().map(|k| k.map_or(D::zero(), |k| old.spring[k])).collect();
+        let rolling = if old.rolling.is_empty() { vec![] } else { slots.par_iter().map(|k| k.map_or(Default::default(), |k| old.rolling[k])).collect() };
+        (spring, rolling)
     } else {
-        vec![]
+        (vec![], vec![])
     };
-    NeighborList { row_start, partner, spring }
+    NeighborList { row_start, partner, spring, rolling }
 }
 
 /// A chunk's rows one after another, and where each row ends.
@@ -181,17 +185,14 @@ impl PairSlots {
     }
 }
 
-/// ξ_t of the old list's slot from old slot `was` to the partner of input index `key`, zero when
-/// absent (binary search: the old row is sorted by its partners' input index).
-fn carried<D: Dim>(old: &NeighborList<D>, old_index: &[u32], was: usize, key: u32) -> D::Vector {
+/// The old list's slot from old slot `was` to the partner of input index `key`, if it has one
+/// with springs (binary search: the old row is sorted by its partners' input index).
+fn old_slot<D: Dim>(old: &NeighborList<D>, old_index: &[u32], was: usize, key: u32) -> Option<usize> {
     if old.spring.is_empty() || was + 1 >= old.row_start.len() {
-        return D::zero();
+        return None;
     }
     let row = old.row(was);
-    match old.partner[row.clone()].binary_search_by_key(&key, |&p| old_index[p as usize]) {
-        Ok(k) => old.spring[row.start + k],
-        Err(_) => D::zero(),
-    }
+    old.partner[row.clone()].binary_search_by_key(&key, |&p| old_index[p as usize]).ok().map(|k| row.start + k)
 }
 
 /// The list of particles as they are given (not moved): binned, built in cell order and handed

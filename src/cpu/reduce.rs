@@ -43,6 +43,8 @@ pub struct ReduceInput<'a, D: Dim> {
     pub wall_slots: &'a WallSlots,
     /// ξ_t per wall slot (empty when frictionless).
     pub wall_spring: &'a [D::Vector],
+    /// The rolling spring's torque per wall slot (empty unless some pair resists rolling).
+    pub wall_rolling: &'a [D::AngVector],
     /// Force of each wall slot on its particle.
     pub wall_force: &'a [D::Vector],
     pub step: u64,
@@ -52,11 +54,12 @@ pub struct ReduceInput<'a, D: Dim> {
 /// (contacts, elastic energy, max overlap ratio) of a contact of overlap `ov` (ignored when ≤ 0),
 /// with the smaller and the reduced radius.
 #[inline]
-fn contact_terms(ov: f64, pair: &PairParams, spring2: f64, (smaller_radius, reduced_radius): (f64, f64)) -> (usize, f64, f64) {
+fn contact_terms<D: Dim>(ov: f64, pair: &PairParams, (spring2, rolling): (f64, Option<D::AngVector>), (smaller_radius, reduced_radius): (f64, f64)) -> (usize, f64, f64) {
     if ov <= 0.0 {
         return (0, 0.0, 0.0);
     }
-    (1, pair.elastic_energy(ov, reduced_radius, spring2), ov / (2.0 * smaller_radius))
+    let rolled = rolling.map_or(0.0, |m| crate::contact::rolling::energy::<D>(pair, ov, reduced_radius, m));
+    (1, pair.elastic_energy(ov, reduced_radius, spring2) + rolled, ov / (2.0 * smaller_radius))
 }
 
 /// Adds (count, energy, max ratio) triples.
@@ -93,15 +96,16 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
                 let d = D::norm(q.domain.minimum_image(p.position[j] - p.position[i]));
                 let pp = q.table.get(p.material[i], p.material[j]);
                 let (r_i, r_j) = (p.radius[i], p.radius[j]);
-                let t = contact_terms(r_i + r_j - d, pp, spring2(&q.list.spring, k), (r_i.min(r_j), reduced_radius(r_i, r_j)));
+                let t = contact_terms::<D>(r_i + r_j - d, pp, (spring2(&q.list.spring, k), q.list.rolling.get(k).copied()), (r_i.min(r_j), reduced_radius(r_i, r_j)));
                 acc = merge(acc, t);
             }
             for (w, wall) in q.walls.iter().enumerate() {
                 let pw = q.table.get(p.material[i], wall.material);
-                let t = contact_terms(
+                let slot = q.wall_slots.slot(i, w);
+                let t = contact_terms::<D>(
                     p.radius[i] - wall.distance(p.position[i], q.time),
                     pw,
-                    q.wall_slots.slot(i, w).map_or(0.0, |s| spring2(q.wall_spring, s)),
+                    (slot.map_or(0.0, |s| spring2(q.wall_spring, s)), slot.and_then(|s| q.wall_rolling.get(s).copied())),
                     (p.radius[i], p.radius[i]),
                 );
                 acc = merge(acc, t);

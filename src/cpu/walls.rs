@@ -7,6 +7,7 @@
 use super::chunks::{DisjointSlots, SlotView, CHUNK};
 use super::motion::Motion;
 use crate::boundary::{Wall, WallSlots};
+use crate::contact::rolling::{self, Spin};
 use crate::contact::{contact_force, contact_velocity, lever, ContactPoint};
 use crate::material::PairTable;
 use crate::math::Dim;
@@ -14,8 +15,9 @@ use crate::state::Particles;
 use rayon::prelude::*;
 
 /// Writes each slot's force on the particle to `wall_force` (also for the force on each wall),
-/// its torque to `wall_torque` and f_n to `normal_force`, and updates `spring` (the last two
-/// empty when frictionless), each per slot of `slots`; `increment` as in
+/// its torque to `wall_torque` and f_n to `normal_force`, and updates the springs (tangential
+/// and rolling; the torques and springs empty when frictionless, the rolling springs unless
+/// some pair resists rolling), each per slot of `slots`; `increment` as in
 /// [`crate::cpu::forces::pairs`]. Only the walls in reach are visited; those apart get zeros.
 #[allow(clippy::too_many_arguments)]
 pub fn walls<D: Dim>(
@@ -26,11 +28,11 @@ pub fn walls<D: Dim>(
     increment: f64,
     t: f64,
     slots: &WallSlots,
-    spring: &mut [D::Vector],
+    springs: (&mut [D::Vector], &mut [D::AngVector]),
     outputs: (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) {
     let motion = Motion::of(p);
-    let stage = WallStage::new(&motion, walls, table, (friction, increment, t), slots, spring, outputs);
+    let stage = WallStage::new(&motion, walls, table, (friction, increment, t), slots, springs, outputs);
     (0..motion.len.div_ceil(CHUNK)).into_par_iter().for_each(|c| stage.chunk(c));
 }
 
@@ -45,13 +47,15 @@ pub struct WallStage<'a, D: Dim> {
     t: f64,
     slots: &'a WallSlots,
     spring: DisjointSlots<'a, D::Vector>,
+    rolling: DisjointSlots<'a, D::AngVector>,
+    rolls: bool,
     force: DisjointSlots<'a, D::Vector>,
     torque: DisjointSlots<'a, D::AngVector>,
     normal_force: DisjointSlots<'a, f64>,
 }
 
 impl<'a, D: Dim> WallStage<'a, D> {
-    /// The stage writing `outputs` (force, torque and f_n per wall slot, sized here) and `spring`;
+    /// The stage writing `outputs` (force, torque and f_n per wall slot, sized here) and the springs;
     /// `(friction, increment, t)` as in [`walls`].
     pub fn new(
         p: &'a Motion<'a, D>,
@@ -59,7 +63,7 @@ impl<'a, D: Dim> WallStage<'a, D> {
         table: &'a PairTable,
         (friction, increment, t): (bool, f64, f64),
         slots: &'a WallSlots,
-        spring: &'a mut [D::Vector],
+        (spring, rolling): (&'a mut [D::Vector], &'a mut [D::AngVector]),
         (wall_force, wall_torque, normal_force): (&'a mut Vec<D::Vector>, &'a mut Vec<D::AngVector>, &'a mut Vec<f64>),
     ) -> Self {
         let n = slots.len();
@@ -67,6 +71,7 @@ impl<'a, D: Dim> WallStage<'a, D> {
         wall_torque.resize(if friction { n } else { 0 }, Default::default());
         normal_force.resize(n, 0.0);
         assert!(slots.start.len() == p.len + 1 && (!friction || spring.len() == n), "wall slots of these particles");
+        assert!(rolling.is_empty() || (friction && rolling.len() == n), "a rolling spring per wall slot, or none");
         Self {
             p,
             walls,
@@ -76,6 +81,8 @@ impl<'a, D: Dim> WallStage<'a, D> {
             t,
             slots,
             spring: DisjointSlots::new(if friction { spring } else { &mut [] }),
+            rolls: !rolling.is_empty(),
+            rolling: DisjointSlots::new(rolling),
             force: DisjointSlots::new(wall_force),
             torque: DisjointSlots::new(wall_torque),
             normal_force: DisjointSlots::new(normal_force),
@@ -109,6 +116,9 @@ impl<'a, D: Dim> WallStage<'a, D> {
                             self.spring.write(s, D::zero());
                             self.torque.write(s, Default::default());
                         }
+                        if self.rolls {
+                            self.rolling.write(s, Default::default());
+                        }
                     }
                     continue;
                 }
@@ -126,11 +136,20 @@ impl<'a, D: Dim> WallStage<'a, D> {
                     reduced_radius: r[i],
                 };
                 let spring = if friction { unsafe { self.spring.read(s) } } else { D::zero() };
-                let cf = contact_force(&c, self.table.get(mat[i], wall.material), spring, friction);
+                let pair = self.table.get(mat[i], wall.material);
+                let cf = contact_force(&c, pair, spring, friction);
+                let mut torque = cf.moment_arm_torque * a;
+                if self.rolls {
+                    // A wall does not turn, and its inertia is infinite.
+                    let spin = Spin::<D> { rate: w, turned: wh * self.increment, inertia: 1.0 / p.inv_inertia[i] + a * a / inv_m[i] };
+                    let (moment, turned) = rolling::contact_torque(&c, &spin, pair, cf.normal_force, unsafe { self.rolling.read(s) });
+                    torque = torque + moment;
+                    unsafe { self.rolling.write(s, turned) };
+                }
                 unsafe {
                     if friction {
                         self.spring.write(s, cf.spring);
-                        self.torque.write(s, cf.moment_arm_torque * a);
+                        self.torque.write(s, torque);
                     }
                     self.force.write(s, cf.force);
                     self.normal_force.write(s, cf.normal_force);

@@ -89,6 +89,9 @@ impl<D: Dim> GpuEngine<D> {
         if model.integrator == crate::model::Integrator::Gear {
             return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
         }
+        if model.pairs.has_rolling() {
+            return Err(GpuError::Unsupported("rolling_friction: rolling resistance is not on the GPU yet (the CPU runs it: --backend cpu)".into()));
+        }
         Ok(())
     }
 
@@ -583,7 +586,7 @@ impl<D: Dim> GpuEngine<D> {
         let (list, _) = self.lists[self.current].read_springs(&self.ctx, &self.order()?, self.variant.friction)?;
         let (wall_spring, _, _) = self.wall_slots()?;
         let cd_floor = self.cd.as_ref().map_or(0.0, |cd| cd.floor);
-        Ok(History { cd_floor, ..History::from_parts(&list, &wall_spring, self.n_walls as usize) })
+        Ok(History { cd_floor, ..History::from_parts(&list, &wall_spring, &[], self.n_walls as usize) })
     }
 
     /// The list with the force of every slot and wall slot, for measurements.

@@ -286,7 +286,7 @@ impl List {
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
         let spring = if friction { read_f32x4(ctx, &self.spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
-        Ok(order.export_list(&NeighborList { row_start, partner, spring }))
+        Ok(order.export_list(&NeighborList { row_start, partner, spring, rolling: vec![] }))
     }
 
     /// The list with its springs, and per slot the force and f_n (from `slot_force`, written by
@@ -330,7 +330,7 @@ impl Buffers {
         let reach = gpu_reach(walls, n, nw);
         let columns = columns(nw) as u64;
         let blocks = (n as u32).div_ceil(BLOCK) as u64;
-        let old = NeighborList::<D>::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone());
+        let old = NeighborList::<D>::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone(), vec![]);
         let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), friction), List::upload(ctx, &old, friction)];
         let buffers = Buffers {
             params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),

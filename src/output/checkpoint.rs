@@ -2,7 +2,8 @@
 //! versioned binary file (magic, the dimension as one byte, then postcard). A run resumed from
 //! one equals an uninterrupted run bit for bit: the forces of a step depend only on touching
 //! pairs, whose springs are stored. A checkpoint names what it was made from (the scene's physics,
-//! [`crate::scene::Setup::provenance`]), so a resume with other physics is refused.
+//! [`crate::scene::Setup::provenance`]), so a resume with other physics is refused. Format 4 (before
+//! rolling springs) is read too, as a checkpoint without them.
 
 use super::write_atomic;
 use crate::history::History;
@@ -11,7 +12,9 @@ use crate::state::Particles;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SABLECK4";
+const MAGIC: &[u8; 8] = b"SABLECK5";
+/// The format before rolling springs, read and converted.
+const FORMAT_4: u8 = b'4';
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
@@ -30,6 +33,38 @@ pub struct Checkpoint<D: Dim> {
     pub made_from: Vec<(String, String)>,
     /// The CD solver's totals since the last series row, which the resumed row continues.
     pub cd_since_row: crate::cd::Totals,
+}
+
+/// Format 4: the same but for its history, which had no rolling springs.
+#[derive(Deserialize)]
+#[serde(bound = "")]
+struct Checkpoint4<D: Dim> {
+    dimension: u32,
+    step: u64,
+    dt: f64,
+    particles: Particles<D>,
+    history: History4<D>,
+    walls: Vec<crate::boundary::Wall<D>>,
+    made_from: Vec<(String, String)>,
+    cd_since_row: crate::cd::Totals,
+}
+
+#[derive(Deserialize)]
+#[serde(bound = "")]
+struct History4<D: Dim> {
+    pairs: Vec<[u32; 2]>,
+    pair_spring: Vec<D::Vector>,
+    wall_pairs: Vec<[u32; 2]>,
+    wall_spring: Vec<D::Vector>,
+    cd_floor: f64,
+}
+
+impl<D: Dim> From<Checkpoint4<D>> for Checkpoint<D> {
+    fn from(c: Checkpoint4<D>) -> Self {
+        let h = c.history;
+        let history = History { pairs: h.pairs, pair_spring: h.pair_spring, wall_pairs: h.wall_pairs, wall_spring: h.wall_spring, cd_floor: h.cd_floor, ..Default::default() };
+        Self { dimension: c.dimension, step: c.step, dt: c.dt, particles: c.particles, history, walls: c.walls, made_from: c.made_from, cd_since_row: c.cd_since_row }
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -67,7 +102,13 @@ impl<D: Dim> Checkpoint<D> {
         if dimension != D::DIM {
             return Err(invalid(format!("a {dimension}D checkpoint, the scene is {}D", D::DIM)));
         }
-        let c: Self = postcard::from_bytes(&bytes[MAGIC.len() + 1..]).map_err(|e| invalid(e.to_string()))?;
+        let body = &bytes[MAGIC.len() + 1..];
+        let c: Self = if bytes[MAGIC.len() - 1] == FORMAT_4 {
+            postcard::from_bytes::<Checkpoint4<D>>(body).map(Self::from)
+        } else {
+            postcard::from_bytes(body)
+        }
+        .map_err(|e| invalid(e.to_string()))?;
         if c.dimension as usize != D::DIM {
             return Err(invalid(format!("a {}D checkpoint in a {}D header", c.dimension, D::DIM)));
         }
@@ -93,6 +134,8 @@ impl<D: Dim> Checkpoint<D> {
         let sorted = |pairs: &[[u32; 2]]| pairs.windows(2).all(|w| w[0] < w[1]);
         if h.pairs.len() != h.pair_spring.len()
             || h.wall_pairs.len() != h.wall_spring.len()
+            || !(h.pair_rolling.is_empty() || h.pair_rolling.len() == h.pairs.len())
+            || !(h.wall_rolling.is_empty() || h.wall_rolling.len() == h.wall_pairs.len())
             || h.pairs.iter().any(|&[i, j]| i as usize >= n || j as usize >= n || i == j)
             || h.wall_pairs.iter().any(|&[i, _]| i as usize >= n)
             || !sorted(&h.pairs)
@@ -116,11 +159,12 @@ pub fn dimension_of(path: &Path) -> Result<usize, CheckpointError> {
 
 /// The dimension in a checkpoint's header (magic, then one byte), or why it is not one.
 fn check_header(bytes: &[u8]) -> Result<usize, String> {
-    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+    let readable = bytes.len() >= MAGIC.len() && bytes.starts_with(&MAGIC[..7]) && (bytes[7] == MAGIC[7] || bytes[7] == FORMAT_4);
+    if !readable {
         if bytes.starts_with(&MAGIC[..7]) && bytes.len() >= MAGIC.len() {
             return Err(format!(
-                "format {} (an older sable); this one reads format {}: run the scene again",
-                bytes[7] as char, MAGIC[7] as char
+                "format {} (an older sable); this one reads formats {} and {}: run the scene again",
+                bytes[7] as char, FORMAT_4 as char, MAGIC[7] as char
             ));
         }
         return Err("wrong magic bytes".into());

@@ -292,6 +292,8 @@ impl Scene {
                 damping,
                 tangential_damping_ratio: non_negative(&f("tangential_damping_ratio"), m.tangential_damping_ratio)?,
                 adhesion: non_negative(&f("adhesion"), m.adhesion)?,
+                rolling_friction: non_negative(&f("rolling_friction"), m.rolling_friction)?,
+                rolling_damping: non_negative(&f("rolling_damping"), m.rolling_damping.unwrap_or(0.3))?,
             });
         }
         let pairs = PairTable::new(&materials).map_err(|e| self.err("material", e))?;
@@ -806,6 +808,12 @@ impl Scene {
             }
         };
         let friction = pairs.has_friction();
+        if pairs.has_rolling() && !friction {
+            return Err(self.err("material", "rolling_friction needs friction > 0: without friction the grains' rotations are not integrated"));
+        }
+        if pairs.has_rolling() && method != Method::Md {
+            return Err(self.err("material", "rolling_friction in contact dynamics is not built yet (method = \"md\" runs it)"));
+        }
         let wall_margin = match s.measure.wall_margin {
             Some(x) => non_negative("measure.wall_margin", x)?,
             None => 0.0,

@@ -168,6 +168,11 @@ pub struct MaterialSpec {
     /// its materials'); default 0.
     #[serde(default)]
     pub adhesion: f64,
+    /// μ_r: rolling resistance (the torque against rolling is capped at μ_r R* f_n); default 0.
+    #[serde(default)]
+    pub rolling_friction: f64,
+    /// η_r, the rolling dashpot's ratio to critical; default 0.3 (Ai et al. 2011).
+    pub rolling_damping: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -16,6 +16,8 @@ pub fn material(normal_stiffness: f64, restitution: f64, friction: f64, mapping:
         damping: NormalDamping::Restitution { restitution, mapping },
         tangential_damping_ratio: 0.0,
         adhesion: 0.0,
+        rolling_friction: 0.0,
+        rolling_damping: 0.0,
     }
 }
 
