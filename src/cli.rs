@@ -100,6 +100,10 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run { scene, out, frames, resume, backend, threads, overwrite, profile } => {
             (|| -> Result<(), RunError> {
+                // Something shows while a large scene is read and built (a terminal only).
+                if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+                    eprintln!("sable: reading and building {} …", scene.display());
+                }
                 let scene = Scene::load(&scene)?;
                 let opts = RunOptions { out, frames, resume, backend, overwrite, profile };
                 // SIGINT/SIGTERM: checkpoint at the next step and stop cleanly.

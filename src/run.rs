@@ -267,6 +267,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
         b
     });
     let clock = Instant::now();
+    // The bar moves at least once a second between output intervals.
+    let mut ticked = Instant::now();
     let mut last_good: Option<Checkpoint<D>> = None;
     let mut budget: Option<EnergyBudget<D>> = None;
     let mut cap_reported = false;
@@ -355,6 +357,10 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             let observed_step = on_output || servo_due || step == plan.n_steps || e.model().cd().is_some();
             if !observed_step && e.advance()? {
                 take_times(&mut e, &mut stages, step)?;
+                if let Some(b) = bar.as_ref().filter(|_| ticked.elapsed().as_secs_f64() >= 1.0) {
+                    b.set_position(step + 1);
+                    ticked = Instant::now();
+                }
                 continue;
             }
             if observed_step {
