@@ -416,6 +416,40 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         + listed * slot
         + listed / 2 * (4 + 8);
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
+    // The frames' size, from a frame as `run` would write it (ASCII VTK, the default) of the first
+    // 4096 grains, scaled to all, with every number at full width (a grain at rest writes its
+    // zeros short; a moving one does not).
+    let p = &s.particles;
+    let k = n.min(4096);
+    let spin = vec![D::ang_from_slice(&[0.1234567890123456; 3][..D::ANG_DIM]).expect("ANG_DIM components"); k];
+    let frame = crate::output::frames::Frame::<D> {
+        time: 0.0,
+        id: &p.id[..k],
+        position: &p.position[..k],
+        radius: &p.radius[..k],
+        velocity: &p.position[..k],
+        angular_velocity: &spin,
+        force: &p.position[..k],
+    };
+    let outputs = s.plan.n_steps / s.plan.output_every + 1;
+    let scaled = |b: u64| (b as f64 * n as f64 / k.max(1) as f64) as u64;
+    let (each, csv) = (scaled(frame.bytes(FrameFormat::Vtu)), scaled(frame.bytes(FrameFormat::Csv)));
+    let all = each as f64 * outputs as f64;
+    println!(
+        "output          {outputs} frames of {:.2} MiB (vtu particles, besides their contact networks; {:.2} MiB as csv): {:.1} MiB in all",
+        each as f64 / (1 << 20) as f64,
+        csv as f64 / (1 << 20) as f64,
+        all / (1 << 20) as f64
+    );
+    // Very large, or a frame at nearly every step of a long run.
+    if all > 10.0 * (1u64 << 30) as f64 || (outputs > 1000 && s.plan.output_every <= 10) {
+        println!(
+            "warning         the frames will take {:.1} GiB, one every {} steps: raise time.output_interval, or run with \
+             --frames csv or none",
+            all / (1u64 << 30) as f64,
+            s.plan.output_every
+        );
+    }
     println!("memory (cpu)    {:.2} MiB", bytes as f64 / (1 << 20) as f64);
     let cells = crate::neighbor::Hierarchy::new(&m.domain, &s.particles.radius, m.skin).n_cells();
     let (total, largest) = crate::gpu::memory_estimate(m, n, cells, listed, wall_slots);

@@ -159,9 +159,15 @@ fn check_and_info_describe_the_run() {
     let o = sable(&["check", &path]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for needle in ["particles       61", "contact time", "t_c / 50.0", "stability limit", "memory"] {
+    for needle in ["particles       61", "contact time", "t_c / 50.0", "stability limit", "memory", "output          9 frames of"] {
         assert!(stdout.contains(needle), "{needle:?} in {stdout}");
     }
+    assert!(!stdout.contains("the frames will take"), "{stdout}");
+    // A frame at nearly every step of a long run: its size is warned of.
+    let chatty = write(dir.path(), "chatty.toml", &BASE.replace("duration = 0.02", "duration = 0.5").replace("output_interval = 0.0025", "output_interval = 1e-5"));
+    let o = sable(&["check", &chatty]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && stdout.contains("the frames will take"), "{stdout}");
     // Hertz's contact time at the impact speed the scene sets or implies.
     let hertz = write(dir.path(), "hertz.toml", &BASE.replace("normal_stiffness = 1.0e5", "youngs_modulus = 1e8\npoisson_ratio = 0.3"));
     let o = sable(&["check", &hertz]);

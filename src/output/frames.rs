@@ -37,6 +37,27 @@ impl<D: Dim> Frame<'_, D> {
         }
     }
 
+    /// The bytes the frame takes in `format`.
+    pub fn bytes(&self, format: FrameFormat) -> u64 {
+        struct Count(u64);
+        impl Write for Count {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                self.0 += b.len() as u64;
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let mut count = Count(0);
+        let written = match format {
+            FrameFormat::Vtu => self.write_vtu(&mut count),
+            FrameFormat::Csv => self.write_csv(&mut count),
+            FrameFormat::None => Ok(()),
+        };
+        written.map_or(0, |()| count.0)
+    }
+
     fn write_csv(&self, w: &mut dyn Write) -> std::io::Result<()> {
         let mut c = csv::Writer::from_writer(w);
         c.write_record(["id", "x", "y", "z", "r", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz"])?;
