@@ -91,22 +91,12 @@ pub fn neighbors<D: Dim>(
         rest = tail;
     }
     rows.into_par_iter().for_each(|row| row.sort_unstable_by_key(|&j| index[j as usize]));
-    // Each slot's springs from the old list's slot of the same pair, zero when it had none.
-    let (spring, rolling) = if friction {
-        let slots: Vec<Option<usize>> = (0..n)
-            .into_par_iter()
-            .flat_map_iter(|i| {
-                let r = row_start[i] as usize..row_start[i + 1] as usize;
-                let was = cells.particles[i] as usize;
-                partner[r].iter().map(move |&j| old_slot(old, old_index, was, index[j as usize]))
-            })
-            .collect();
-        let spring = slots.par_iter().map(|k| k.map_or(D::zero(), |k| old.spring[k])).collect();
-        let rolling = if old.rolling.is_empty() { vec![] } else { slots.par_iter().map(|k| k.map_or(Default::default(), |k| old.rolling[k])).collect() };
-        (spring, rolling)
-    } else {
-        (vec![], vec![])
-    };
+    // Each slot's springs from the old list's slot of the same pair, zero when it had none (the
+    // rolling springs only where the old list has them).
+    let lists = (old, old_index, index);
+    let rows = (&row_start[..], &partner[..], &cells.particles[..]);
+    let spring = if friction { carry(&old.spring, lists, rows) } else { vec![] };
+    let rolling = if friction && !old.rolling.is_empty() { carry(&old.rolling, lists, rows) } else { vec![] };
     NeighborList { row_start, partner, spring, rolling }
 }
 
@@ -193,6 +183,23 @@ fn old_slot<D: Dim>(old: &NeighborList<D>, old_index: &[u32], was: usize, key: u
     }
     let row = old.row(was);
     old.partner[row.clone()].binary_search_by_key(&key, |&p| old_index[p as usize]).ok().map(|k| row.start + k)
+}
+
+/// Per slot of the new rows (`row_start`, `partner`, the old slot `was` of each row's particle),
+/// the value of the old list's slot of the same pair, or the default where it had none.
+fn carry<T: Copy + Default + Send + Sync, D: Dim>(
+    values: &[T],
+    (old, old_index, index): (&NeighborList<D>, &[u32], &[u32]),
+    (row_start, partner, was): (&[u32], &[u32], &[u32]),
+) -> Vec<T> {
+    (0..row_start.len() - 1)
+        .into_par_iter()
+        .flat_map_iter(|i| {
+            let r = row_start[i] as usize..row_start[i + 1] as usize;
+            let was = was[i] as usize;
+            partner[r].iter().map(move |&j| old_slot(old, old_index, was, index[j as usize]).map_or_else(T::default, |k| values[k]))
+        })
+        .collect()
 }
 
 /// The list of particles as they are given (not moved): binned, built in cell order and handed
