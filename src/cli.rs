@@ -343,7 +343,7 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
     println!("friction        {friction}");
     let (normal, tangential) = m.pairs.laws();
     let mut laws = vec![format!("{normal:?} normal law, {tangential:?} tangential stiffness")];
-    if m.pairs.entries.iter().any(|p| p.adhesion > 0.0) {
+    if m.pairs.has_adhesion() {
         laws.push("adhesion".into());
     }
     if m.pairs.has_rolling() {

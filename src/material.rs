@@ -93,24 +93,18 @@ impl PairParams {
     /// The tangent normal stiffness ∂f_n/∂ξ_n of a static contact carrying `force` (N) at reduced
     /// radius R* (m), N/m: k_n (linear); 3/2 K √(R* ξ) at ξ = (f/(K √R*))^{2/3} (Hertz).
     pub fn stiffness_under(&self, force: f64, reduced_radius: f64) -> f64 {
-        match self.normal_law {
-            NormalLaw::Linear => self.normal_stiffness,
-            NormalLaw::Hertz => {
-                let overlap = (force / (self.normal_stiffness * reduced_radius.sqrt())).powf(2.0 / 3.0);
-                1.5 * self.stiffness(overlap, reduced_radius).0
-            }
-        }
+        let overlap = match self.normal_law {
+            NormalLaw::Linear => force / self.normal_stiffness,
+            NormalLaw::Hertz => (force / (self.normal_stiffness * reduced_radius.sqrt())).powf(2.0 / 3.0),
+        };
+        self.normal_law.tangent_stiffness(self.stiffness(overlap, reduced_radius).0)
     }
     /// The tangent stiffnesses (∂f_n/∂ξ_n, κ_t) at the largest overlap of a collision at speed v
     /// ([`Self::binary_collision`]), which bound the stable time step, N/m.
     pub fn stiffness_at_impact(&self, m_eff: f64, reduced_radius: f64, speed: f64) -> (f64, f64) {
         let overlap = self.binary_collision(m_eff, reduced_radius, speed).2;
         let (k_n, k_t) = self.stiffness(overlap, reduced_radius);
-        let tangent = match self.normal_law {
-            NormalLaw::Linear => 1.0,
-            NormalLaw::Hertz => 1.5,
-        };
-        (tangent * k_n, k_t)
+        (self.normal_law.tangent_stiffness(k_n), k_t)
     }
 }
 
@@ -307,6 +301,10 @@ impl PairTable {
     /// laws differ).
     pub fn laws(&self) -> (NormalLaw, TangentialLaw) {
         self.entries.first().map_or(Default::default(), |p| (p.normal_law, p.tangential_law))
+    }
+    /// True when some pair adheres.
+    pub fn has_adhesion(&self) -> bool {
+        self.entries.iter().any(|p| p.adhesion > 0.0)
     }
     /// True when some pair resists rolling: only then is rolling history kept.
     pub fn has_rolling(&self) -> bool {

@@ -57,6 +57,15 @@ pub struct ContactPoint<D: Dim> {
     pub reduced_radius: f64,
 }
 
+/// A contact's spring `spring` turned into the current tangent plane, where `projected` is its
+/// part in that plane: that part stretched back to the spring's length (`norm`), so a contact that
+/// turns keeps its stored spring. The tangential and the rolling springs both turn this way.
+#[inline(always)]
+pub fn turned_into_plane<V: crate::math::VectorOps>(spring: V, projected: V, norm: impl Fn(V) -> f64) -> V {
+    let (length, projected_length) = (norm(spring), norm(projected));
+    if projected_length > 0.0 { projected * (length / projected_length) } else { projected }
+}
+
 /// R* = r_i r_j / (r_i + r_j), m.
 #[inline]
 pub fn reduced_radius(r_i: f64, r_j: f64) -> f64 {

@@ -27,6 +27,15 @@ impl NormalLaw {
             NormalLaw::Hertz => (reduced_radius * overlap).sqrt(),
         }
     }
+    /// The tangent stiffness ∂f/∂ξ of a spring of (secant) stiffness k at ξ_n: k (linear) or 3/2 k
+    /// (Hertz, f ∝ ξ^{3/2}), N/m.
+    #[inline]
+    pub fn tangent_stiffness(self, stiffness: f64) -> f64 {
+        match self {
+            NormalLaw::Linear => stiffness,
+            NormalLaw::Hertz => 1.5 * stiffness,
+        }
+    }
     /// The elastic energy ∫ f dξ of a spring of stiffness k (at ξ_n) compressed by ξ_n: k ξ²/2
     /// (linear) or 2/5 k ξ² (Hertz, f ∝ ξ^{3/2}), J.
     #[inline]

@@ -29,10 +29,7 @@ pub fn elastic_plastic<D: Dim>(
 ) -> (D::AngVector, D::AngVector) {
     // w − n (n·w): the part of an angular vector normal to n (in 2D all of it).
     let rolling = |w: D::AngVector| D::cross(n, D::ang_cross(w, n));
-    let length = D::ang_dot(spring, spring).sqrt();
-    let projected = rolling(spring);
-    let projected_length = D::ang_dot(projected, projected).sqrt();
-    let rotated = if projected_length > 0.0 { projected * (length / projected_length) } else { projected };
+    let rotated = super::turned_into_plane(spring, rolling(spring), |w| D::ang_dot(w, w).sqrt());
     let trial = rotated - rolling(increment) * stiffness;
     let size = D::ang_dot(trial, trial).sqrt();
     if size > limit {

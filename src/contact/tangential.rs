@@ -50,10 +50,7 @@ pub fn coulomb_spring<D: Dim>(
     friction: f64,
     normal_force: f64,
 ) -> (D::Vector, D::Vector) {
-    let length = D::norm(spring);
-    let projected = spring - n * D::dot(spring, n);
-    let projected_length = D::norm(projected);
-    let rotated = if projected_length > 0.0 { projected * (length / projected_length) } else { projected };
+    let rotated = super::turned_into_plane(spring, spring - n * D::dot(spring, n), D::norm);
     let spring = rotated + increment;
     let trial = -(spring * stiffness) - tangential_velocity * damping;
     let trial_norm = D::norm(trial);

@@ -634,7 +634,7 @@ impl Scene {
             let r = &mut r_min[particles.material[i] as usize];
             *r = r.min(particles.radius[i]);
         }
-        let hertz = pairs.entries.iter().any(|p| p.normal_law == crate::contact::normal::NormalLaw::Hertz);
+        let hertz = pairs.laws().0 == crate::contact::normal::NormalLaw::Hertz;
         let impact_speed = match (s.time.impact_speed, hertz) {
             (Some(_), false) => {
                 return Err(self.err("time.impact_speed", "sets Hertz's contact time (youngs_modulus); linear springs' does not depend on the speed"))

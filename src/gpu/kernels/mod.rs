@@ -91,7 +91,7 @@ impl Variant {
     /// contact force for CD's warm start), its dimension and its laws.
     pub fn of<D: crate::math::Dim>(model: &crate::model::Model<D>) -> Self {
         let hertz_mindlin = model.pairs.laws().0 == crate::contact::normal::NormalLaw::Hertz;
-        let adhesion = model.pairs.entries.iter().any(|p| p.adhesion > 0.0);
+        let adhesion = model.pairs.has_adhesion();
         Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion }
     }
     pub fn constants(&self) -> [(&'static str, f64); 5] {
