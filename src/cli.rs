@@ -24,7 +24,8 @@ enum Command {
         scene: PathBuf,
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Frame format: VTK XML (.vtu, ParaView), CSV, or none.
+        /// Frame format: VTK XML (.vtu, ParaView; binary arrays, or vtu-ascii), CSV (particles and
+        /// contacts), or none.
         #[arg(long, value_enum, default_value = "vtu")]
         frames: FrameFormat,
         /// Continue from a checkpoint written by an earlier run of the same scene (its series and

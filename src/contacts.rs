@@ -67,3 +67,58 @@ pub fn contacts<D: Dim>(
     }
     out
 }
+
+/// One touching contact of a force evaluation as output reads it: the members by id (`second` is
+/// a wall index when `wall`), the branch vector ℓ from the first grain's centre to the second's
+/// (to the contact point on a wall), the force on the first grain, and f_n = −f·n with n = ℓ/|ℓ|
+/// (positive in compression); the tangential force is f + f_n n.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record<D: Dim> {
+    pub first: u32,
+    pub second: u32,
+    pub wall: bool,
+    pub branch: D::Vector,
+    pub force: D::Vector,
+    pub normal_force: f64,
+}
+
+impl<D: Dim> Record<D> {
+    /// The force's part in the tangent plane, N.
+    pub fn tangential_force(&self) -> D::Vector {
+        let n = self.branch * (1.0 / D::norm(self.branch));
+        self.force + n * self.normal_force
+    }
+}
+
+/// Every touching contact of `c` (pairs once, i < j, then wall contacts), for particles `p` at
+/// the positions of the evaluation at time `time` (s): a pair that overlaps or carries a force
+/// (contact dynamics' contacts may carry one at a gap), a particle within its radius of a wall or
+/// pushed by it. Touching pairs whose force the law clamps to zero are kept, so the count is the
+/// series' `n_contacts`.
+pub fn records<D: Dim>(p: &Particles<D>, domain: &crate::boundary::Domain<D>, walls: &[crate::boundary::Wall<D>], time: f64, c: &ContactState<D>) -> Vec<Record<D>> {
+    let mut out = Vec::new();
+    for i in 0..p.len() {
+        for k in c.list.row(i) {
+            let j = c.list.partner[k] as usize;
+            if j <= i {
+                continue;
+            }
+            let branch = domain.minimum_image(p.position[j] - p.position[i]);
+            let (dist, force) = (D::norm(branch), c.slot_force[k]);
+            if (dist < p.radius[i] + p.radius[j] || force != D::zero()) && dist > 0.0 {
+                let normal_force = -D::dot(force, branch) / dist;
+                out.push(Record { first: p.id[i], second: p.id[j], wall: false, branch, force, normal_force });
+            }
+        }
+    }
+    for (k, &force) in c.wall_force.iter().enumerate() {
+        let (i, w) = (k / walls.len(), k % walls.len());
+        let wall = &walls[w];
+        let h = wall.distance(p.position[i], time);
+        if (h < p.radius[i] || force != D::zero()) && h > 0.0 {
+            let branch = wall.normal * -h;
+            out.push(Record { first: p.id[i], second: w as u32, wall: true, branch, force, normal_force: D::dot(force, wall.normal) });
+        }
+    }
+    out
+}

@@ -11,7 +11,7 @@ use crate::math::Dim;
 use crate::model::Model;
 use crate::state::Particles;
 
-pub trait Engine<D: Dim> {
+pub trait Engine<D: Dim>: Send {
     /// "cpu (...)" or "gpu (adapter)".
     fn backend(&self) -> String;
     fn model(&self) -> &Model<D>;

@@ -413,9 +413,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
             // Servo walls: new velocities from the forces on them, every `interval` steps.
             let mut stress_reached = servo.is_none();
             if let (Some(sv), Some(o)) = (&servo, &observed) {
-                let mut walls = e.model().walls.clone();
-                let contacts_per_grain = 2.0 * o.n_contacts as f64 / o.n_particles.max(1) as f64;
-                stress_reached = sv.update(&e.model().domain, &mut walls, &o.wall_force, contacts_per_grain, o.time) < sv.tolerance;
+                let (walls, error) = sv.turn(&e.model().domain, &e.model().walls, o);
+                stress_reached = error < sv.tolerance;
                 if servo_due {
                     e.set_walls(walls);
                 }
@@ -462,11 +461,16 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     };
                     let stem = frames_dir.join(format!("{frame_index:06}"));
                     frame.write(opts.frames, &stem).map_err(|e| (stem.clone(), e))?;
-                    if opts.frames == FrameFormat::Vtu {
+                    let network = || crate::contacts::records(&p, &m.domain, &m.walls, o.time, &contacts);
+                    if let Some(encoding) = opts.frames.vtu() {
                         let path = frames_dir.join(format!("{frame_index:06}_contacts.vtu"));
-                        crate::output::frames::write_network_vtu(&path, &p, &m.domain, &contacts, o.time).map_err(|e| (path, e))?;
+                        crate::output::frames::write_network_vtu(&path, &p, &network(), o.time, encoding).map_err(|e| (path, e))?;
                         let path = opts.out.join(crate::output::frames::COLLECTION);
                         crate::output::frames::write_collection(&path, &series.times).map_err(|e| (path, e))?;
+                    }
+                    if opts.frames == FrameFormat::Csv {
+                        let path = frames_dir.join(format!("{frame_index:06}_contacts.csv"));
+                        crate::output::frames::write_network_csv(&path, &network()).map_err(|e| (path, e))?;
                     }
                     if step == plan.n_steps || at_rest {
                         let path = opts.out.join("forces.csv");

@@ -264,7 +264,7 @@ fn vtu_frames_carry_the_contact_network() {
     let dir = tempfile::tempdir().unwrap();
     let path = write(dir.path(), "net.toml", &BASE.replace("duration = 0.02", "duration = 0.1"));
     let out = dir.path().join("out");
-    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--backend", "cpu", "--frames", "vtu-ascii"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let particles = std::fs::read_to_string(out.join("frames/000040.vtu")).unwrap();
     assert!(particles.contains(r#"NumberOfPoints="61""#));
@@ -273,9 +273,27 @@ fn vtu_frames_carry_the_contact_network() {
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let last: Vec<&str> = series.lines().last().unwrap().split(',').collect();
     let contacts: usize = last[3].parse().unwrap();
-    assert!(cells > 10 && cells < contacts, "{cells} pair lines, {contacts} contacts with walls");
+    assert!(cells > 10 && cells == contacts, "a line per contact, walls included: {cells} lines, {contacts} contacts");
     let types = net.split(r#"Name="types""#).nth(1).unwrap().split("</DataArray>").next().unwrap();
-    assert_eq!(types.lines().filter(|l| *l == "3").count(), cells, "one line cell (type 3) per pair");
+    assert_eq!(types.lines().filter(|l| *l == "3").count(), cells, "one line cell (type 3) per contact");
+    let walls = net.split(r#"Name="wall""#).nth(1).unwrap().split("</DataArray>").next().unwrap();
+    assert!(walls.lines().filter(|l| *l == "1").count() > 0, "wall contacts flagged");
+    for array in [r#"Name="force" NumberOfComponents="3""#, r#"Name="tangential_force" NumberOfComponents="3""#] {
+        assert!(net.contains(array), "{array}");
+    }
+    // The default frames are the same grids with binary arrays; --frames csv writes the network
+    // as a CSV of the same contacts.
+    for (format, name) in [("vtu", "binary"), ("csv", "csv")] {
+        let o = sable(&["run", &path, "--out", dir.path().join(name).to_str().unwrap(), "--backend", "cpu", "--frames", format]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let binary = std::fs::read_to_string(dir.path().join("binary/frames/000040_contacts.vtu")).unwrap();
+    let skeleton = |t: &str| t.lines().filter(|l| l.starts_with('<')).map(|l| l.replace(r#"format="binary""#, r#"format="ascii""#)).collect::<Vec<_>>();
+    assert_eq!(skeleton(&binary), skeleton(&net));
+    assert!(binary.contains(r#"Name="types" format="binary""#));
+    let rows = std::fs::read_to_string(dir.path().join("csv/frames/000040_contacts.csv")).unwrap();
+    assert_eq!(rows.lines().next().unwrap(), "first,second,wall,lx,ly,lz,fn,ftx,fty,ftz");
+    assert_eq!(rows.lines().count() - 1, contacts);
     // ParaView's time axis: frames.pvd lists every frame, particles and contacts, at its row's
     // time, which each frame also carries as TimeValue; a resumed run writes the same collection.
     let times: Vec<f64> = series.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();

@@ -74,6 +74,15 @@ pub struct Servo {
 }
 
 impl Servo {
+    /// The walls with the velocities [`Self::update`] gives them at observation `o` (walls
+    /// included in its contacts per grain), and the largest relative stress error.
+    pub fn turn<D: Dim>(&self, domain: &Domain<D>, walls: &[Wall<D>], o: &crate::observation::Observation<D>) -> (Vec<Wall<D>>, f64) {
+        let mut walls = walls.to_vec();
+        let contacts_per_grain = 2.0 * o.n_contacts as f64 / o.n_particles.max(1) as f64;
+        let error = self.update(domain, &mut walls, &o.wall_force, contacts_per_grain, o.time);
+        (walls, error)
+    }
+
     /// New wall velocities from the forces on the walls at time t and the contacts per grain
     /// (`contacts_per_grain`, walls included); each moved wall keeps its position at t. Returns the
     /// largest relative stress error.

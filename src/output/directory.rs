@@ -54,11 +54,12 @@ pub struct OutputDir {
     _lock: File,
 }
 
-/// The index of a frame file `NNNNNN.vtu`, `NNNNNN.csv` or `NNNNNN_contacts.vtu`.
+/// The index of a frame file `NNNNNN.vtu`, `NNNNNN.csv`, `NNNNNN_contacts.vtu` or
+/// `NNNNNN_contacts.csv`.
 pub fn frame_index(name: &str) -> Option<u64> {
     let digits = name.bytes().take_while(u8::is_ascii_digit).count();
     let rest = &name[digits..];
-    (digits >= 6 && [".vtu", ".csv", "_contacts.vtu"].contains(&rest)).then(|| name[..digits].parse().ok()).flatten()
+    (digits >= 6 && [".vtu", ".csv", "_contacts.vtu", "_contacts.csv"].contains(&rest)).then(|| name[..digits].parse().ok()).flatten()
 }
 
 fn is_temporary(name: &str) -> bool {
@@ -156,6 +157,7 @@ mod tests {
     fn frame_names() {
         assert_eq!(frame_index("000012.vtu"), Some(12));
         assert_eq!(frame_index("1234567_contacts.vtu"), Some(1234567));
+        assert_eq!(frame_index("000003_contacts.csv"), Some(3));
         assert_eq!(frame_index("000012.csv"), Some(12));
         assert_eq!(frame_index("00012.vtu"), None);
         assert_eq!(frame_index("000012.vtu.bak"), None);

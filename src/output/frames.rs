@@ -1,10 +1,14 @@
-//! Particle frames: VTK XML unstructured grids (`.vtu`, one vertex per particle, for ParaView)
-//! or CSV (`id,x,y,z,r,vx,vy,vz,wx,wy,wz,fx,fy,fz`, zeros for the missing 2D components). The
-//! `.vtu` frames carry their time (field data `TimeValue`) and are listed with it, particles and
-//! contacts, in the collection `frames.pvd`, which ParaView opens as one time series.
+//! Particle frames and their contact networks: VTK XML unstructured grids (`.vtu`, binary or
+//! ASCII arrays, [`super::vtk`]) for ParaView, or CSV (`id,x,y,z,r,vx,vy,vz,wx,wy,wz,fx,fy,fz`,
+//! zeros for the missing 2D components; the network as its own CSV). The `.vtu` frames carry
+//! their time (field data `TimeValue`) and are listed with it, particles and contacts, in the
+//! collection `frames.pvd`, which ParaView opens as one time series.
 
+use super::vtk::{Array, Cells, Encoding, Grid, Values};
 use super::write_atomic;
+use crate::contacts::Record;
 use crate::math::Dim;
+use crate::state::Particles;
 use std::io::Write;
 use std::path::Path;
 
@@ -23,17 +27,31 @@ pub struct Frame<'a, D: Dim> {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FrameFormat {
+    /// VTK XML, binary arrays.
     Vtu,
+    /// VTK XML, ASCII arrays.
+    VtuAscii,
     Csv,
     None,
 }
 
+impl FrameFormat {
+    /// The `.vtu` encoding of the format (none for CSV and no frames).
+    pub fn vtu(self) -> Option<Encoding> {
+        match self {
+            FrameFormat::Vtu => Some(Encoding::Binary),
+            FrameFormat::VtuAscii => Some(Encoding::Ascii),
+            FrameFormat::Csv | FrameFormat::None => None,
+        }
+    }
+}
+
 impl<D: Dim> Frame<'_, D> {
     pub fn write(&self, format: FrameFormat, path_stem: &Path) -> std::io::Result<()> {
-        match format {
-            FrameFormat::Vtu => write_atomic(&path_stem.with_extension("vtu"), |w| self.write_vtu(w)),
-            FrameFormat::Csv => write_atomic(&path_stem.with_extension("csv"), |w| self.write_csv(w)),
-            FrameFormat::None => Ok(()),
+        match (format, format.vtu()) {
+            (_, Some(encoding)) => write_atomic(&path_stem.with_extension("vtu"), |w| self.grid().write(w, encoding)),
+            (FrameFormat::Csv, _) => write_atomic(&path_stem.with_extension("csv"), |w| self.write_csv(w)),
+            _ => Ok(()),
         }
     }
 
@@ -50,10 +68,10 @@ impl<D: Dim> Frame<'_, D> {
             }
         }
         let mut count = Count(0);
-        let written = match format {
-            FrameFormat::Vtu => self.write_vtu(&mut count),
-            FrameFormat::Csv => self.write_csv(&mut count),
-            FrameFormat::None => Ok(()),
+        let written = match (format, format.vtu()) {
+            (_, Some(encoding)) => self.grid().write(&mut count, encoding),
+            (FrameFormat::Csv, _) => self.write_csv(&mut count),
+            _ => Ok(()),
         };
         written.map_or(0, |()| count.0)
     }
@@ -73,67 +91,26 @@ impl<D: Dim> Frame<'_, D> {
         c.flush()
     }
 
-    fn write_vtu(&self, w: &mut dyn Write) -> std::io::Result<()> {
-        let n = self.id.len();
-        let vectors = |w: &mut dyn Write, name: &str, v: &mut dyn Iterator<Item = [f64; 3]>| -> std::io::Result<()> {
-            writeln!(w, r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#)?;
-            for x in v {
-                writeln!(w, "{} {} {}", x[0], x[1], x[2])?;
-            }
-            writeln!(w, "</DataArray>")
-        };
-        writeln!(w, r#"<?xml version="1.0"?>"#)?;
-        writeln!(w, r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#)?;
-        writeln!(w, "<UnstructuredGrid>")?;
-        time_value(w, self.time)?;
-        writeln!(w, r#"<Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)?;
-        writeln!(w, r#"<PointData Scalars="radius" Vectors="velocity">"#)?;
-        writeln!(w, r#"<DataArray type="Float64" Name="radius" format="ascii">"#)?;
-        for r in self.radius {
-            writeln!(w, "{r}")?;
+    /// The particles as vertices with their radius, id, velocity, angular velocity and force.
+    fn grid(&self) -> Grid {
+        Grid {
+            time: self.time,
+            points: self.position.iter().map(|&x| D::to_xyz(x)).collect(),
+            cells: Cells::Vertices,
+            point_data: vec![
+                Array::scalars("radius", Values::F64(self.radius.to_vec())),
+                Array::scalars("id", Values::U32(self.id.to_vec())),
+                Array::vectors("velocity", self.velocity.iter().map(|&v| D::to_xyz(v))),
+                Array::vectors("angular_velocity", self.angular_velocity.iter().map(|&v| D::ang_to_xyz(v))),
+                Array::vectors("force", self.force.iter().map(|&v| D::to_xyz(v))),
+            ],
+            cell_data: vec![],
         }
-        writeln!(w, "</DataArray>")?;
-        writeln!(w, r#"<DataArray type="UInt32" Name="id" format="ascii">"#)?;
-        for id in self.id {
-            writeln!(w, "{id}")?;
-        }
-        writeln!(w, "</DataArray>")?;
-        vectors(w, "velocity", &mut self.velocity.iter().map(|&v| D::to_xyz(v)))?;
-        vectors(w, "angular_velocity", &mut self.angular_velocity.iter().map(|&v| D::ang_to_xyz(v)))?;
-        vectors(w, "force", &mut self.force.iter().map(|&v| D::to_xyz(v)))?;
-        writeln!(w, "</PointData>")?;
-        writeln!(w, "<Points>")?;
-        vectors(w, "position", &mut self.position.iter().map(|&v| D::to_xyz(v)))?;
-        writeln!(w, "</Points>")?;
-        writeln!(w, "<Cells>")?;
-        let ints = |w: &mut dyn Write, name: &str, f: &dyn Fn(usize) -> usize| -> std::io::Result<()> {
-            writeln!(w, r#"<DataArray type="Int64" Name="{name}" format="ascii">"#)?;
-            for i in 0..n {
-                writeln!(w, "{}", f(i))?;
-            }
-            writeln!(w, "</DataArray>")
-        };
-        ints(w, "connectivity", &|i| i)?;
-        ints(w, "offsets", &|i| i + 1)?;
-        writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
-        for _ in 0..n {
-            writeln!(w, "1")?;
-        }
-        writeln!(w, "</DataArray>")?;
-        writeln!(w, "</Cells>")?;
-        writeln!(w, "</Piece>")?;
-        writeln!(w, "</UnstructuredGrid>")?;
-        writeln!(w, "</VTKFile>")
     }
 }
 
 /// The collection of a run's `.vtu` frames, beside `frames/`.
 pub const COLLECTION: &str = "frames.pvd";
-
-/// A frame's time as the field data ParaView reads for it.
-fn time_value(w: &mut dyn Write, time: f64) -> std::io::Result<()> {
-    writeln!(w, r#"<FieldData><DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" format="ascii">{time:?}</DataArray></FieldData>"#)
-}
 
 /// The collection (`.pvd`) of frames 0..`times.len()`: frame k, its particles (part 0) and its
 /// contacts (part 1), at time `times[k]` (s).
@@ -151,69 +128,58 @@ pub fn write_collection(path: &Path, times: &[f64]) -> std::io::Result<()> {
     })
 }
 
-/// The contact network of a frame for ParaView: one line cell per touching particle pair (each
-/// pair once) from centre to centre, the partner's periodic image where the pair crosses a
-/// periodic boundary, with f_n (N) and |f| (N) as cell data, at `time` (s).
-pub fn write_network_vtu<D: Dim>(
-    path: &Path,
-    p: &crate::state::Particles<D>,
-    domain: &crate::boundary::Domain<D>,
-    c: &crate::contacts::ContactState<D>,
-    time: f64,
-) -> std::io::Result<()> {
+/// The contact network of a frame for ParaView, from [`crate::contacts::records`] of particles
+/// `p` at `time` (s): a line cell per contact from the first grain's centre along the branch
+/// vector (to the partner, its periodic image across a periodic boundary, or the contact point on
+/// a wall), with f_n, the force on the first grain, its tangential part (N) and `wall` (1 for a
+/// wall contact) as cell data.
+pub fn write_network_vtu<D: Dim>(path: &Path, p: &Particles<D>, records: &[Record<D>], time: f64, encoding: Encoding) -> std::io::Result<()> {
+    let slot: std::collections::HashMap<u32, usize> = p.id.iter().enumerate().map(|(i, &id)| (id, i)).collect();
     let mut points: Vec<[f64; 3]> = p.position.iter().map(|&x| D::to_xyz(x)).collect();
-    let mut lines: Vec<(usize, usize, f64, f64)> = vec![];
-    for (i, j, l, f) in c.touching_pairs(p, domain) {
-        let n = l * (1.0 / D::norm(l));
-        let end = if D::norm(p.position[j] - p.position[i] - l) > 0.0 {
-            points.push(D::to_xyz(p.position[i] + l));
-            points.len() - 1
-        } else {
-            j
-        };
-        lines.push((i, end, -D::dot(f, n), D::norm(f)));
+    let mut lines = Vec::with_capacity(records.len());
+    for r in records {
+        let i = slot[&r.first];
+        let end = p.position[i] + r.branch;
+        let partner = (!r.wall).then(|| slot[&r.second]).filter(|&j| p.position[j] == end);
+        lines.push([
+            i,
+            partner.unwrap_or_else(|| {
+                points.push(D::to_xyz(end));
+                points.len() - 1
+            }),
+        ]);
     }
+    let vectors = |name, f: &dyn Fn(&Record<D>) -> D::Vector| Array::vectors(name, records.iter().map(|r| D::to_xyz(f(r))));
+    let grid = Grid {
+        time,
+        points,
+        cells: Cells::Lines(lines),
+        point_data: vec![],
+        cell_data: vec![
+            Array::scalars("normal_force", Values::F64(records.iter().map(|r| r.normal_force).collect())),
+            vectors("force", &|r| r.force),
+            vectors("tangential_force", &|r| r.tangential_force()),
+            Array::scalars("wall", Values::U8(records.iter().map(|r| r.wall as u8).collect())),
+        ],
+    };
+    write_atomic(path, |w| grid.write(w, encoding))
+}
+
+/// The contact network of a frame as CSV (`--frames csv`), a row per contact of
+/// [`crate::contacts::records`]: `first,second,wall` (ids; `second` a wall's index where `wall`
+/// is 1), the branch vector `lx,ly,lz` (m), `fn` (N, positive in compression) and the tangential
+/// force `ftx,fty,ftz` (N); zeros for the missing 2D components.
+pub fn write_network_csv<D: Dim>(path: &Path, records: &[Record<D>]) -> std::io::Result<()> {
     write_atomic(path, |w| {
-        writeln!(w, r#"<?xml version="1.0"?>"#)?;
-        writeln!(w, r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#)?;
-        writeln!(w, "<UnstructuredGrid>")?;
-        time_value(w, time)?;
-        writeln!(w, r#"<Piece NumberOfPoints="{}" NumberOfCells="{}">"#, points.len(), lines.len())?;
-        writeln!(w, r#"<CellData Scalars="normal_force">"#)?;
-        for (name, pick) in [("normal_force", 2usize), ("force_magnitude", 3)] {
-            writeln!(w, r#"<DataArray type="Float64" Name="{name}" format="ascii">"#)?;
-            for l in &lines {
-                writeln!(w, "{}", if pick == 2 { l.2 } else { l.3 })?;
-            }
-            writeln!(w, "</DataArray>")?;
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(["first", "second", "wall", "lx", "ly", "lz", "fn", "ftx", "fty", "ftz"])?;
+        for r in records {
+            let mut row = vec![r.first.to_string(), r.second.to_string(), (r.wall as u8).to_string()];
+            row.extend(D::to_xyz(r.branch).iter().map(|x| x.to_string()));
+            row.push(r.normal_force.to_string());
+            row.extend(D::to_xyz(r.tangential_force()).iter().map(|x| x.to_string()));
+            c.write_record(&row)?;
         }
-        writeln!(w, "</CellData>")?;
-        writeln!(w, "<Points>")?;
-        writeln!(w, r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#)?;
-        for x in &points {
-            writeln!(w, "{} {} {}", x[0], x[1], x[2])?;
-        }
-        writeln!(w, "</DataArray>")?;
-        writeln!(w, "</Points>")?;
-        writeln!(w, "<Cells>")?;
-        writeln!(w, r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#)?;
-        for l in &lines {
-            writeln!(w, "{} {}", l.0, l.1)?;
-        }
-        writeln!(w, "</DataArray>")?;
-        writeln!(w, r#"<DataArray type="Int64" Name="offsets" format="ascii">"#)?;
-        for k in 0..lines.len() {
-            writeln!(w, "{}", 2 * (k + 1))?;
-        }
-        writeln!(w, "</DataArray>")?;
-        writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
-        for _ in &lines {
-            writeln!(w, "3")?;
-        }
-        writeln!(w, "</DataArray>")?;
-        writeln!(w, "</Cells>")?;
-        writeln!(w, "</Piece>")?;
-        writeln!(w, "</UnstructuredGrid>")?;
-        writeln!(w, "</VTKFile>")
+        c.flush()
     })
 }

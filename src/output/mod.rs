@@ -11,6 +11,7 @@ pub mod grading;
 pub mod plot;
 pub mod render;
 pub mod series;
+pub mod vtk;
 
 use std::io::Write;
 use std::path::Path;
