@@ -4,7 +4,7 @@ use crate::cpu::CpuEngine;
 use crate::math::{Dim, D2, D3};
 use crate::output::frames::FrameFormat;
 use crate::run::{run, RunError, RunOptions};
-use crate::scene::{Scene, SceneError};
+use crate::scene::Scene;
 use crate::engine::Backend;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -46,8 +46,13 @@ enum Command {
         #[arg(long)]
         profile: bool,
     },
-    /// Validate a scene and print what its run will be.
-    Check { scene: PathBuf },
+    /// Validate a scene and print what its run will be, with its wall time from a timed sample of
+    /// its first steps on the backend a run would take.
+    Check {
+        scene: PathBuf,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+    },
     /// Time the built-in standard scenes: particle-steps per second, by backend and size.
     Bench {
         /// cpu, gpu or both.
@@ -83,7 +88,8 @@ enum Command {
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
-    /// Draw the packing of a checkpoint as a PNG (2D as is; 3D seen from −y, z up).
+    /// Draw the packing of a checkpoint as a PNG (2D as is; 3D seen from −y, z up), with its walls
+    /// and a colour bar.
     Render {
         checkpoint: PathBuf,
         #[arg(long, default_value = "packing.png")]
@@ -91,6 +97,9 @@ enum Command {
         /// Image width in pixels.
         #[arg(long, default_value = "800")]
         width: u32,
+        /// What the colours show (a colour bar with its scale goes below the picture).
+        #[arg(long, value_enum, default_value = "radius")]
+        colour: crate::output::render::Colouring,
     },
     /// Version and compute backends.
     Info,
@@ -135,11 +144,11 @@ pub fn main() -> ExitCode {
                 Ok(())
             })()
         }
-        Command::Check { scene } => (|| -> Result<(), RunError> {
+        Command::Check { scene, backend } => (|| -> Result<(), RunError> {
             let scene = Scene::load(&scene)?;
             match scene.file.dimension {
-                2 => check::<D2>(&scene)?,
-                _ => check::<D3>(&scene)?,
+                2 => check::<D2>(&scene, backend)?,
+                _ => check::<D3>(&scene, backend)?,
             }
             Ok(())
         })(),
@@ -290,12 +299,15 @@ pub fn main() -> ExitCode {
             }
             Ok(())
         })(),
-        Command::Render { checkpoint, out, width } => (|| -> Result<(), RunError> {
+        Command::Render { checkpoint, out, width, colour } => (|| -> Result<(), RunError> {
             use crate::output::checkpoint::Checkpoint;
             let io = |source| RunError::Io { path: out.display().to_string(), source };
+            fn draw<D: Dim>(c: Checkpoint<D>, colour: crate::output::render::Colouring, out: &std::path::Path, width: u32) -> std::io::Result<()> {
+                crate::output::render::render(&c.particles, &c.walls, c.step as f64 * c.dt, colour, out, width)
+            }
             match crate::output::checkpoint::dimension_of(&checkpoint)? {
-                2 => crate::output::render::render(&Checkpoint::<D2>::load(&checkpoint)?.particles, &out, width).map_err(io),
-                _ => crate::output::render::render(&Checkpoint::<D3>::load(&checkpoint)?.particles, &out, width).map_err(io),
+                2 => draw(Checkpoint::<D2>::load(&checkpoint)?, colour, &out, width).map_err(io),
+                _ => draw(Checkpoint::<D3>::load(&checkpoint)?, colour, &out, width).map_err(io),
             }
         })(),
         Command::Info => {
@@ -321,7 +333,7 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
+fn check<D: Dim>(scene: &Scene, backend: Backend) -> Result<(), RunError> {
     let s = scene.build::<D>()?;
     let p = &s.particles;
     let n = p.len();
@@ -417,7 +429,7 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         + listed * slot
         + listed / 2 * (4 + 8);
     println!("contacts        {} touching, {} list slots at start", e.observe().n_contacts, listed);
-    // The frames' size, from a frame as `run` would write it (ASCII VTK, the default) of the first
+    // The frames' size, from a frame as `run` would write it (binary VTK, the default) of the first
     // 4096 grains, scaled to all, with every number at full width (a grain at rest writes its
     // zeros short; a moving one does not).
     let p = &s.particles;
@@ -461,7 +473,48 @@ fn check<D: Dim>(scene: &Scene) -> Result<(), SceneError> {
         total as f64 / n.max(1) as f64,
         largest as f64 / (1 << 20) as f64
     );
+    let (on, steps, seconds) = sample(&s, backend)?;
+    let rate = steps as f64 / seconds.max(1e-9);
+    println!(
+        "wall time       about {} on {on}, besides output ({steps} steps timed from the start: {:.3e} particle-steps/s; \
+         a packing that densifies runs slower than its start)",
+        duration(s.plan.n_steps as f64 / rate),
+        rate * n as f64
+    );
     Ok(())
+}
+
+/// The steps of `s`'s first 0.5 s on the engine a run on `backend` takes (at least 10, at most
+/// the run): (the backend, steps, seconds), the engine's making left out.
+fn sample<D: Dim>(s: &crate::scene::Setup<D>, backend: Backend) -> Result<(String, u64, f64), RunError> {
+    let mut e = crate::engine::make_engine(backend, s.model.clone(), s.particles.clone(), 0, &s.history)?;
+    if let Some(range) = s.skin_range {
+        e.adapt_skin(range);
+    }
+    e.advance()?;
+    e.sync()?;
+    let (clock, mut steps) = (std::time::Instant::now(), 0);
+    while steps < s.plan.n_steps && (steps < 10 || clock.elapsed().as_secs_f64() < 0.5) {
+        if !e.advance()? {
+            break;
+        }
+        steps += 1;
+        if steps.is_power_of_two() {
+            e.sync()?;
+        }
+    }
+    e.sync()?;
+    Ok((e.backend(), steps, clock.elapsed().as_secs_f64()))
+}
+
+/// Seconds as a person reads them.
+fn duration(seconds: f64) -> String {
+    match seconds {
+        s if s < 120.0 => format!("{s:.1} s"),
+        s if s < 7200.0 => format!("{:.1} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s => format!("{:.1} days", s / 86400.0),
+    }
 }
 
 /// Writes benchmark rows as pretty JSON, atomically.

@@ -90,7 +90,8 @@ impl<D: Dim> Record<D> {
     }
 }
 
-/// Every touching contact of `c` (pairs once, i < j, then wall contacts), for particles `p` at
+/// Every touching contact of `c` (pairs once, i < j, by ids, then wall contacts by particle and
+/// wall, whatever order the list holds them in), for particles `p` at
 /// the positions of the evaluation at time `time` (s): a pair that overlaps or carries a force
 /// (contact dynamics' contacts may carry one at a gap), a particle within its radius of a wall or
 /// pushed by it. Touching pairs whose force the law clamps to zero are kept, so the count is the
@@ -104,21 +105,24 @@ pub fn records<D: Dim>(p: &Particles<D>, domain: &crate::boundary::Domain<D>, wa
                 continue;
             }
             let branch = domain.minimum_image(p.position[j] - p.position[i]);
-            let (dist, force) = (D::norm(branch), c.slot_force[k]);
+            // + 0 turns −0 into 0: a zero force's sign depends on whether the step evaluated the
+            // slot or kept its zeros, which a resumed run's list may decide otherwise.
+            let (dist, force) = (D::norm(branch), c.slot_force[k] + D::zero());
             if (dist < p.radius[i] + p.radius[j] || force != D::zero()) && dist > 0.0 {
-                let normal_force = -D::dot(force, branch) / dist;
+                let normal_force = -D::dot(force, branch) / dist + 0.0;
                 out.push(Record { first: p.id[i], second: p.id[j], wall: false, branch, force, normal_force });
             }
         }
     }
     for (k, &force) in c.wall_force.iter().enumerate() {
-        let (i, w) = (k / walls.len(), k % walls.len());
+        let (i, w, force) = (k / walls.len(), k % walls.len(), force + D::zero());
         let wall = &walls[w];
         let h = wall.distance(p.position[i], time);
         if (h < p.radius[i] || force != D::zero()) && h > 0.0 {
             let branch = wall.normal * -h;
-            out.push(Record { first: p.id[i], second: w as u32, wall: true, branch, force, normal_force: D::dot(force, wall.normal) });
+            out.push(Record { first: p.id[i], second: w as u32, wall: true, branch, force, normal_force: D::dot(force, wall.normal) + 0.0 });
         }
     }
+    out.sort_by_key(|r| (r.wall, r.first, r.second));
     out
 }

@@ -639,7 +639,7 @@ fn heavy_impact(name: &str, scene: &str, whole: &str, gpu_duration: &str, hi: [f
         let out = dir.path().join(backend);
         let o = sable(&["run", &path, "--out", out.to_str().unwrap(), "--frames", "csv", "--backend", backend]);
         assert!(o.status.success(), "{name} {backend}: {}", String::from_utf8_lossy(&o.stderr));
-        let mut frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().map(|e| e.unwrap().path()).collect();
+        let mut frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().map(|e| e.unwrap().path()).filter(|f| !f.to_string_lossy().ends_with("_contacts.csv")).collect();
         frames.sort();
         let (mut lowest, mut rise, mut start, mut most) = (f64::INFINITY, 0.0f64, None, 0.0f64);
         for f in &frames {
@@ -806,6 +806,20 @@ fn render_draws_a_checkpoint() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    // Coloured by radius, speed or force, each with its colour bar in a strip below the packing.
+    let mut pictures = vec![];
+    for colour in ["radius", "speed", "force"] {
+        let o = sable(&["render", out.join("checkpoint.bin").to_str().unwrap(), "--out", png.to_str().unwrap(), "--width", "300", "--colour", colour]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut reader = png::Decoder::new(std::fs::File::open(&png).unwrap()).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(info.width, 300);
+        let strip = &buf[(info.height as usize - 40) * 300 * 3..];
+        assert!(strip.chunks(3).any(|px| px[2] > px[0] + 100) && strip.chunks(3).any(|px| px[0] > px[2] + 100), "{colour}: a blue-to-orange bar");
+        pictures.push(buf);
+    }
+    assert!(pictures[0] != pictures[1] && pictures[1] != pictures[2], "the colours follow the quantity");
     let o = sable(&["render", path.as_str(), "--out", png.to_str().unwrap()]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("not a valid sable checkpoint"));
 }
@@ -1211,7 +1225,7 @@ fn the_output_directory_belongs_to_one_run() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let files = tree(&out);
     let frames: Vec<&String> = files.keys().filter(|k| k.starts_with("frames/")).collect();
-    assert_eq!(frames.len(), 9, "the short run's 9 frames and none of the long run's: {frames:?}");
+    assert_eq!(frames.len(), 2 * 9, "the short run's 9 frames with their networks and none of the long run's: {frames:?}");
     assert_eq!(files["notes.txt"], b"mine", "a file sable does not write stays");
     assert!(!files.keys().any(|k| k.contains(".sable-")), "no temporary file: {:?}", files.keys());
     let ckpt = out.join("checkpoint.bin");

@@ -695,6 +695,28 @@ mod measurements {
         eprintln!("{}D: p = {:.6e} Pa, wall pressure {:.6e} Pa, ke {:.2e}", D::DIM, m.pressure, wall_pressure, o.ke_trans);
         assert!(m.pressure > 0.0);
         assert!((m.pressure - wall_pressure).abs() / wall_pressure < 0.02);
+        // The stress in a box: one holding every branch segment gives the network's σ V, and two
+        // boxes that split it give it too, weighted by their volumes.
+        let (c, p) = (e.contact_state(), e.particles());
+        let (mut lo, mut hi) = (D::zero(), D::zero());
+        for a in 0..D::DIM {
+            (lo[a], hi[a]) = (-r, l + r);
+        }
+        let (mut cut_hi, mut cut_lo) = (hi, lo);
+        (cut_hi[0], cut_lo[0]) = (0.37 * l, 0.37 * l);
+        let volume = |(lo, hi): (D::Vector, D::Vector)| (0..D::DIM).map(|a| hi[a] - lo[a]).product::<f64>();
+        let sv = |b| sable::measure::stress::region_stress(&p, &e.model.domain, &e.model.walls, e.time(), &c, b).map(|row| row.map(|x| x * volume(b)));
+        let (whole, left, right) = (sv((lo, hi)), sv((lo, cut_hi)), sv((cut_lo, hi)));
+        let scale = m.pressure * e.model.domain.volume();
+        for a in 0..D::DIM {
+            for b in 0..D::DIM {
+                assert!((whole[a][b] - m.stress[a][b] * e.model.domain.volume()).abs() < 1e-12 * scale, "{}D σ_{a}{b} V in the box", D::DIM);
+                assert!((left[a][b] + right[a][b] - whole[a][b]).abs() < 1e-12 * scale, "{}D σ_{a}{b} V of two halves", D::DIM);
+            }
+        }
+        assert!(left[0][0] > 0.1 * whole[0][0] && right[0][0] > 0.1 * whole[0][0]);
+        let region = sable::measure::region(&p, &e.model.domain, &e.model.walls, e.time(), &c, (lo, hi));
+        assert_eq!(region.coordination, m.network.coordination);
     }
 
     #[test]

@@ -346,7 +346,14 @@ impl<D: Dim> Stepper<D> {
         d.set_item("q", m.deviator)?;
         d.set_item("sin_phi", m.sin_phi)?;
         d.set_item("packing_fraction", m.packing_fraction)?;
-        d.set_item("packing_fraction_region", m.region_packing_fraction)?;
+        d.set_item("packing_fraction_region", m.region.as_ref().map(|r| r.packing_fraction))?;
+        d.set_item("p_region", m.region.as_ref().map(|r| r.pressure))?;
+        d.set_item("q_region", m.region.as_ref().map(|r| r.deviator))?;
+        d.set_item("sin_phi_region", m.region.as_ref().map(|r| r.sin_phi))?;
+        d.set_item("z_region", m.region.as_ref().map(|r| r.coordination))?;
+        if let Some(r) = &m.region {
+            d.set_item("stress_region", tensor::<D>(py, &r.stress)?)?;
+        }
         d.set_item("z", m.network.coordination)?;
         d.set_item("z_non_rattlers", m.network.coordination_non_rattlers)?;
         d.set_item("rattler_fraction", m.network.rattler_fraction)?;

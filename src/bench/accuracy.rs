@@ -254,7 +254,7 @@ pub fn settled_packing(backend: Backend, steps_per_contact: f64, seed: u64) -> R
         steps_per_contact,
         seed,
         pressure: measured.pressure,
-        packing_fraction: measured.region_packing_fraction.unwrap_or(f64::NAN),
+        packing_fraction: measured.region.map_or(f64::NAN, |r| r.packing_fraction),
         seconds,
     })
 }

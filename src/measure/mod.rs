@@ -20,14 +20,40 @@ pub struct Measurements {
     /// Σ V_i / V, V the box the walls enclose (the domain along axes without a wall pair); with a
     /// wall margin, over grains whose centres lie that far inside, in the box shrunk by it.
     pub packing_fraction: f64,
-    /// The same in a box (lo, hi) where one is given: Σ V_i / V_box over the grains whose centres
-    /// lie in it (unbiased in a statistically homogeneous packing; the box should keep clear of
-    /// the walls' looser layers).
-    pub region_packing_fraction: Option<f64>,
+    /// The measurements in the box of `[measure] region`, where one is given.
+    pub region: Option<Region>,
     pub network: network::Network,
     /// I = ε̇ d √(ρ/p), ε̇ the walls' largest strain rate, d and ρ the mean diameter and density
     /// (0 without moving walls or without pressure).
     pub inertial_number: f64,
+}
+
+/// What is measured in a box (lo, hi), which should keep clear of the walls' looser layers.
+pub struct Region {
+    /// σ of the contacts' branch segments inside the box ([`stress::region_stress`]), Pa, and
+    /// its p, q and sin φ.
+    pub stress: stress::Tensor,
+    pub pressure: f64,
+    pub deviator: f64,
+    pub sin_phi: f64,
+    /// Σ V_i / V_box over the grains whose centres lie in it (unbiased in a statistically
+    /// homogeneous packing).
+    pub packing_fraction: f64,
+    /// Contacts per grain (walls included) of those grains; nan when none lies in it.
+    pub coordination: f64,
+}
+
+/// The measurements of [`Region`] in the box (lo, hi).
+pub fn region<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], time: f64, c: &ContactState<D>, (lo, hi): (D::Vector, D::Vector)) -> Region {
+    let s = stress::region_stress(p, domain, walls, time, c, (lo, hi));
+    let (pressure, deviator, sin_phi) = stress::invariants(&s, D::DIM);
+    let inside: Vec<usize> = (0..p.len()).filter(|&i| (0..D::DIM).all(|a| p.position[i][a] >= lo[a] && p.position[i][a] < hi[a])).collect();
+    let nw = walls.len();
+    let contacts: usize = inside
+        .iter()
+        .map(|&i| c.list.row(i).filter(|&k| c.slot_force[k] != D::zero()).count() + (0..nw).filter(|&w| c.wall_force[i * nw + w] != D::zero()).count())
+        .sum();
+    Region { stress: s, pressure, deviator, sin_phi, packing_fraction: region_packing_fraction(p, lo, hi), coordination: contacts as f64 / inside.len() as f64 }
 }
 
 pub fn measure<D: Dim>(
@@ -55,7 +81,7 @@ pub fn measure<D: Dim>(
         deviator,
         sin_phi,
         packing_fraction: packing_fraction(p, domain, walls, time, wall_margin),
-        region_packing_fraction: region.map(|(lo, hi)| region_packing_fraction(p, lo, hi)),
+        region: region.map(|b| self::region(p, domain, walls, time, c, b)),
         network: network::network(p, domain, c, walls.len()),
     }
 }

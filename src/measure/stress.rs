@@ -14,6 +14,45 @@ pub type Tensor = [[f64; 3]; 3];
 /// right) and f_i the force on i; each pair sits in both rows, hence the ½. A wall contact
 /// contributes −f ⊗ (x_c − x_i), x_c the contact point at mid-overlap.
 pub fn stress<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], time: f64, c: &ContactState<D>, volume: f64) -> Tensor {
+    weighted(p, domain, walls, time, c, volume, |_, _| 1.0)
+}
+
+/// σ in the box [lo, hi): each contact's term of [`stress`] weighted by the fraction of its
+/// branch segment (centre to centre, or centre to the contact point on a wall) inside the box,
+/// over the box's volume. A box that holds every segment gives [`stress`] over its volume; boxes
+/// that tile a volume give, weighted by their volumes, that volume's σ.
+pub fn region_stress<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], time: f64, c: &ContactState<D>, (lo, hi): (D::Vector, D::Vector)) -> Tensor {
+    let volume: f64 = (0..D::DIM).map(|a| hi[a] - lo[a]).product();
+    weighted(p, domain, walls, time, c, volume, |x, l| inside_fraction::<D>(x, l, lo, hi))
+}
+
+/// The fraction of the segment x → x + l inside the box [lo, hi).
+fn inside_fraction<D: Dim>(x: D::Vector, l: D::Vector, lo: D::Vector, hi: D::Vector) -> f64 {
+    let (mut enter, mut leave) = (0.0f64, 1.0f64);
+    for a in 0..D::DIM {
+        if l[a] == 0.0 {
+            if x[a] < lo[a] || x[a] >= hi[a] {
+                return 0.0;
+            }
+            continue;
+        }
+        let (t0, t1) = ((lo[a] - x[a]) / l[a], (hi[a] - x[a]) / l[a]);
+        enter = enter.max(t0.min(t1));
+        leave = leave.min(t0.max(t1));
+    }
+    (leave - enter).max(0.0)
+}
+
+/// [`stress`] with each contact's term weighted by `weight(x_i, branch)`.
+fn weighted<D: Dim>(
+    p: &Particles<D>,
+    domain: &Domain<D>,
+    walls: &[Wall<D>],
+    time: f64,
+    c: &ContactState<D>,
+    volume: f64,
+    weight: impl Fn(D::Vector, D::Vector) -> f64,
+) -> Tensor {
     let mut s = [[0.0; 3]; 3];
     let mut add = |f: [f64; 3], l: [f64; 3], weight: f64| {
         for a in 0..3 {
@@ -23,14 +62,15 @@ pub fn stress<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], t
         }
     };
     for i in 0..p.len() {
+        let x = p.position[i];
         for k in c.list.row(i) {
             let f = c.slot_force[k];
             if f == D::zero() {
                 continue;
             }
             let j = c.list.partner[k] as usize;
-            let l = domain.minimum_image(p.position[j] - p.position[i]);
-            add(D::to_xyz(f), D::to_xyz(l), 0.5);
+            let l = domain.minimum_image(p.position[j] - x);
+            add(D::to_xyz(f), D::to_xyz(l), 0.5 * weight(x, l));
         }
         let nw = walls.len();
         for (w, wall) in walls.iter().enumerate() {
@@ -38,9 +78,9 @@ pub fn stress<D: Dim>(p: &Particles<D>, domain: &Domain<D>, walls: &[Wall<D>], t
             if f == D::zero() {
                 continue;
             }
-            let overlap = p.radius[i] - wall.distance(p.position[i], time);
+            let overlap = p.radius[i] - wall.distance(x, time);
             let lever = wall.normal * -(p.radius[i] - 0.5 * overlap);
-            add(D::to_xyz(f), D::to_xyz(lever), 1.0);
+            add(D::to_xyz(f), D::to_xyz(lever), weight(x, lever));
         }
     }
     s

@@ -32,7 +32,7 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-fn register_font() {
+pub(super) fn register_font() {
     static FONT: Once = Once::new();
     FONT.call_once(|| {
         // The embedded font is valid; registration cannot fail for it.
@@ -75,7 +75,7 @@ fn tick(v: f64, log: bool) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
-fn err(e: impl std::fmt::Display) -> std::io::Error {
+pub(super) fn err(e: impl std::fmt::Display) -> std::io::Error {
     std::io::Error::other(e.to_string())
 }
 

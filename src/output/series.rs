@@ -26,7 +26,9 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// `cd_iterations` (mean per step since the previous row), `cd_residual` (Σ(|Δf| −
 /// resolution)₊/Σ|f| at the last check of the row's step), `cd_error` (the estimated error bound
 /// Σ|f − f*|/Σ|f| then, `cd::Convergence`) and `cd_capped` (steps since the previous row that
-/// reached the iteration cap): 0, nan, nan, 0 for MD.
+/// reached the iteration cap): 0, nan, nan, 0 for MD; then in the box of `[measure] region`
+/// (nan without one) `p_region,q_region,sin_phi_region` of the stress of the branch segments in
+/// it and `z_region`, the contacts per grain of the grains whose centres lie in it.
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
         ["step", "t", "n_particles", "n_contacts", "ke_trans", "ke_rot", "elastic_energy", "max_overlap_ratio"]
@@ -43,6 +45,7 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     }
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
     h.extend(["cd_iterations", "cd_residual", "cd_error", "cd_capped"].map(String::from));
+    h.extend(["p_region", "q_region", "sin_phi_region", "z_region"].map(String::from));
     h
 }
 
@@ -164,7 +167,7 @@ impl SeriesWriter {
         ] {
             row.push((x + 0.0).to_string());
         }
-        row.push(m.region_packing_fraction.map_or("nan".into(), |x| (x + 0.0).to_string()));
+        row.push(m.region.as_ref().map_or("nan".into(), |r| (r.packing_fraction + 0.0).to_string()));
         for x in [
             n.coordination,
             n.coordination_non_rattlers,
@@ -184,6 +187,10 @@ impl SeriesWriter {
                 row.push(d.capped.to_string());
             }
             None => row.extend(["0", "nan", "nan", "0"].map(String::from)),
+        }
+        match &m.region {
+            Some(r) => row.extend([r.pressure, r.deviator, r.sin_phi, r.coordination].map(|x| (x + 0.0).to_string())),
+            None => row.extend(["nan"; 4].map(String::from)),
         }
         self.append(record(&row).as_bytes())?;
         if let Some(t) = cd {
