@@ -149,6 +149,40 @@ fn add_stage_times(stages: &mut Vec<(String, f64)>, times: Vec<(String, f64)>) {
     }
 }
 
+/// A triaxial test's peak and steady state (`measure::shear`) from its whole series, written to
+/// `path` and said on stderr.
+fn shear_summary(series: &Path, path: &Path) -> Result<(), (PathBuf, std::io::Error)> {
+    let unreadable = |e: csv::Error| (series.to_path_buf(), std::io::Error::other(e));
+    let mut reader = csv::Reader::from_path(series).map_err(unreadable)?;
+    let names = reader.headers().map_err(unreadable)?.clone();
+    let at = |name: &str| names.iter().position(|n| n == name).expect("a series column");
+    let (e1, e3, sin_phi) = (at("eps_1"), at("eps_3"), at("sin_phi"));
+    let mut columns = [vec![], vec![], vec![]];
+    for record in reader.records() {
+        let record = record.map_err(unreadable)?;
+        for (column, k) in columns.iter_mut().zip([e1, e3, sin_phi]) {
+            column.push(record[k].parse::<f64>().unwrap_or(f64::NAN));
+        }
+    }
+    let Some(s) = crate::measure::shear::summarize(&columns[0], &columns[1], &columns[2]) else {
+        eprintln!("sable: triaxial test: too few rows or no strain for its peak and steady state");
+        return Ok(());
+    };
+    eprintln!(
+        "sable: triaxial test to ε_q = {:.4}: peak φ = {:.2}° at ε_q = {:.4} (ψ = {:.2}°); steady state φ* = {:.2}° ± {:.2}° from ε_q = {:.4}{} (ψ = {:.2}° at the end)",
+        s.eps_q_end,
+        s.phi_peak,
+        s.eps_q_peak,
+        s.psi_peak,
+        s.phi_steady,
+        s.phi_steady_spread,
+        s.eps_q_steady,
+        if s.steady { "" } else { ", NOT steady yet: shear further" },
+        s.psi_end
+    );
+    crate::output::write_atomic(path, |w| w.write_all(crate::measure::shear::csv(&s).as_bytes())).map_err(|e| (path.to_path_buf(), e))
+}
+
 /// An engine for the setup, fresh or continued from `resume` (checked against the scene), and
 /// the CD totals since the last series row that the checkpoint carries.
 pub fn engine<D: Dim>(setup: Setup<D>, resume: Option<&Path>, backend: Backend) -> Result<(Box<dyn Engine<D>>, Totals), RunError> {
@@ -227,6 +261,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
     let region = setup.region;
     let provenance = setup.provenance.clone();
     let skin_range = setup.skin_range;
+    let strain_reference = setup.strain;
     for w in &setup.warnings {
         eprintln!("sable: warning: {w}");
     }
@@ -448,7 +483,9 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 // replaced, and the state this step started from is kept if it can be.
                 let frame_index = series.rows();
                 let written = (|| -> Result<(), (PathBuf, std::io::Error)> {
-                    series.write(&o, &measured, cd_totals).map_err(|e| (series_path.clone(), e))?;
+                    let extent = crate::boundary::servo::box_extent(&m.domain, &m.walls, o.time);
+                    let strain = crate::measure::strain::strain(&strain_reference, &extent, D::DIM);
+                    series.write(&o, &measured, &strain, cd_totals).map_err(|e| (series_path.clone(), e))?;
                     let (v, w) = velocities_at(&p, gravity, m.velocity_lag(step));
                     let frame = Frame::<D> {
                         time: o.time,
@@ -476,6 +513,9 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                         let path = opts.out.join("forces.csv");
                         let distribution = crate::measure::forces::normal_force_distribution(&p, &m.domain, &contacts, 0.1, 5.0);
                         crate::output::forces::write(&path, &distribution).map_err(|e| (path, e))?;
+                        if strain_reference.test {
+                            shear_summary(&series_path, &opts.out.join("shear.csv"))?;
+                        }
                     }
                     Ok(())
                 })();

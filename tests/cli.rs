@@ -1423,3 +1423,86 @@ fn what_cannot_run_is_refused_before_it_starts() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(tree(&out), before);
 }
+
+/// A biaxial test of a small dense frictional packing: 300 frictionless disks compressed to
+/// 10 Pa, then sheared with μ = 0.5 (the packing stays, its walls where the compression left
+/// them), the top and bottom walls closing at ε̇₁ = 0.1/s, the side walls held at σ₃ = 10 Pa.
+/// Only what the test guarantees is asserted: the start is the prepared state, ε₁ follows the
+/// walls' imposed speed exactly, the side walls' stress stays near σ₃, q/p rises from the
+/// isotropic state to a peak above its steady value, the dense packing dilates, and shear.csv
+/// reports a steady state within the strain asked for, with ψ smaller there than at the peak.
+#[test]
+fn a_biaxial_test_shows_a_peak_dilation_and_a_steady_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let compression = include_str!("../examples/compression_2d.toml")
+        .replace("count = 500", "count = 300")
+        .replace("hi = [0.034, 0.034]", "hi = [0.026, 0.026]")
+        .replace("point = [0.034, 0.0]", "point = [0.026, 0.0]")
+        .replace("point = [0.0, 0.034]", "point = [0.0, 0.026]")
+        .replace("region = { lo = [0.0075, 0.0075], hi = [0.0265, 0.0265] }", "");
+    let prepared = write(dir.path(), "prepare.toml", &compression);
+    let prepare = dir.path().join("prepare");
+    let o = sable(&["run", &prepared, "--out", prepare.to_str().unwrap(), "--backend", "cpu", "--frames", "none"]);
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("at rest at the imposed stress"), "{}", String::from_utf8_lossy(&o.stderr));
+    let biaxial = compression
+        .replace("lo = [0.0, 0.0]\nhi = [0.026, 0.026]", "lo = [-0.01, -0.01]\nhi = [0.036, 0.036]")
+        .replace("restitution = 0.1", "restitution = 0.1\nfriction = 0.5")
+        .replace("[[random]]\ncount = 300\n", "[initial]\ncheckpoint = \"prepare/checkpoint.bin\"\nwalls = \"checkpoint\"\n#")
+        .replace("[compression]", "[triaxial]\naxis = 1\nstrain_rate = 0.1\n\n[compression]")
+        .replace("stop_kinetic_energy = 1e-8\n", "")
+        .replace("output_interval = 0.01", "output_interval = 0.02");
+    let scene = write(dir.path(), "biaxial.toml", &biaxial);
+    let out = dir.path().join("biaxial");
+    let o = sable(&["run", &scene, "--out", out.to_str().unwrap(), "--backend", "cpu", "--frames", "none"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && stderr.contains("triaxial test to"), "{stderr}");
+    let read = |path: &Path| {
+        let text = std::fs::read_to_string(path).unwrap();
+        let names: Vec<String> = text.lines().next().unwrap().split(',').map(String::from).collect();
+        let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        move |name: &str| -> Vec<f64> {
+            let k = names.iter().position(|n| n == name).unwrap_or_else(|| panic!("{name}"));
+            rows.iter().map(|r| r[k]).collect()
+        }
+    };
+    let (before, after) = (read(&prepare.join("series.csv")), read(&out.join("series.csv")));
+    let col = |name| after(name);
+    assert_eq!(col("packing_fraction")[0], *before("packing_fraction").last().unwrap(), "the walls where the compression left them");
+    let (t, e1, ev, sin_phi) = (col("t"), col("eps_1"), col("eps_v"), col("sin_phi"));
+    for (t, e) in t.iter().zip(&e1) {
+        assert!((e + (1.0 - 0.1 * t).ln()).abs() < 1e-9, "ε₁ = −ln(1 − ε̇ t) at t = {t}: {e}");
+    }
+    // The side wall's stress, the force on it over the box's height h₀ e^(−ε₁), is held at σ₃.
+    let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&prepare.join("checkpoint.bin")).unwrap();
+    let at = c.step as f64 * c.dt;
+    let h0 = c.walls[3].point_at(at)[1] - c.walls[2].point_at(at)[1];
+    let fx = col("wall0_fx");
+    let late: Vec<usize> = (t.len() / 10..t.len()).collect();
+    let sigma3 = late.iter().map(|&k| -fx[k] / (h0 * (-e1[k]).exp())).sum::<f64>() / late.len() as f64;
+    assert!((sigma3 - 10.0).abs() < 1.0, "σ₃ = 10 Pa on the side wall: {sigma3}");
+    assert!(sin_phi[0] < 0.1, "isotropic at the start: {}", sin_phi[0]);
+    let peak = sin_phi.iter().cloned().fold(f64::MIN, f64::max);
+    assert!(peak > sin_phi[0] + 0.3, "q/p rises: {} → {peak}", sin_phi[0]);
+    assert!(ev.iter().all(|x| x.is_finite()) && ev.iter().cloned().fold(f64::MAX, f64::min) < -0.01, "a dense packing dilates");
+    let text = std::fs::read_to_string(out.join("shear.csv")).unwrap();
+    let value = |name: &str| -> f64 { text.lines().find_map(|l| l.strip_prefix(&format!("{name},"))).unwrap_or_else(|| panic!("{name} in {text}")).parse().unwrap() };
+    assert_eq!(value("steady"), 1.0, "steady within ε₁ = 0.36: {text}");
+    assert!(value("phi_peak_deg") > value("phi_steady_deg") + 2.0 * value("phi_steady_spread_deg"), "a peak above the steady state: {text}");
+    assert!(value("psi_peak_deg") > 0.0 && value("psi_end_deg").abs() < value("psi_peak_deg"), "dilatant at the peak, less so at the end: {text}");
+    // What [triaxial] refuses.
+    for (change, field) in [
+        ("[compression]\nstress = 10.0", "[triaxial]"),
+        ("strain_rate = 0.1", "triaxial.strain_rate"),
+        ("axis = 1", "triaxial.axis"),
+    ] {
+        let bad = match field {
+            "[triaxial]" => biaxial.replace("[compression]\nstress = 10.0          # Pa (2D: per metre of thickness)\nmax_speed = 0.05       # m/s\ngain = 0.5\n", ""),
+            "triaxial.strain_rate" => biaxial.replace(change, "strain_rate = 0.0"),
+            _ => biaxial.replace(change, "axis = 2"),
+        };
+        let path = write(dir.path(), "bad.toml", &bad);
+        let o = sable(&["check", &path]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && stderr.contains(field.trim_matches(['[', ']'])), "{field}: {stderr}");
+    }
+}

@@ -215,6 +215,8 @@ struct Stepper<D: Dim> {
     /// and the largest relative stress error of their last turn.
     servo: Option<sable::boundary::servo::Servo>,
     servo_error: Option<f64>,
+    /// The walls' box the strains are measured from.
+    strain: sable::measure::strain::Reference,
     /// Once the current step's forces are evaluated (a reading asked for them), the state the
     /// step started from, which a checkpoint keeps; the next step integrates those forces.
     evaluated: Option<Checkpoint<D>>,
@@ -229,11 +231,12 @@ impl<D: Dim> Stepper<D> {
             return Err("outflow removes grains in the run loop: run this scene with sable.run(), not Simulation".into());
         }
         let (plan, provenance, wall_margin, region, skin_range, servo) = (setup.plan, setup.provenance.clone(), setup.wall_margin, setup.region, setup.skin_range, setup.servo.clone());
+        let strain = setup.strain;
         let (mut engine, _) = sable::run::engine(setup, resume, backend).map_err(|e| e.to_string())?;
         if let Some(range) = skin_range {
             engine.adapt_skin(range);
         }
-        Ok(Self { engine, plan, provenance, wall_margin, region, servo, servo_error: None, evaluated: None })
+        Ok(Self { engine, plan, provenance, wall_margin, region, servo, servo_error: None, strain, evaluated: None })
     }
 
     /// The state the current step starts from, as a checkpoint keeps it.
@@ -361,6 +364,11 @@ impl<D: Dim> Stepper<D> {
         d.set_item("fabric_anisotropy", m.network.fabric_anisotropy)?;
         d.set_item("inertial_number", m.inertial_number)?;
         d.set_item("servo_error", self.servo_error)?;
+        let e = sable::measure::strain::strain(&self.strain, &sable::boundary::servo::box_extent(&model.domain, &model.walls, o.time), D::DIM);
+        d.set_item("eps_1", e.axial)?;
+        d.set_item("eps_3", e.lateral)?;
+        d.set_item("eps_v", e.volumetric)?;
+        d.set_item("eps_q", e.deviatoric)?;
         Ok(d)
     }
 }

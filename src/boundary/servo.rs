@@ -64,6 +64,11 @@ pub struct Servo {
     pub gain: f64,
     /// Steps between updates.
     pub interval: u64,
+    /// λ ∈ [0, 1): each update adds λ times the wall's last speed to the proportional one, a
+    /// leaky integral that lets a wall follow a packing that keeps dilating (a triaxial test's
+    /// lateral walls) with an error 1 − λ times the proportional rule's; 0 for the proportional
+    /// rule alone.
+    pub memory: f64,
     pub tolerance: f64,
     /// k_n / d^(D−1), Pa/m.
     pub wall_stiffness: f64,
@@ -94,8 +99,9 @@ impl Servo {
             let error = (self.stress - stress) / self.stress;
             worst = worst.max(error.abs());
             let proportional = self.gain * error * self.stress / (self.wall_stiffness * self.period);
+            let driven = proportional + if self.memory > 0.0 { self.memory * D::dot(walls[w].velocity, walls[w].normal) } else { 0.0 };
             let loose = contacts_per_grain < 1.0 && stress < 0.5 * self.stress;
-            let speed = if loose { proportional.max(self.approach_speed) } else { proportional };
+            let speed = if loose { driven.max(self.approach_speed) } else { driven };
             let speed = speed.clamp(-self.max_speed, self.max_speed);
             let here = walls[w].point_at(t);
             walls[w].velocity = walls[w].normal * speed;

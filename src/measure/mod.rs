@@ -4,6 +4,8 @@
 
 pub mod forces;
 pub mod network;
+pub mod shear;
+pub mod strain;
 pub mod stress;
 
 use crate::boundary::{Domain, Wall};

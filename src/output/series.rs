@@ -2,6 +2,7 @@
 
 use crate::cd::Totals;
 use crate::observation::Observation;
+use crate::measure::strain::Strain;
 use crate::measure::Measurements;
 use crate::math::Dim;
 use std::fs::{File, OpenOptions};
@@ -28,7 +29,9 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// Σ|f − f*|/Σ|f| then, `cd::Convergence`) and `cd_capped` (steps since the previous row that
 /// reached the iteration cap): 0, nan, nan, 0 for MD; then in the box of `[measure] region`
 /// (nan without one) `p_region,q_region,sin_phi_region` of the stress of the branch segments in
-/// it and `z_region`, the contacts per grain of the grains whose centres lie in it.
+/// it and `z_region`, the contacts per grain of the grains whose centres lie in it; last the
+/// strains of the walls' box from its start, compression positive (`measure::strain`):
+/// `eps_1,eps_3,eps_v,eps_q`.
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
         ["step", "t", "n_particles", "n_contacts", "ke_trans", "ke_rot", "elastic_energy", "max_overlap_ratio"]
@@ -46,6 +49,7 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
     h.extend(["cd_iterations", "cd_residual", "cd_error", "cd_capped"].map(String::from));
     h.extend(["p_region", "q_region", "sin_phi_region", "z_region"].map(String::from));
+    h.extend(["eps_1", "eps_3", "eps_v", "eps_q"].map(String::from));
     h
 }
 
@@ -143,7 +147,7 @@ impl SeriesWriter {
     }
 
     /// Appends the row of `o` and `m`; `cd`: the run's CD solve totals so far (None for MD).
-    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements, cd: Option<Totals>) -> std::io::Result<()> {
+    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements, strain: &Strain, cd: Option<Totals>) -> std::io::Result<()> {
         let mut row = vec![
             o.step.to_string(),
             o.time.to_string(),
@@ -192,6 +196,7 @@ impl SeriesWriter {
             Some(r) => row.extend([r.pressure, r.deviator, r.sin_phi, r.coordination].map(|x| (x + 0.0).to_string())),
             None => row.extend(["nan"; 4].map(String::from)),
         }
+        row.extend([strain.axial, strain.lateral, strain.volumetric, strain.deviatoric].map(|x| (x + 0.0).to_string()));
         self.append(record(&row).as_bytes())?;
         if let Some(t) = cd {
             (self.previous, self.carried) = (t, Totals::default());

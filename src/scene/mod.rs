@@ -84,6 +84,9 @@ pub struct Setup<D: Dim> {
     pub history: crate::history::History<D>,
     /// Walls servo-controlled to a stress.
     pub servo: Option<crate::boundary::servo::Servo>,
+    /// What the strains are measured from (the walls' box at the start), and whether the scene is
+    /// a triaxial test.
+    pub strain: crate::measure::strain::Reference,
     /// Margin along walls left out of the packing fraction, m.
     pub wall_margin: f64,
     /// A box (lo, hi) whose packing fraction is measured too, m.
@@ -524,8 +527,20 @@ impl Scene {
                         origin.push("initial".into());
                     }
                     history = c.history;
+                    if init.walls == schema::InitialWalls::Checkpoint {
+                        if c.walls.len() != walls.len() || c.walls.iter().zip(&walls).any(|(a, b)| a.normal != b.normal) {
+                            return Err(self.err("initial.walls", format!("\"checkpoint\" needs the checkpoint's walls: it has {}, with their normals, and the scene {}", c.walls.len(), walls.len())));
+                        }
+                        let t = c.step as f64 * c.dt;
+                        for (w, was) in walls.iter_mut().zip(&c.walls) {
+                            w.point = was.point_at(t);
+                        }
+                    }
                 }
                 (None, Some(file)) => {
+                    if init.walls == schema::InitialWalls::Checkpoint {
+                        return Err(self.err("initial.walls", "\"checkpoint\" takes the walls of initial.checkpoint, and there is none"));
+                    }
                     let names: Vec<String> = materials.iter().map(|m| m.name.clone()).collect();
                     let rows = particles_csv::read::<D>(&relative(file), &names).map_err(|e| self.err("initial.particles", e))?;
                     for row in rows {
@@ -769,10 +784,42 @@ impl Scene {
                 None => None,
             },
         };
+        // A triaxial test: the axial pair of walls closes at ε̇₁ h₀; the others are [compression]'s.
+        let axis = match &s.triaxial {
+            Some(t) => t.axis.unwrap_or(D::DIM - 1),
+            None => D::DIM - 1,
+        };
+        if axis >= D::DIM {
+            return Err(self.err("triaxial.axis", format!("must be below the dimension {}", D::DIM)));
+        }
+        let along = |w: &Wall<D>| (0..D::DIM).all(|a| w.normal[a] == if a == axis { w.normal[axis].signum() } else { 0.0 });
+        if let Some(t) = &s.triaxial {
+            if !t.strain_rate.is_finite() || t.strain_rate == 0.0 {
+                return Err(self.err("triaxial.strain_rate", format!("must be finite and not zero, got {}", t.strain_rate)));
+            }
+            let pair: Vec<usize> = (0..walls.len()).filter(|&w| along(&walls[w])).collect();
+            let (Some(&low), Some(&high)) = (pair.iter().find(|&&w| walls[w].normal[axis] > 0.0), pair.iter().find(|&&w| walls[w].normal[axis] < 0.0)) else {
+                return Err(self.err("triaxial", format!("needs a wall on each side normal to axis {axis}")));
+            };
+            if pair.len() != 2 {
+                return Err(self.err("triaxial", format!("needs exactly two walls normal to axis {axis}, the scene has {}", pair.len())));
+            }
+            if s.compression.is_none() {
+                return Err(self.err("triaxial", "needs [compression]: the stress σ₃ its servo holds on the lateral walls"));
+            }
+            let h0 = walls[high].point[axis] - walls[low].point[axis];
+            for w in [low, high] {
+                if walls[w].velocity != D::zero() {
+                    return Err(self.err(format!("wall[{w}].velocity"), "is set by [triaxial]: leave it out"));
+                }
+                walls[w].velocity = walls[w].normal * (0.5 * t.strain_rate * h0);
+            }
+        }
         let servo = match &s.compression {
             None => None,
             Some(c) => {
-                let walls_idx = c.walls.clone().unwrap_or_else(|| (0..walls.len()).collect());
+                let lateral = || (0..walls.len()).filter(|&w| !along(&walls[w])).collect();
+                let walls_idx = c.walls.clone().unwrap_or_else(|| if s.triaxial.is_some() { lateral() } else { (0..walls.len()).collect() });
                 if walls_idx.is_empty() || walls_idx.iter().any(|&w| w >= walls.len()) {
                     return Err(self.err("compression.walls", format!("needs indices of existing walls (the scene has {})", walls.len())));
                 }
@@ -804,6 +851,10 @@ impl Scene {
                     max_speed: positive("compression.max_speed", c.max_speed)?,
                     gain: positive("compression.gain", c.gain.unwrap_or(0.5))?,
                     tolerance: positive("compression.tolerance", c.tolerance.unwrap_or(0.01))?,
+                    memory: match c.memory.unwrap_or(if s.triaxial.is_some() { 0.95 } else { 0.0 }) {
+                        m if (0.0..1.0).contains(&m) => m,
+                        m => return Err(self.err("compression.memory", format!("must lie in [0, 1), got {m}"))),
+                    },
                 })
             }
         };
@@ -846,7 +897,9 @@ impl Scene {
                 100.0 * resolution / skin
             ));
         }
+        let strain = crate::measure::strain::Reference { extent: crate::boundary::servo::box_extent(&domain, &walls, 0.0), axis, test: s.triaxial.is_some() };
         let mut setup = Setup {
+            strain,
             provenance: vec![],
             wall_margin,
             region,

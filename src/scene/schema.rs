@@ -39,6 +39,9 @@ pub struct SceneFile {
     pub initial: Option<InitialSpec>,
     /// Walls servo-controlled to an imposed stress.
     pub compression: Option<CompressionSpec>,
+    /// A biaxial (2D) or triaxial (3D) test: the walls along one axis close at a strain rate
+    /// while `[compression]` holds the others at σ₃.
+    pub triaxial: Option<TriaxialSpec>,
     #[serde(default)]
     pub measure: MeasureSpec,
 }
@@ -120,6 +123,9 @@ pub struct CompressionSpec {
     pub interval: Option<u64>,
     /// Relative stress error counted as reached; default 0.01.
     pub tolerance: Option<f64>,
+    /// λ ∈ [0, 1), the share of a wall's last speed each update keeps (`servo::Servo::memory`);
+    /// default 0.95 with `[triaxial]` (lateral walls that follow the dilation), else 0.
+    pub memory: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -285,6 +291,29 @@ pub struct InitialSpec {
     /// Start at rest; default false.
     #[serde(default)]
     pub zero_velocities: bool,
+    /// "scene" (default): the walls where this scene puts them; "checkpoint": where the
+    /// checkpoint's walls stood at its step (the same walls in the same order), at rest unless
+    /// this scene moves them.
+    #[serde(default)]
+    pub walls: InitialWalls,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InitialWalls {
+    #[default]
+    Scene,
+    Checkpoint,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TriaxialSpec {
+    /// The axial direction, 0..D; default the last axis.
+    pub axis: Option<usize>,
+    /// ε̇₁, 1/s, compression positive: the two walls normal to the axis approach each other at
+    /// ε̇₁ h₀, h₀ their separation at the start.
+    pub strain_rate: f64,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
