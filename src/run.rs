@@ -156,15 +156,15 @@ fn shear_summary(series: &Path, path: &Path) -> Result<(), (PathBuf, std::io::Er
     let mut reader = csv::Reader::from_path(series).map_err(unreadable)?;
     let names = reader.headers().map_err(unreadable)?.clone();
     let at = |name: &str| names.iter().position(|n| n == name).expect("a series column");
-    let (e1, e3, sin_phi) = (at("eps_1"), at("eps_3"), at("sin_phi"));
-    let mut columns = [vec![], vec![], vec![]];
+    let picked = [at("eps_1"), at("eps_3"), at("eps_v"), at("sin_phi")];
+    let mut columns = [vec![], vec![], vec![], vec![]];
     for record in reader.records() {
         let record = record.map_err(unreadable)?;
-        for (column, k) in columns.iter_mut().zip([e1, e3, sin_phi]) {
+        for (column, &k) in columns.iter_mut().zip(&picked) {
             column.push(record[k].parse::<f64>().unwrap_or(f64::NAN));
         }
     }
-    let Some(s) = crate::measure::shear::summarize(&columns[0], &columns[1], &columns[2]) else {
+    let Some(s) = crate::measure::shear::summarize(&columns[0], &columns[1], &columns[2], &columns[3]) else {
         eprintln!("sable: triaxial test: too few rows or no strain for its peak and steady state");
         return Ok(());
     };
@@ -477,7 +477,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 }
                 let measured = crate::measure::measure(&p, &m.domain, &m.walls, o.time, &contacts, wall_margin, region);
                 let still = plan.stop_kinetic_energy.is_none_or(|ke| o.ke_trans + o.ke_rot < ke);
-                at_rest = step != start && (stop_check || servo.is_some()) && still && stress_reached;
+                // A compression ends at its stress; a triaxial test runs its strain.
+                at_rest = step != start && (stop_check || (servo.is_some() && !strain_reference.test)) && still && stress_reached;
                 // This step's row, frame, and at the end the force distribution. A write that
                 // fails stops the run: the row is cut off again, a whole file is never half
                 // replaced, and the state this step started from is kept if it can be.
@@ -485,7 +486,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                 let written = (|| -> Result<(), (PathBuf, std::io::Error)> {
                     let extent = crate::boundary::servo::box_extent(&m.domain, &m.walls, o.time);
                     let strain = crate::measure::strain::strain(&strain_reference, &extent, D::DIM);
-                    series.write(&o, &measured, &strain, cd_totals).map_err(|e| (series_path.clone(), e))?;
+                    let anisotropy = crate::measure::anisotropy::anisotropy(&p, &m.domain, &contacts, strain_reference.axis);
+                    series.write(&o, &measured, (&strain, &anisotropy), cd_totals).map_err(|e| (series_path.clone(), e))?;
                     let (v, w) = velocities_at(&p, gravity, m.velocity_lag(step));
                     let frame = Frame::<D> {
                         time: o.time,

@@ -1490,6 +1490,9 @@ fn a_biaxial_test_shows_a_peak_dilation_and_a_steady_state() {
     assert!(value("phi_peak_deg") > value("phi_steady_deg") + 2.0 * value("phi_steady_spread_deg"), "a peak above the steady state: {text}");
     assert!(value("psi_peak_deg") > 0.0 && value("psi_end_deg").abs() < value("psi_peak_deg"), "dilatant at the peak, less so at the end: {text}");
     // What [triaxial] refuses.
+    let three_walls = biaxial.replacen("[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", "", 1);
+    let o = sable(&["check", &write(dir.path(), "walls.toml", &three_walls)]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("initial.walls"), "{}", String::from_utf8_lossy(&o.stderr));
     for (change, field) in [
         ("[compression]\nstress = 10.0", "[triaxial]"),
         ("strain_rate = 0.1", "triaxial.strain_rate"),
@@ -1505,4 +1508,49 @@ fn a_biaxial_test_shows_a_peak_dilation_and_a_steady_state() {
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && stderr.contains(field.trim_matches(['[', ']'])), "{field}: {stderr}");
     }
+}
+
+/// The same in 3D: 400 spheres compressed without friction by six walls to 100 Pa, then a
+/// triaxial test with μ = 0.5 to ε₁ = 0.22 (ε̇₁ = 0.1/s, σ₃ = 100 Pa): ε₁ follows the walls
+/// exactly, a peak above the steady state, dilation at the peak, ψ* = 0 within 5° at the end.
+/// Slow tier.
+#[test]
+#[ignore = "slow tier (.ci/slow): a 3D compression and triaxial test, some 90 s"]
+fn a_triaxial_test_in_3d() {
+    let dir = tempfile::tempdir().unwrap();
+    let walls: String = (0..3)
+        .flat_map(|a| {
+            let unit = |v: f64| (0..3).map(|b| if b == a { v } else { 0.0 }).map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+            [format!("[[wall]]\npoint = [0.0, 0.0, 0.0]\nnormal = [{}]\n", unit(1.0)), format!("[[wall]]\npoint = [{}]\nnormal = [{}]\n", unit(0.012), unit(-1.0))]
+        })
+        .collect();
+    let compression = format!(
+        "dimension = 3\nseed = 5\n[domain]\nlo = [0.0, 0.0, 0.0]\nhi = [0.012, 0.012, 0.012]\n[[material]]\nname = \"glass\"\ndensity = 2500.0\n\
+         normal_stiffness = 1.0e3\nrestitution = 0.1\n{walls}[[random]]\ncount = 400\nradius_min = 0.0005\nradius_max = 0.0007\n\
+         [compression]\nstress = 100.0\nmax_speed = 0.05\n[time]\nduration = 2.0\noutput_interval = 0.01\nstop_kinetic_energy = 1e-9\n"
+    );
+    let prepare = dir.path().join("prepare");
+    let o = sable(&["run", &write(dir.path(), "prepare.toml", &compression), "--out", prepare.to_str().unwrap(), "--backend", "cpu", "--frames", "none"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let triaxial = compression
+        .replace("lo = [0.0, 0.0, 0.0]\nhi = [0.012, 0.012, 0.012]", "lo = [-0.005, -0.005, -0.005]\nhi = [0.017, 0.017, 0.017]")
+        .replace("restitution = 0.1", "restitution = 0.1\nfriction = 0.5")
+        .replace("[[random]]\ncount = 400\nradius_min = 0.0005\nradius_max = 0.0007\n", "[initial]\ncheckpoint = \"prepare/checkpoint.bin\"\nwalls = \"checkpoint\"\n")
+        .replace("[compression]", "[triaxial]\nstrain_rate = 0.1\n[compression]")
+        .replace("stop_kinetic_energy = 1e-9\n", "")
+        .replace("output_interval = 0.01", "output_interval = 0.02");
+    let out = dir.path().join("triaxial");
+    let o = sable(&["run", &write(dir.path(), "triaxial.toml", &triaxial), "--out", out.to_str().unwrap(), "--backend", "cpu", "--frames", "none"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let names: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let at = |name: &str| names.iter().position(|n| *n == name).unwrap();
+    for line in series.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        assert!((v[at("eps_1")] + (1.0 - 0.1 * v[at("t")]).ln()).abs() < 1e-9, "ε₁ = −ln(1 − ε̇ t): {line}");
+    }
+    let text = std::fs::read_to_string(out.join("shear.csv")).unwrap();
+    let value = |name: &str| -> f64 { text.lines().find_map(|l| l.strip_prefix(&format!("{name},"))).unwrap().parse().unwrap() };
+    assert!(value("phi_peak_deg") > value("phi_steady_deg") + 2.0 * value("phi_steady_spread_deg"), "{text}");
+    assert!(value("psi_peak_deg") > 5.0 && value("psi_end_deg").abs() < 5.0, "{text}");
 }

@@ -369,6 +369,10 @@ impl<D: Dim> Stepper<D> {
         d.set_item("eps_3", e.lateral)?;
         d.set_item("eps_v", e.volumetric)?;
         d.set_item("eps_q", e.deviatoric)?;
+        let a = sable::measure::anisotropy::anisotropy(&p, &model.domain, &c, self.strain.axis);
+        d.set_item("a_c", a.contact)?;
+        d.set_item("a_n", a.normal)?;
+        d.set_item("a_t", a.tangential)?;
         Ok(d)
     }
 }

@@ -193,3 +193,10 @@ def test_the_example_script_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "force_distribution.png").stat().st_size > 1000
     assert "p =" in done.stdout
+
+
+def test_the_biaxial_example_runs(tmp_path):
+    script = EXAMPLES / "python" / "biaxial.py"
+    done = subprocess.run([sys.executable, script, tmp_path], capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert done.returncode == 0, done.stderr
+    assert "steady state: φ*" in done.stdout and (tmp_path / "biaxial.png").stat().st_size > 1000

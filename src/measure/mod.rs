@@ -2,6 +2,7 @@
 //! state: stress ([`stress`]), the contact network ([`network`]), the packing fraction and the
 //! normal force distribution ([`forces`]).
 
+pub mod anisotropy;
 pub mod forces;
 pub mod network;
 pub mod shear;

@@ -1,7 +1,8 @@
 //! The peak and the steady state of a triaxial (2D: biaxial) test, from its series (seed:
 //! "Constitutive framework": the internal angle of friction φ, the dilation angle ψ, the steady
-//! state φ*, ψ* = 0). φ = asin(sin φ) of each row; sin ψ = −d(ε₁ + ε₃)/dε_q, the Mohr circle of
-//! the strain increments, as the slope of a least-squares line over a window of rows. The
+//! state φ*, ψ* = 0). φ = asin(sin φ) of each row; sin ψ = −(dε_v/dε₁)/(2 − dε_v/dε₁) (2D: the
+//! Mohr circle of the strain increments, −(dε₁ + dε₃)/(dε₁ − dε₃); 3D axisymmetric: Bolton's),
+//! with dε_v/dε₁ the slope of a least-squares line over a window of rows. The
 //! steady state is the last third of the test's ε_q; it is reached where the running mean of
 //! sin φ over five rows enters the band of twice the steady state's spread and stays in it, and
 //! it holds when the two halves of that third differ in mean sin φ by less than its spread.
@@ -45,18 +46,20 @@ fn spread(v: &[f64]) -> f64 {
     (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len() as f64).sqrt()
 }
 
-/// The summary of rows (ε₁, ε₃, sin φ) in the order of the test, ε_q = ε₁ − ε₃ growing; none
-/// with fewer than 12 rows or no strain.
-pub fn summarize(eps_1: &[f64], eps_3: &[f64], sin_phi: &[f64]) -> Option<Summary> {
+/// The summary of rows (ε₁, ε₃, ε_v, sin φ) in the order of the test, ε_q = ε₁ − ε₃ growing;
+/// none with fewer than 12 rows or no strain.
+pub fn summarize(eps_1: &[f64], eps_3: &[f64], eps_v: &[f64], sin_phi: &[f64]) -> Option<Summary> {
     let n = eps_1.len();
     let q: Vec<f64> = eps_1.iter().zip(eps_3).map(|(a, b)| a - b).collect();
-    let sum: Vec<f64> = eps_1.iter().zip(eps_3).map(|(a, b)| a + b).collect();
     if n < 12 || !(q[n - 1] > q[0]) {
         return None;
     }
     let range = q[n - 1] - q[0];
-    // ψ over the rows whose ε_q lies within `half` of `at`.
-    let psi = |rows: &[usize]| degrees(-slope(&rows.iter().map(|&k| q[k]).collect::<Vec<_>>(), &rows.iter().map(|&k| sum[k]).collect::<Vec<_>>()));
+    // ψ over some rows.
+    let psi = |rows: &[usize]| {
+        let a = slope(&rows.iter().map(|&k| eps_1[k]).collect::<Vec<_>>(), &rows.iter().map(|&k| eps_v[k]).collect::<Vec<_>>());
+        degrees(-a / (2.0 - a))
+    };
     let peak = (0..n).max_by(|&a, &b| sin_phi[a].total_cmp(&sin_phi[b]))?;
     let near_peak: Vec<usize> = (0..n).filter(|&k| (q[k] - q[peak]).abs() <= 0.05 * range).collect();
     let near_peak = if near_peak.len() >= 3 { near_peak } else { (peak.saturating_sub(1)..(peak + 2).min(n)).collect() };
@@ -118,7 +121,7 @@ mod tests {
         let sum: Vec<f64> = q.iter().map(|&e| -0.3 * e.min(0.2)).collect();
         let eps_1: Vec<f64> = q.iter().zip(&sum).map(|(a, b)| 0.5 * (a + b)).collect();
         let eps_3: Vec<f64> = q.iter().zip(&sum).map(|(a, b)| 0.5 * (b - a)).collect();
-        let s = summarize(&eps_1, &eps_3, &sin_phi).unwrap();
+        let s = summarize(&eps_1, &eps_3, &sum, &sin_phi).unwrap();
         assert!((s.phi_peak - 0.6f64.asin().to_degrees()).abs() < 0.5 && (s.eps_q_peak - 0.05).abs() < 0.004, "{s:?}");
         assert!((s.psi_peak - 0.3f64.asin().to_degrees()).abs() < 1e-9, "ψ at the peak {}", s.psi_peak);
         assert!(s.psi_end.abs() < 1e-9, "ψ* = 0: {}", s.psi_end);
@@ -126,6 +129,10 @@ mod tests {
         assert!(s.eps_q_steady > 0.08 && s.eps_q_steady < 0.15, "reached at {}", s.eps_q_steady);
         // Still falling at the end: not steady.
         let falling: Vec<f64> = q.iter().map(|&e| 0.6 - e).collect();
-        assert!(!summarize(&eps_1, &eps_3, &falling).unwrap().steady);
+        assert!(!summarize(&eps_1, &eps_3, &sum, &falling).unwrap().steady);
+        // 3D, axisymmetric at constant volume (ε_v = ε₁ + 2ε₃ = 0): ψ = 0.
+        let e3: Vec<f64> = eps_1.iter().map(|e| -0.5 * e).collect();
+        let flat = vec![0.0; eps_1.len()];
+        assert!(summarize(&eps_1, &e3, &flat, &sin_phi).unwrap().psi_end.abs() < 1e-12);
     }
 }

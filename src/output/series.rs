@@ -2,6 +2,7 @@
 
 use crate::cd::Totals;
 use crate::observation::Observation;
+use crate::measure::anisotropy::Anisotropy;
 use crate::measure::strain::Strain;
 use crate::measure::Measurements;
 use crate::math::Dim;
@@ -31,7 +32,8 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// (nan without one) `p_region,q_region,sin_phi_region` of the stress of the branch segments in
 /// it and `z_region`, the contacts per grain of the grains whose centres lie in it; last the
 /// strains of the walls' box from its start, compression positive (`measure::strain`):
-/// `eps_1,eps_3,eps_v,eps_q`.
+/// `eps_1,eps_3,eps_v,eps_q`, and the contact, normal and tangential force anisotropies along
+/// the same axial direction (`measure::anisotropy`): `a_c,a_n,a_t`.
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
         ["step", "t", "n_particles", "n_contacts", "ke_trans", "ke_rot", "elastic_energy", "max_overlap_ratio"]
@@ -49,7 +51,7 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
     h.extend(["cd_iterations", "cd_residual", "cd_error", "cd_capped"].map(String::from));
     h.extend(["p_region", "q_region", "sin_phi_region", "z_region"].map(String::from));
-    h.extend(["eps_1", "eps_3", "eps_v", "eps_q"].map(String::from));
+    h.extend(["eps_1", "eps_3", "eps_v", "eps_q", "a_c", "a_n", "a_t"].map(String::from));
     h
 }
 
@@ -147,7 +149,7 @@ impl SeriesWriter {
     }
 
     /// Appends the row of `o` and `m`; `cd`: the run's CD solve totals so far (None for MD).
-    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements, strain: &Strain, cd: Option<Totals>) -> std::io::Result<()> {
+    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements, (strain, a): (&Strain, &Anisotropy), cd: Option<Totals>) -> std::io::Result<()> {
         let mut row = vec![
             o.step.to_string(),
             o.time.to_string(),
@@ -196,7 +198,7 @@ impl SeriesWriter {
             Some(r) => row.extend([r.pressure, r.deviator, r.sin_phi, r.coordination].map(|x| (x + 0.0).to_string())),
             None => row.extend(["nan"; 4].map(String::from)),
         }
-        row.extend([strain.axial, strain.lateral, strain.volumetric, strain.deviatoric].map(|x| (x + 0.0).to_string()));
+        row.extend([strain.axial, strain.lateral, strain.volumetric, strain.deviatoric, a.contact, a.normal, a.tangential].map(|x| (x + 0.0).to_string()));
         self.append(record(&row).as_bytes())?;
         if let Some(t) = cd {
             (self.previous, self.carried) = (t, Totals::default());
