@@ -510,6 +510,7 @@ fn sample<D: Dim>(s: &crate::scene::Setup<D>, backend: Backend) -> Result<(Strin
 /// Seconds as a person reads them.
 fn duration(seconds: f64) -> String {
     match seconds {
+        s if s < 1.0 => format!("{s:.3} s"),
         s if s < 120.0 => format!("{s:.1} s"),
         s if s < 7200.0 => format!("{:.1} min", s / 60.0),
         s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),

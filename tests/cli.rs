@@ -163,6 +163,12 @@ fn check_and_info_describe_the_run() {
         assert!(stdout.contains(needle), "{needle:?} in {stdout}");
     }
     assert!(!stdout.contains("the frames will take"), "{stdout}");
+    // The wall time, from a timed sample of the run's first steps on the backend asked for.
+    let o = sable(&["check", &path, "--backend", "cpu"]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout.lines().find(|l| l.starts_with("wall time")).unwrap_or_else(|| panic!("a wall time in {stdout}"));
+    let seconds: f64 = line.split("about ").nth(1).and_then(|r| r.split(' ').next()).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
+    assert!(seconds > 0.0 && line.contains(" s on cpu (") && line.contains("steps timed from the start"), "{line}");
     // A frame at nearly every step of a long run: its size is warned of.
     let chatty = write(dir.path(), "chatty.toml", &BASE.replace("duration = 0.02", "duration = 0.5").replace("output_interval = 0.0025", "output_interval = 1e-5"));
     let o = sable(&["check", &chatty]);
