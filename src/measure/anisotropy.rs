@@ -27,27 +27,19 @@ pub struct Anisotropy {
 pub fn anisotropy<D: Dim>(p: &Particles<D>, domain: &Domain<D>, c: &ContactState<D>, axis: usize) -> Anisotropy {
     let (mut fabric, mut normal, mut total) = ([[0.0; 3]; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
     let (mut pairs, mut force_sum) = (0usize, 0.0);
-    for i in 0..p.len() {
-        for k in c.list.row(i) {
-            let j = c.list.partner[k] as usize;
-            let f = c.slot_force[k];
-            if j <= i || f == D::zero() {
-                continue;
+    for (_, _, l, f) in c.touching_pairs(p, domain) {
+        let n = l * (1.0 / D::norm(l));
+        let f_n = -D::dot(f, n);
+        let (n, f) = (D::to_xyz(n), D::to_xyz(f));
+        for a in 0..3 {
+            for b in 0..3 {
+                fabric[a][b] += n[a] * n[b];
+                normal[a][b] += f_n * n[a] * n[b];
+                total[a][b] -= 0.5 * (f[a] * n[b] + f[b] * n[a]);
             }
-            let l = domain.minimum_image(p.position[j] - p.position[i]);
-            let n = l * (1.0 / D::norm(l));
-            let f_n = -D::dot(f, n);
-            let (n, f) = (D::to_xyz(n), D::to_xyz(f));
-            for a in 0..3 {
-                for b in 0..3 {
-                    fabric[a][b] += n[a] * n[b];
-                    normal[a][b] += f_n * n[a] * n[b];
-                    total[a][b] -= 0.5 * (f[a] * n[b] + f[b] * n[a]);
-                }
-            }
-            pairs += 1;
-            force_sum += f_n;
         }
+        pairs += 1;
+        force_sum += f_n;
     }
     if pairs == 0 || force_sum == 0.0 {
         return Anisotropy::default();
