@@ -1472,9 +1472,8 @@ fn a_biaxial_test_shows_a_peak_dilation_and_a_steady_state() {
         }
     };
     let (before, after) = (read(&prepare.join("series.csv")), read(&out.join("series.csv")));
-    let col = |name| after(name);
-    assert_eq!(col("packing_fraction")[0], *before("packing_fraction").last().unwrap(), "the walls where the compression left them");
-    let (t, e1, ev, sin_phi) = (col("t"), col("eps_1"), col("eps_v"), col("sin_phi"));
+    assert_eq!(after("packing_fraction")[0], *before("packing_fraction").last().unwrap(), "the walls where the compression left them");
+    let (t, e1, ev, sin_phi) = (after("t"), after("eps_1"), after("eps_v"), after("sin_phi"));
     for (t, e) in t.iter().zip(&e1) {
         assert!((e + (1.0 - 0.1 * t).ln()).abs() < 1e-9, "ε₁ = −ln(1 − ε̇ t) at t = {t}: {e}");
     }
@@ -1482,7 +1481,7 @@ fn a_biaxial_test_shows_a_peak_dilation_and_a_steady_state() {
     let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&prepare.join("checkpoint.bin")).unwrap();
     let at = c.step as f64 * c.dt;
     let h0 = c.walls[3].point_at(at)[1] - c.walls[2].point_at(at)[1];
-    let fx = col("wall0_fx");
+    let fx = after("wall0_fx");
     let late: Vec<usize> = (t.len() / 10..t.len()).collect();
     let sigma3 = late.iter().map(|&k| -fx[k] / (h0 * (-e1[k]).exp())).sum::<f64>() / late.len() as f64;
     assert!((sigma3 - 10.0).abs() < 1.0, "σ₃ = 10 Pa on the side wall: {sigma3}");
@@ -1495,24 +1494,17 @@ fn a_biaxial_test_shows_a_peak_dilation_and_a_steady_state() {
     assert_eq!(value("steady"), 1.0, "steady within ε₁ = 0.36: {text}");
     assert!(value("phi_peak_deg") > value("phi_steady_deg") + 2.0 * value("phi_steady_spread_deg"), "a peak above the steady state: {text}");
     assert!(value("psi_peak_deg") > 0.0 && value("psi_end_deg").abs() < value("psi_peak_deg"), "dilatant at the peak, less so at the end: {text}");
-    // What [triaxial] refuses.
-    let three_walls = biaxial.replacen("[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", "", 1);
-    let o = sable(&["check", &write(dir.path(), "walls.toml", &three_walls)]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("initial.walls"), "{}", String::from_utf8_lossy(&o.stderr));
-    for (change, field) in [
-        ("[compression]\nstress = 10.0", "[triaxial]"),
-        ("strain_rate = 0.1", "triaxial.strain_rate"),
-        ("axis = 1", "triaxial.axis"),
-    ] {
-        let bad = match field {
-            "[triaxial]" => biaxial.replace("[compression]\nstress = 10.0          # Pa (2D: per metre of thickness)\nmax_speed = 0.05       # m/s\ngain = 0.5\n", ""),
-            "triaxial.strain_rate" => biaxial.replace(change, "strain_rate = 0.0"),
-            _ => biaxial.replace(change, "axis = 2"),
-        };
-        let path = write(dir.path(), "bad.toml", &bad);
-        let o = sable(&["check", &path]);
+    // What [triaxial] and [initial] walls refuse, naming the field.
+    let refused = [
+        (biaxial.replacen("[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", "", 1), "initial.walls"),
+        (biaxial.replace("[compression]\nstress = 10.0          # Pa (2D: per metre of thickness)\nmax_speed = 0.05       # m/s\ngain = 0.5\n", ""), "triaxial"),
+        (biaxial.replace("strain_rate = 0.1", "strain_rate = 0.0"), "triaxial.strain_rate"),
+        (biaxial.replace("axis = 1", "axis = 2"), "triaxial.axis"),
+    ];
+    for (bad, field) in refused {
+        let o = sable(&["check", &write(dir.path(), "bad.toml", &bad)]);
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && stderr.contains(field.trim_matches(['[', ']'])), "{field}: {stderr}");
+        assert!(!o.status.success() && stderr.contains(field), "{field}: {stderr}");
     }
 }
 
