@@ -1,5 +1,9 @@
-// Particle–particle contact forces: one invocation per particle sums the contacts of its row of
-// the full neighbour list in row order (no atomics), updating the row's springs.
+// Particle–particle contact forces, each pair evaluated once, in no atomics: forces (one
+// invocation per particle) evaluates the pairs of its row of the half list in row order, updating
+// their springs, and writes each pair's force on the row's particle to its slot and their sum to
+// the particle; lower_forces (one per particle) then adds, in the order of its lower row, the
+// opposite of the slot force of each pair whose row holds it, and its torque. A spring's w holds
+// its row's particle (bits of a u32), which the torque's geometry reads.
 // keep in sync with src/cpu/forces.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;         // xyz, radius
@@ -16,6 +20,8 @@
 @group(0) @binding(12) var<storage, read> pos_lo: array<vec4<f32>>;      // pos + pos_lo: compensated
 @group(0) @binding(13) var<storage, read> vel_half: array<vec4<f32>>;    // U(t − δt/2): moved the positions
 @group(0) @binding(14) var<storage, read> omega_half: array<vec4<f32>>;
+@group(0) @binding(15) var<storage, read> lower_start: array<u32>;      // the lower rows (neighbors.wgsl)
+@group(0) @binding(16) var<storage, read> lower: array<u32>;            // the pairs' slots
 
 @compute @workgroup_size(64)
 fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -40,7 +46,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         if (overlap <= 0.0 || dist == 0.0) {
             slot_force[k] = vec4<f32>(0.0);
             if (FRICTION) {
-                spring[k] = vec4<f32>(0.0);
+                spring[k] = vec4<f32>(vec3<f32>(0.0), bitcast<f32>(i));
             }
             continue;
         }
@@ -58,11 +64,44 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         }
         let c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), reduced_radius(xi.w, xj.w), pairs[pair_params(mi, material[j])], s);
         if (FRICTION) {
-            spring[k] = vec4<f32>(c.spring, 0.0);
+            spring[k] = vec4<f32>(c.spring, bitcast<f32>(i));
         }
         slot_force[k] = vec4<f32>(c.force, c.normal_force);
         f = f + c.force;
         m = m + c.moment * a_i;
+    }
+    force[i] = vec4<f32>(f, 0.0);
+    torque[i] = vec4<f32>(m, 0.0);
+}
+
+@compute @workgroup_size(64)
+fn lower_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let xi = pos[i];
+    let xi_lo = pos_lo[i].xyz;
+    var f = force[i].xyz;
+    var m = torque[i].xyz;
+    for (var k = lower_start[i]; k < lower_start[i + 1u]; k++) {
+        let slot = lower[k];
+        let c = slot_force[slot];
+        if (all(c == vec4<f32>(0.0))) {
+            continue;
+        }
+        f = f - c.xyz;
+        // The pair's geometry as its row's particle saw it (the same arithmetic, the same bits),
+        // and f_t = f + f_n n (zero, exactly, where the pair has no friction: the product is
+        // rounded before the sum): the torque a_i n × f_t, the row's particle's times a_i / a_o.
+        if (FRICTION) {
+            let o = bitcast<u32>(spring[slot].w);
+            let xo = pos[o];
+            let d = minimum_image((xi.xyz - xo.xyz) + (xi_lo - pos_lo[o].xyz));
+            let dist = length(d);
+            let n = d * (1.0 / dist);
+            m = m + cross(n, c.xyz + (n * c.w) * params.one) * lever(xi.w, xo.w + xi.w - dist);
+        }
     }
     force[i] = vec4<f32>(f, 0.0);
     torque[i] = vec4<f32>(m, 0.0);

@@ -1,13 +1,22 @@
-// Verlet list with a skin, full CSR (each pair in both rows), of particles stored in cell order
-// (reorder has moved them: cell c holds slots cell_start[c] .. cell_start[c + 1], and slot k held
-// cell_particles[k] before), each pair found once by a half search (the own level's higher slots
-// and every finer level):
-// count_neighbors (one invocation per particle: counts into both rows' cursors), [cursors copied
+// Verlet list with a skin in CSR form, of particles stored in cell order (reorder has moved them:
+// cell c holds slots cell_start[c] .. cell_start[c + 1], and slot k held cell_particles[k]
+// before), each pair found once by a half search (the own level's higher slots and every finer
+// level). The list is full (each pair in both rows: contact dynamics) or, with HALF (MD), half:
+// a pair only in the row of the particle of lower input index, so that it is evaluated and
+// stored once whatever the order:
+// count_neighbors (one invocation per particle: counts into the rows' cursors), [cursors copied
 // to row_start, prefix_sum, cursors cleared], fill_neighbors (one per particle: each pair written
-// into both rows through atomic cursors, in no fixed order), sort_rows (one per particle: its row
-// sorted by the partners' input index, by insertion or, past 32 entries, heap sort; springs
-// carried over from the old list, the list before the move, by matching input indices; a pass of its own, since sorting in fill_neighbors left long rows partly
-// unsorted on lavapipe), and max_displacement (one per particle) for the rebuild decision.
+// through atomic cursors, in no fixed order), sort_rows (one per particle: its row sorted by the
+// partners' input index, by insertion or, past 32 entries, heap sort; a pass of its own, since
+// sorting in fill_neighbors left long rows partly unsorted on lavapipe), carry_springs (the
+// springs carried over from the old list, the list before the move, by matching input indices),
+// and max_displacement (one per particle) for the rebuild decision.
+// With HALF, the lower rows: for each particle the particles whose rows hold it, which the
+// forces' lower pass walks. count_lower and fill_lower build them as rows of the list bound as
+// row_start and partner from the list bound as old_* (the engine binds the two lists swapped),
+// through the cursors as above; sort_rows then orders them by input index, and resolve_lower
+// turns each into the slot of its pair. A spring's w holds its row's particle (bits of a u32),
+// for the forces' lower pass.
 // keep in sync with src/cpu/neighbors.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -28,9 +37,10 @@
 @group(0) @binding(13) var<storage, read> index: array<u32>;
 @group(0) @binding(14) var<storage, read> old_index: array<u32>;
 
-// The partners of particle i in its candidate cells of its own level (higher indices only) and of
+// The partners of particle i in its candidate cells of its own level (higher slots only) and of
 // every finer level (within r_i + R_l + skin), each counted (!write) or written (write) into both
-// rows: i's own block of its row without atomics, j's row through j's cursor.
+// rows, or with HALF the row of the lower input index: i's own block of its row without atomics,
+// j's row through j's cursor.
 fn visit_candidates(i: u32, write: bool) {
     let xi = pos[i];
     let own = level_of(xi.w);
@@ -61,13 +71,21 @@ fn visit_candidates(i: u32, write: bool) {
                         let d = minimum_image(xj.xyz - xi.xyz);
                         let cut = xi.w + xj.w + params.skin;
                         if (dot(d, d) < cut * cut) {
+                            let in_i = !HALF || index[i] < index[j];
+                            let in_j = !HALF || !in_i;
                             if (write) {
-                                partner[base + found] = j;
-                                partner[row_start[j] + atomicAdd(&cursor[j], 1u)] = i;
-                            } else {
+                                if (in_i) {
+                                    partner[base + found] = j;
+                                }
+                                if (in_j) {
+                                    partner[row_start[j] + atomicAdd(&cursor[j], 1u)] = i;
+                                }
+                            } else if (in_j) {
                                 atomicAdd(&cursor[j], 1u);
                             }
-                            found++;
+                            if (in_i) {
+                                found++;
+                            }
                         }
                     }
                 }
@@ -180,10 +198,63 @@ fn sort_rows(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
             partner[m] = v;
         }
     }
-    if (FRICTION) {
-        for (var k = a; k < b; k++) {
-            spring[k] = old_spring_of(i, partner[k]);
+}
+
+@compute @workgroup_size(64)
+fn carry_springs(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        spring[k] = vec4<f32>(old_spring_of(i, partner[k]).xyz, bitcast<f32>(i));
+    }
+}
+
+@compute @workgroup_size(64)
+fn count_lower(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    for (var k = old_row_start[i]; k < old_row_start[i + 1u]; k++) {
+        atomicAdd(&cursor[old_partner[k]], 1u);
+    }
+}
+
+@compute @workgroup_size(64)
+fn fill_lower(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    for (var k = old_row_start[i]; k < old_row_start[i + 1u]; k++) {
+        let j = old_partner[k];
+        partner[row_start[j] + atomicAdd(&cursor[j], 1u)] = i;
+    }
+}
+
+@compute @workgroup_size(64)
+fn resolve_lower(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let key = index[i];
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        // Row o of the half list holds i: bisection by input index.
+        let o = partner[k];
+        var a = old_row_start[o];
+        var b = old_row_start[o + 1u];
+        while (b - a > 1u) {
+            let m = (a + b) / 2u;
+            if (index[old_partner[m]] <= key) {
+                a = m;
+            } else {
+                b = m;
+            }
         }
+        partner[k] = a;
     }
 }
 

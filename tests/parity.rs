@@ -144,7 +144,15 @@ fn check_kernels<D: Dim>(periodic: bool, hertz: bool) {
             for a in 0..D::DIM {
                 assert!(close(cp.force[i][a], gp.force[i][a], tol), "{}D force {i}.{a}: {} vs {} (tol {tol})", D::DIM, cp.force[i][a], gp.force[i][a]);
             }
+            // The torques, each contact's force times a lever of at most d_max / 2.
+            let (ct, gt) = (D::ang_to_xyz(cp.torque[i]), D::ang_to_xyz(gp.torque[i]));
+            let tol = 0.5 * d_max * (per_contact * n_contacts as f64 + 1e-5 * scale) + 1e-12;
+            for a in 0..3 {
+                assert!(close(ct[a], gt[a], tol), "{}D torque {i}.{a}: {} vs {} (tol {tol})", D::DIM, ct[a], gt[a]);
+            }
         }
+        let spun = (0..cp.len()).filter(|&i| D::ang_to_xyz(cp.torque[i]).iter().any(|&t| t.abs() > 1e-3 * 0.5 * d_max * D::norm(cp.force[i]))).count();
+        assert!(spun > 20, "the test must exercise torques ({spun})");
         for (k, (&a, &b)) in cfn.iter().zip(&gfn).enumerate() {
             assert!(close(a, b, per_contact + 1e-5 * a), "{}D f_n slot {k}: {a} vs {b}", D::DIM);
         }

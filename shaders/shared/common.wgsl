@@ -57,6 +57,7 @@ override DIM: u32 = 3u;           // 2: disks in the xy plane (z stays 0)
 override HERTZ: bool = false;     // the normal law: linear (k_n) or Hertz (K √(R* ξ_n))
 override MINDLIN: bool = false;   // the tangential stiffness: linear (κ_t) or Mindlin's (K_t √(R* ξ_n))
 override ADHESION: bool = false;  // a touching contact's constant pull f_a
+override HALF: bool = true;       // MD's half neighbour list (each pair once), else full (CD)
 
 const WORKGROUP: u32 = 64u;
 const MAX_LEVELS: u32 = 12u;

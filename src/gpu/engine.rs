@@ -11,7 +11,7 @@ use super::context::{GpuContext, GpuError};
 use super::kernels::prefix_sum::Scan;
 use super::kernels::{self, Kernel, Variant, WORKGROUP};
 use super::layout;
-use super::state::{self, gpu_walls, storage_buffer, vec4, Buffers, List};
+use super::state::{self, capacity_for, gpu_walls, storage_buffer, vec4, Buffers, List};
 use crate::boundary::{wall_slots, WallSlots};
 use crate::contacts::{Contact, ContactState};
 use crate::history::History;
@@ -183,11 +183,15 @@ impl<D: Dim> GpuEngine<D> {
     }
 
     /// The buffer bound as `name` by a kernel that reads list `l` (and the other list as `old_*`;
-    /// `old_index` is the state's own). With springs, the slot forces of list `l` live in the
-    /// other list's spring buffer, idle between builds.
+    /// `old_index` is the state's own). The other list is idle between builds: with springs, the
+    /// slot forces of list `l` live in its spring buffer, and a half list's lower rows in its
+    /// rows and partners.
     fn find(&self, l: usize, name: &str) -> Option<&Buffer> {
-        if name == "slot_force" && self.variant.friction {
-            return Some(&self.lists[1 - l].spring);
+        match name {
+            "slot_force" if self.variant.friction => return Some(&self.lists[1 - l].spring),
+            "lower_start" => return Some(&self.lists[1 - l].row_start),
+            "lower" => return Some(&self.lists[1 - l].partner),
+            _ => {}
         }
         self.buf.get(name).or_else(|| match name.strip_prefix("old_") {
             Some(old) => self.lists[1 - l].get(old),
@@ -356,6 +360,9 @@ impl<D: Dim> GpuEngine<D> {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.neighbors.dispatch(&mut pass, "fill_neighbors", &bind_neighbors, n, WORKGROUP);
             self.neighbors.dispatch(&mut pass, "sort_rows", &bind_neighbors, n, WORKGROUP);
+            if self.variant.friction {
+                self.neighbors.dispatch(&mut pass, "carry_springs", &bind_neighbors, n, WORKGROUP);
+            }
             if carry {
                 self.walls.dispatch(&mut pass, "carry", &bind_walls, n, WORKGROUP);
             }
@@ -373,6 +380,9 @@ impl<D: Dim> GpuEngine<D> {
         if walls {
             enc.clear_buffer(&self.buf.wall_force, 0, None);
         }
+        if self.variant.half {
+            self.record_transpose(&mut enc, new, total);
+        }
         self.submit(enc);
         self.current = new;
         // The slot forces' room: with springs, the idle list's spring buffer (dead until the next
@@ -386,6 +396,32 @@ impl<D: Dim> GpuEngine<D> {
         self.wall_offsets_at_build = self.model.wall_offsets(self.time());
         self.rebuilds += 1;
         Ok(())
+    }
+
+    /// The lower rows of the half list `new` of `slots` slots, into the other list's rows and
+    /// partners (which the carry has read; grown to `slots`): neighbors' count_lower,
+    /// prefix_sum, fill_lower, sort_rows and resolve_lower over the two lists bound swapped.
+    fn record_transpose(&mut self, enc: &mut wgpu::CommandEncoder, new: usize, slots: u64) {
+        let (idle, n) = (1 - new, self.n);
+        if self.lists[idle].capacity() < slots {
+            self.lists[idle].partner = storage_buffer(&self.ctx.device, "partner", capacity_for(slots) * 4);
+        }
+        let swapped = self.bind(&self.neighbors, idle);
+        enc.clear_buffer(&self.buf.cursor, 0, None);
+        enc.clear_buffer(&self.lists[idle].row_start, 0, None);
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            self.neighbors.dispatch(&mut pass, "count_lower", &swapped, n, WORKGROUP);
+        }
+        enc.copy_buffer_to_buffer(&self.buf.cursor, 0, &self.lists[idle].row_start, 0, n as u64 * 4);
+        enc.clear_buffer(&self.buf.cursor, 0, None);
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            self.row_scans[idle].record(&self.scan, &mut pass);
+            self.neighbors.dispatch(&mut pass, "fill_lower", &swapped, n, WORKGROUP);
+            self.neighbors.dispatch(&mut pass, "sort_rows", &swapped, n, WORKGROUP);
+            self.neighbors.dispatch(&mut pass, "resolve_lower", &swapped, n, WORKGROUP);
+        }
     }
 
     fn step_binds(&self) -> StepBinds {
@@ -413,6 +449,9 @@ impl<D: Dim> GpuEngine<D> {
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.forces.dispatch(&mut pass, "forces", &binds.forces, self.n, WORKGROUP);
+            if self.variant.half {
+                self.forces.dispatch(&mut pass, "lower_forces", &binds.forces, self.n, WORKGROUP);
+            }
             if self.n_walls > 0 {
                 self.walls.dispatch(&mut pass, "walls_main", &binds.walls, self.n, WORKGROUP);
             }
@@ -540,7 +579,7 @@ impl<D: Dim> GpuEngine<D> {
     /// The current neighbour list with its springs, and per slot the force and f_n (input order).
     pub fn list(&self) -> Result<state::ListReadback<D>, GpuError> {
         let slot_force = self.find(self.current, "slot_force").expect("a slot force buffer");
-        self.lists[self.current].read(&self.ctx, slot_force, &self.order()?, self.variant.friction)
+        self.lists[self.current].read(&self.ctx, slot_force, &self.order()?, self.variant.friction, self.variant.half)
     }
 
     /// Per particle and wall: (ξ_t, force on the particle, f_n) (input order; zero out of reach).
@@ -583,7 +622,7 @@ impl<D: Dim> GpuEngine<D> {
     /// The springs a checkpoint keeps; before the first force evaluation too (the slot forces
     /// are not read: until then they have no room).
     pub fn history(&self) -> Result<History<D>, GpuError> {
-        let (list, _) = self.lists[self.current].read_springs(&self.ctx, &self.order()?, self.variant.friction)?;
+        let (list, _) = self.lists[self.current].read_springs(&self.ctx, &self.order()?, self.variant.friction, self.variant.half)?;
         let (wall_spring, _, _) = self.wall_slots()?;
         let cd_floor = self.cd.as_ref().map_or(0.0, |cd| cd.floor);
         Ok(History { cd_floor, ..History::from_parts(&list, &wall_spring, &[], self.n_walls as usize) })

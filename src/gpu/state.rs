@@ -114,6 +114,13 @@ named_buffers! {
     }
 }
 
+/// Whether the GPU keeps `model`'s neighbour list as a half list (each pair in the row of its
+/// lower input index: MD) or full (contact dynamics, whose Jacobi sweep solves each contact from
+/// both rows).
+pub fn half_list<D: Dim>(model: &Model<D>) -> bool {
+    model.cd().is_none()
+}
+
 /// Per slot (or wall slot): a vector (ξ_t or the force), the force on the row's particle, f_n.
 pub type SlotReadback<D> = (Vec<<D as Dim>::Vector>, Vec<<D as Dim>::Vector>, Vec<f64>);
 /// A list with its springs, and per slot the force on the row's particle and f_n.
@@ -236,7 +243,9 @@ pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots
     // The wall slots: force, and spring (16 bytes when none).
     let walls = 2 * 4 + wall_capacity * 16 + if spring > 0 { wall_capacity * spring } else { 16 };
     // Two lists (row_start, partner, spring) and one slot force, the current list's: with
-    // springs, in the idle list's spring buffer.
+    // springs, in the idle list's spring buffer; a half list holds each pair once, and its lower
+    // rows live in the idle list's rows and partners.
+    let capacity = if half_list(model) { capacity_for(slots as u64 / 2) } else { capacity };
     let slot_force = if spring > 0 { 0 } else { capacity * 16 };
     let lists = 2 * ((n + 1) * 4 + capacity * (4 + spring)) + slot_force;
     let mut total = n * per_particle + walls + lists + (2 * cells + 1) * 4 + blocks * columns(model.walls.len()) as u64 * 4;
@@ -279,23 +288,30 @@ impl List {
         }
     }
 
-    /// The list with its springs in input order, and the stored slot of each of its slots.
-    pub fn read_springs<D: Dim>(&self, ctx: &GpuContext, order: &Order, friction: bool) -> Result<(NeighborList<D>, Vec<u32>), GpuError> {
+    /// The list with its springs in input order (a half list made full), and per slot the
+    /// stored slot it comes from and whether it is that slot's mirror.
+    pub fn read_springs<D: Dim>(&self, ctx: &GpuContext, order: &Order, friction: bool, half: bool) -> Result<(NeighborList<D>, Vec<(u32, bool)>), GpuError> {
         let n = order.index.len();
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
         let spring = if friction { read_f32x4(ctx, &self.spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
-        Ok(order.export_list(&NeighborList { row_start, partner, spring, rolling: vec![] }))
+        let (list, moved) = order.export_list(&NeighborList { row_start, partner, spring, rolling: vec![] });
+        if !half {
+            return Ok((list, moved.into_iter().map(|k| (k, false)).collect()));
+        }
+        let (full, from) = NeighborList::from_half(&list);
+        Ok((full, from.into_iter().map(|(k, mirror)| (moved[k as usize], mirror)).collect()))
     }
 
-    /// The list with its springs, and per slot the force and f_n (from `slot_force`, written by
-    /// the last force evaluation), in input order.
-    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, order: &Order, friction: bool) -> Result<ListReadback<D>, GpuError> {
-        let (list, moved) = self.read_springs(ctx, order, friction)?;
-        let forces = crate::order::gather(&moved, &read_f32x4(ctx, slot_force, moved.len())?);
-        let normal_force = forces.iter().map(|v| v[3] as f64).collect();
-        Ok((list, forces.iter().map(from4::<D>).collect(), normal_force))
+    /// The list with its springs, and per slot the force on the row's particle and f_n (from
+    /// `slot_force`, written by the last force evaluation), in input order.
+    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, order: &Order, friction: bool, half: bool) -> Result<ListReadback<D>, GpuError> {
+        let (list, from) = self.read_springs(ctx, order, friction, half)?;
+        let stored = read_f32x4(ctx, slot_force, from.iter().map(|&(k, _)| k as usize + 1).max().unwrap_or(0))?;
+        let force = from.iter().map(|&(k, mirror)| if mirror { -from4::<D>(&stored[k as usize]) } else { from4::<D>(&stored[k as usize]) }).collect();
+        let normal_force = from.iter().map(|&(k, _)| stored[k as usize][3] as f64).collect();
+        Ok((list, force, normal_force))
     }
 }
 
@@ -330,7 +346,12 @@ impl Buffers {
         let reach = gpu_reach(walls, n, nw);
         let columns = columns(nw) as u64;
         let blocks = (n as u32).div_ceil(BLOCK) as u64;
-        let old = NeighborList::<D>::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone(), vec![]);
+        // The history's pairs (input order until the first build), only those of the lower index's
+        // row for a half list.
+        let kept: Vec<usize> = (0..history.pairs.len()).filter(|&k| !half_list(model) || history.pairs[k][0] < history.pairs[k][1]).collect();
+        let kept_pairs: Vec<[u32; 2]> = kept.iter().map(|&k| history.pairs[k]).collect();
+        let spring = if history.pair_spring.is_empty() { vec![] } else { kept.iter().map(|&k| history.pair_spring[k]).collect() };
+        let old = NeighborList::<D>::from_sorted_pairs(n, &kept_pairs, spring, vec![]);
         let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), friction), List::upload(ctx, &old, friction)];
         let buffers = Buffers {
             params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),

@@ -45,6 +45,43 @@ impl<D: Dim> NeighborList<D> {
         }
         (pairs, springs, rolling)
     }
+    /// The full list of a half one (each pair in the row of its lower index only, as the GPU keeps
+    /// it in MD): each pair in both rows, rows still ascending, the springs of the higher index's
+    /// row opposite; and per slot the half list's slot it comes from and whether it is that
+    /// slot's mirror (a per-slot vector follows as `v` or `-v`).
+    pub fn from_half(half: &Self) -> (Self, Vec<(u32, bool)>) {
+        debug_assert!(half.rolling.is_empty(), "the GPU keeps no rolling springs");
+        let n = half.row_start.len().saturating_sub(1);
+        let mut count = vec![0u32; n];
+        for i in 0..n {
+            count[i] += half.row(i).len() as u32;
+            for k in half.row(i) {
+                count[half.partner[k] as usize] += 1;
+            }
+        }
+        let mut row_start = Vec::with_capacity(n + 1);
+        row_start.push(0u32);
+        for c in &count {
+            row_start.push(row_start.last().unwrap() + c);
+        }
+        // The lower partners first (they are the rows before this one), then the row's own.
+        let mut fill: Vec<u32> = row_start[..n].to_vec();
+        let mut from = vec![(0u32, false); half.partner.len() * 2];
+        let mut partner = vec![0u32; half.partner.len() * 2];
+        for i in 0..n {
+            for k in half.row(i) {
+                let j = half.partner[k] as usize;
+                (partner[fill[j] as usize], from[fill[j] as usize]) = (i as u32, (k as u32, true));
+                fill[j] += 1;
+            }
+            for k in half.row(i) {
+                (partner[fill[i] as usize], from[fill[i] as usize]) = (half.partner[k], (k as u32, false));
+                fill[i] += 1;
+            }
+        }
+        let spring = if half.spring.is_empty() { vec![] } else { from.iter().map(|&(k, m)| if m { -half.spring[k as usize] } else { half.spring[k as usize] }).collect() };
+        (Self { row_start, partner, spring, rolling: vec![] }, from)
+    }
     /// A list holding exactly `pairs` (sorted by i then j) with their springs (and rolling
     /// springs, or none).
     pub fn from_sorted_pairs(n_particles: usize, pairs: &[[u32; 2]], spring: Vec<D::Vector>, rolling: Vec<D::AngVector>) -> Self {
@@ -60,3 +97,33 @@ impl<D: Dim> NeighborList<D> {
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::D3;
+
+    /// A half list made full is the full list of the same pairs: rows ascending, each pair in
+    /// both rows, the mirror's spring opposite, and each slot traced to its half slot.
+    #[test]
+    fn a_half_list_made_full_is_the_full_list() {
+        let n = 40u32;
+        // Pairs (i, j), i < j, from a fixed rule, with a spring that names them.
+        let pairs: Vec<[u32; 2]> = (0..n).flat_map(|i| (i + 1..n).filter(move |j| (i * 7 + j * 3) % 5 == 0).map(move |j| [i, j])).collect();
+        let spring = |[i, j]: [u32; 2]| glam::DVec3::new(i as f64, j as f64, 1.0);
+        let half = NeighborList::<D3>::from_sorted_pairs(n as usize, &pairs, pairs.iter().map(|&p| spring(p)).collect(), vec![]);
+        let mut both: Vec<[u32; 2]> = pairs.iter().flat_map(|&[i, j]| [[i, j], [j, i]]).collect();
+        both.sort();
+        let springs = both.iter().map(|&[i, j]| if i < j { spring([i, j]) } else { -spring([j, i]) }).collect();
+        let full = NeighborList::<D3>::from_sorted_pairs(n as usize, &both, springs, vec![]);
+        let (made, from) = NeighborList::from_half(&half);
+        assert_eq!(made, full);
+        for i in 0..n as usize {
+            for k in made.row(i) {
+                let (h, mirror) = from[k];
+                let [a, b] = pairs[h as usize];
+                assert_eq!((mirror, if mirror { [b, a] } else { [a, b] }), (made.partner[k] < i as u32, [i as u32, made.partner[k]]));
+            }
+        }
+    }
+}

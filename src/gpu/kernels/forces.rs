@@ -5,7 +5,7 @@ use super::{read, read_write, uniform, KernelSpec};
 pub const SPEC: KernelSpec = KernelSpec {
     name: "forces",
     source: include_str!("../../../shaders/forces.wgsl"),
-    entries: &["forces"],
+    entries: &["forces", "lower_forces"],
     bindings: &[
         uniform("params"),
         read("pos"),
@@ -22,5 +22,7 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("pos_lo"),
         read("vel_half"),
         read("omega_half"),
+        read("lower_start"),
+        read("lower"),
     ],
 };

@@ -74,15 +74,24 @@ pub struct Variant {
     pub hertz_mindlin: bool,
     /// Some pair has adhesion.
     pub adhesion: bool,
+    /// MD's half neighbour list (each pair in one row), else the full list contact dynamics
+    /// keeps.
+    pub half: bool,
 }
 
 impl Variant {
     /// Every variant there is, for the shader tests.
-    pub const ALL: [Variant; 16] = {
-        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false }; 16];
+    pub const ALL: [Variant; 32] = {
+        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false }; 32];
         let mut k = 0;
-        while k < 16 {
-            all[k] = Variant { friction: k & 1 == 1, dim: 2 + (k >> 1 & 1) as u32, hertz_mindlin: k & 4 != 0, adhesion: k & 8 != 0 };
+        while k < 32 {
+            all[k] = Variant {
+                friction: k & 1 == 1,
+                dim: 2 + (k >> 1 & 1) as u32,
+                hertz_mindlin: k & 4 != 0,
+                adhesion: k & 8 != 0,
+                half: k & 16 != 0,
+            };
             k += 1;
         }
         all
@@ -92,9 +101,9 @@ impl Variant {
     pub fn of<D: crate::math::Dim>(model: &crate::model::Model<D>) -> Self {
         let hertz_mindlin = model.pairs.laws().0 == crate::contact::normal::NormalLaw::Hertz;
         let adhesion = model.pairs.has_adhesion();
-        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion }
+        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion, half: crate::gpu::state::half_list(model) }
     }
-    pub fn constants(&self) -> [(&'static str, f64); 5] {
+    pub fn constants(&self) -> [(&'static str, f64); 6] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("FRICTION", flag(self.friction)),
@@ -102,6 +111,7 @@ impl Variant {
             ("HERTZ", flag(self.hertz_mindlin)),
             ("MINDLIN", flag(self.hertz_mindlin)),
             ("ADHESION", flag(self.adhesion)),
+            ("HALF", flag(self.half)),
         ]
     }
 }

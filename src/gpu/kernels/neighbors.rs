@@ -5,7 +5,7 @@ use super::{read, read_write, uniform, KernelSpec};
 pub const SPEC: KernelSpec = KernelSpec {
     name: "neighbors",
     source: include_str!("../../../shaders/neighbors.wgsl"),
-    entries: &["count_neighbors", "fill_neighbors", "sort_rows", "max_displacement"],
+    entries: &["count_neighbors", "fill_neighbors", "sort_rows", "carry_springs", "count_lower", "fill_lower", "resolve_lower", "max_displacement"],
     bindings: &[
         uniform("params"),
         read("pos"),
