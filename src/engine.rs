@@ -218,10 +218,15 @@ pub fn make_engine<D: Dim>(
     step: u64,
     history: &History<D>,
 ) -> Result<Box<dyn Engine<D>>, GpuError> {
-    let cpu = |model, particles| Box::new(CpuEngine::with_history(model, particles, step, history));
+    let cpu = |model, particles| {
+        if std::env::var("SABLE_CPU_STAGES").is_ok_and(|v| !v.trim().is_empty()) {
+            eprintln!("sable: SABLE_CPU_STAGES moves stages of a GPU run to the CPU; the CPU path runs them all anyway");
+        }
+        Box::new(CpuEngine::with_history(model, particles, step, history))
+    };
     match backend {
         Backend::Cpu => Ok(cpu(model, particles)),
-        Backend::Gpu => Ok(Box::new(GpuEngine::with_history(model, particles, step, history)?)),
+        Backend::Gpu => on_gpu(GpuEngine::with_history(model, particles, step, history)?),
         Backend::Auto if model.integrator == crate::model::Integrator::Gear => {
             eprintln!("sable: time.integrator = \"gear\" runs on the CPU reference path");
             Ok(cpu(model, particles))
@@ -234,7 +239,7 @@ pub fn make_engine<D: Dim>(
             // Unless told otherwise, a software adapter does not count: the CPU path is faster.
             let preference = std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "gpu".into());
             match GpuContext::with_preference(&preference) {
-                Ok(ctx) => Ok(Box::new(GpuEngine::on(ctx, model, particles, step, history)?)),
+                Ok(ctx) => on_gpu(GpuEngine::on(ctx, model, particles, step, history)?),
                 Err(GpuError::NoAdapter(_)) => {
                     eprintln!(
                         "sable: no hardware GPU adapter; running on the CPU reference path \
@@ -246,4 +251,17 @@ pub fn make_engine<D: Dim>(
             }
         }
     }
+}
+
+/// The GPU engine as it runs: with the stages `SABLE_CPU_STAGES` names (comma-separated: pairs,
+/// walls, integrate) run on the CPU, if any (`src/hybrid.rs`).
+fn on_gpu<D: Dim>(e: GpuEngine<D>) -> Result<Box<dyn Engine<D>>, GpuError> {
+    let stages = match std::env::var("SABLE_CPU_STAGES") {
+        Ok(list) => crate::hybrid::Stage::parse_list(&list)?,
+        Err(_) => vec![],
+    };
+    if stages.is_empty() {
+        return Ok(Box::new(e));
+    }
+    Ok(Box::new(crate::hybrid::Hybrid::new(e, stages)?))
 }

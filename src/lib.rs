@@ -17,6 +17,7 @@ pub mod cpu;
 pub mod engine;
 pub mod gpu;
 pub mod history;
+pub mod hybrid;
 pub mod limits;
 pub mod material;
 pub mod math;

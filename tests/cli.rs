@@ -1552,3 +1552,30 @@ fn a_triaxial_test_in_3d() {
     assert!(value("phi_peak_deg") > value("phi_steady_deg") + 2.0 * value("phi_steady_spread_deg"), "{text}");
     assert!(value("psi_peak_deg") > 5.0 && value("psi_end_deg").abs() < 5.0, "{text}");
 }
+
+/// `SABLE_CPU_STAGES` moves stages of a GPU run to the CPU (`src/hybrid.rs`): the run says which,
+/// a stage it does not know is refused by name, and a CPU run says the variable changes nothing.
+#[test]
+fn cpu_stages_are_named_and_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "s.toml", BASE);
+    let run = |stages: &str, backend: &str, out: &str| {
+        Command::new(env!("CARGO_BIN_EXE_sable"))
+            .args(["run", &scene, "--out", dir.path().join(out).to_str().unwrap(), "--frames", "none", "--backend", backend])
+            .env("SABLE_CPU_STAGES", stages)
+            .output()
+            .expect("runs the binary")
+    };
+    let o = run("pairs", "cpu", "c");
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("the CPU path runs them all"), "{}", String::from_utf8_lossy(&o.stderr));
+    if !common::gpu_available("cpu_stages_are_named_and_checked") {
+        return;
+    }
+    let o = run("pairs, integrate", "gpu", "g");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("with pairs, integrate on the CPU"), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let o = run("pairs,forces", "gpu", "bad");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("SABLE_CPU_STAGES must name stages among pairs, walls and integrate") && err.contains("'pairs,forces'"), "{err}");
+    assert!(!dir.path().join("bad").join("series.csv").exists(), "a refused run writes nothing");
+}

@@ -314,6 +314,51 @@ fn collision<D: Dim>() -> (Model<D>, Particles<D>) {
     (model(&mat, cube::<D>(-0.01, 0.01, false), vec![], D::zero(), 2e-6, 1e-4), p)
 }
 
+/// Stages moved to the CPU inside a GPU run (`src/hybrid.rs`) write back what the GPU's stage
+/// would leave: on a frictional polydisperse packing with walls (overlapping, so that forces
+/// and torques are large), each of pairs, walls and integrate on the CPU keeps the run as close
+/// to the CPU path as the plain GPU run, and with all three on the CPU the run is the CPU path's
+/// arithmetic on f32-rounded state: far closer than the GPU's f32 kernels.
+#[test]
+fn cpu_stages_in_a_gpu_run_write_back_the_gpu_stage() {
+    if !gpu_available("cpu_stages_in_a_gpu_run_write_back_the_gpu_stage") {
+        return;
+    }
+    use sable::engine::Engine;
+    use sable::hybrid::{Hybrid, Stage};
+    fn all<D: Dim>() {
+        let (model, p, _) = packing::<D>(false, if D::DIM == 2 { 500 } else { 800 }, 11);
+        let p = f32_rounded(&p);
+        let steps = 20;
+        let mut cpu = CpuEngine::new(model.clone(), p.clone());
+        for _ in 0..steps {
+            cpu.step();
+        }
+        let c = cpu.particles();
+        let d_min = 2.0 * c.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        // The largest position difference from the CPU path, relative to the smallest diameter.
+        let off = |e: &mut dyn Engine<D>| -> f64 {
+            for _ in 0..steps {
+                e.compute_forces().unwrap();
+                e.integrate().unwrap();
+            }
+            let g = e.snapshot().unwrap();
+            (0..g.len()).map(|i| D::norm(c.position[i] - g.position[i]) / d_min).fold(0.0, f64::max)
+        };
+        let gpu = off(&mut GpuEngine::new(model.clone(), p.clone()).unwrap());
+        let sets = [vec![Stage::Pairs], vec![Stage::Walls], vec![Stage::Integrate], vec![Stage::Pairs, Stage::Walls, Stage::Integrate]];
+        let hybrid: Vec<f64> = sets.iter().map(|s| off(&mut Hybrid::new(GpuEngine::new(model.clone(), p.clone()).unwrap(), s.clone()).unwrap())).collect();
+        eprintln!("{}D, {steps} steps, position off the CPU path / d_min: GPU {gpu:.2e}; pairs, walls, integrate, all three on the CPU {:?}", D::DIM, hybrid.iter().map(|h| format!("{h:.2e}")).collect::<Vec<_>>());
+        assert!(gpu > 0.0 && gpu < 1e-6, "the GPU run itself ({gpu:e})");
+        for (s, &h) in sets.iter().zip(&hybrid) {
+            assert!(h < 2.0 * gpu, "{s:?} on the CPU: {h:e} against the GPU's {gpu:e}");
+        }
+        assert!(hybrid[3] < 0.2 * gpu, "all three on the CPU: {:e} against the GPU's {gpu:e}", hybrid[3]);
+    }
+    all::<D2>();
+    all::<D3>();
+}
+
 #[test]
 fn whole_runs_of_non_chaotic_scenes_agree() {
     if !gpu_available("whole_runs_of_non_chaotic_scenes_agree") {

@@ -14,6 +14,8 @@ pub enum GpuError {
     Device(String),
     #[error("SABLE_ADAPTER must be auto, gpu or software, got '{0}'")]
     BadPreference(String),
+    #[error("SABLE_CPU_STAGES must name stages among pairs, walls and integrate (comma-separated), got '{0}'")]
+    BadStages(String),
     #[error("the scene needs {needed} bytes in one GPU buffer ({what}, N = {n}); the adapter allows {limit}")]
     TooLarge { what: String, n: usize, needed: u64, limit: u64 },
     #[error("not on the GPU path yet: {0}")]

@@ -6,6 +6,7 @@
 //! on a rebuild, the 4-byte size of the new list).
 
 mod contact_dynamics;
+mod host_stages;
 
 use super::context::{GpuContext, GpuError};
 use super::kernels::prefix_sum::Scan;
@@ -439,25 +440,39 @@ impl<D: Dim> GpuEngine<D> {
         if self.cd.is_some() {
             return self.contact_dynamics();
         }
+        self.prepare()?;
+        self.force_stages(true, true);
+        Ok(())
+    }
+
+    /// The step's parameters, and stage rebuild if it is due.
+    pub fn prepare(&mut self) -> Result<(), GpuError> {
         self.write_params();
         if self.need_rebuild {
             self.rebuild()?;
             self.need_rebuild = false;
         }
+        Ok(())
+    }
+
+    /// The pair stages (forces, and lower_forces for a half list) and the walls stage, those
+    /// asked for, in one submission, after [`Self::prepare`].
+    pub fn force_stages(&self, pairs: bool, walls: bool) {
         let binds = self.binds.as_ref().expect("made by the first rebuild");
         let mut enc = self.encoder();
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            self.forces.dispatch(&mut pass, "forces", &binds.forces, self.n, WORKGROUP);
-            if self.variant.half {
-                self.forces.dispatch(&mut pass, "lower_forces", &binds.forces, self.n, WORKGROUP);
+            if pairs {
+                self.forces.dispatch(&mut pass, "forces", &binds.forces, self.n, WORKGROUP);
+                if self.variant.half {
+                    self.forces.dispatch(&mut pass, "lower_forces", &binds.forces, self.n, WORKGROUP);
+                }
             }
-            if self.n_walls > 0 {
+            if walls && self.n_walls > 0 {
                 self.walls.dispatch(&mut pass, "walls_main", &binds.walls, self.n, WORKGROUP);
             }
         }
         self.submit(enc);
-        Ok(())
     }
 
     /// Stage integrate, which also finds the largest displacement since the build; reads it back
@@ -475,6 +490,12 @@ impl<D: Dim> GpuEngine<D> {
             self.integrate.dispatch(&mut pass, "integrate", &binds.integrate, self.n, WORKGROUP);
         }
         self.submit(enc);
+        self.end_step()
+    }
+
+    /// The step's end: the next step's index, and the rebuild decision from the largest
+    /// displacement the step left in `flags`.
+    fn end_step(&mut self) -> Result<(), GpuError> {
         self.step += 1;
         let bytes = state::read_via(&self.ctx, &self.flags_staging, &self.buf.flags, 0, 4)?;
         let moved = f32::from_bits(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes"))) as f64;
@@ -583,7 +604,7 @@ impl<D: Dim> GpuEngine<D> {
     }
 
     /// Per particle and wall: (ξ_t, force on the particle, f_n) (input order; zero out of reach).
-    fn wall_slots(&self) -> Result<state::SlotReadback<D>, GpuError> {
+    pub fn wall_slots(&self) -> Result<state::SlotReadback<D>, GpuError> {
         let layout = self.wall_layout()?;
         self.buf.wall_slots::<D>(&self.ctx, &self.order()?, &layout, self.n_walls as usize, self.variant.friction)
     }

@@ -125,6 +125,9 @@ pub fn half_list<D: Dim>(model: &Model<D>) -> bool {
 pub type SlotReadback<D> = (Vec<<D as Dim>::Vector>, Vec<<D as Dim>::Vector>, Vec<f64>);
 /// A list with its springs, and per slot the force on the row's particle and f_n.
 pub type ListReadback<D> = (NeighborList<D>, Vec<<D as Dim>::Vector>, Vec<f64>);
+/// A list with its springs, and per slot the stored slot it comes from and whether it is that
+/// slot's mirror.
+pub type SpringReadback<D> = (NeighborList<D>, Vec<(u32, bool)>);
 /// The force and torque on every particle.
 pub type Forces<D> = (Vec<<D as Dim>::Vector>, Vec<<D as Dim>::AngVector>);
 
@@ -132,7 +135,7 @@ pub fn vec4<D: Dim>(v: D::Vector, w: f64) -> [f32; 4] {
     let x = D::to_xyz(v);
     [x[0] as f32, x[1] as f32, x[2] as f32, w as f32]
 }
-fn ang4<D: Dim>(v: D::AngVector, w: f64) -> [f32; 4] {
+pub fn ang4<D: Dim>(v: D::AngVector, w: f64) -> [f32; 4] {
     let x = D::ang_to_xyz(v);
     [x[0] as f32, x[1] as f32, x[2] as f32, w as f32]
 }
@@ -145,7 +148,7 @@ pub fn from4<D: Dim>(v: &[f32; 4]) -> D::Vector {
 }
 /// A vector as a compensated f32 pair (hi, lo), hi + lo = v to some 2⁻⁴⁸ (`Compensated` in
 /// `shaders/shared/common.wgsl`).
-fn split4<D: Dim>(v: D::Vector, w: f64) -> ([f32; 4], [f32; 4]) {
+pub fn split4<D: Dim>(v: D::Vector, w: f64) -> ([f32; 4], [f32; 4]) {
     let hi = vec4::<D>(v, w);
     let x = D::to_xyz(v);
     (hi, [(x[0] - hi[0] as f64) as f32, (x[1] - hi[1] as f64) as f32, (x[2] - hi[2] as f64) as f32, 0.0])
@@ -288,9 +291,9 @@ impl List {
         }
     }
 
-    /// The list with its springs in input order (a half list made full), and per slot the
-    /// stored slot it comes from and whether it is that slot's mirror.
-    pub fn read_springs<D: Dim>(&self, ctx: &GpuContext, order: &Order, friction: bool, half: bool) -> Result<(NeighborList<D>, Vec<(u32, bool)>), GpuError> {
+    /// The list with its springs in input order (a half list made full), and where each slot is
+    /// stored.
+    pub fn read_springs<D: Dim>(&self, ctx: &GpuContext, order: &Order, friction: bool, half: bool) -> Result<SpringReadback<D>, GpuError> {
         let n = order.index.len();
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
