@@ -473,7 +473,7 @@ fn check<D: Dim>(scene: &Scene, backend: Backend) -> Result<(), RunError> {
         total as f64 / n.max(1) as f64,
         largest as f64 / (1 << 20) as f64
     );
-    let (on, steps, seconds) = sample(&s, backend)?;
+    let (on, steps, seconds, allocated) = sample(&s, backend)?;
     let rate = steps as f64 / seconds.max(1e-9);
     println!(
         "wall time       about {} on {on}, besides output ({steps} steps timed from the start: {:.3e} particle-steps/s; \
@@ -481,12 +481,20 @@ fn check<D: Dim>(scene: &Scene, backend: Backend) -> Result<(), RunError> {
         duration(s.plan.n_steps as f64 / rate),
         rate * n as f64
     );
+    if on.starts_with("gpu") {
+        println!(
+            "memory (gpu)    {:.2} MiB ({:.0} B per particle) allocated after those steps",
+            allocated as f64 / (1 << 20) as f64,
+            allocated as f64 / n.max(1) as f64
+        );
+    }
     Ok(())
 }
 
 /// The steps of `s`'s first 0.5 s on the engine a run on `backend` takes (at least 10, at most
-/// the run): (the backend, steps, seconds), the engine's making left out.
-fn sample<D: Dim>(s: &crate::scene::Setup<D>, backend: Backend) -> Result<(String, u64, f64), RunError> {
+/// the run): (the backend, steps, seconds, the engine's GPU bytes then), the engine's making
+/// left out.
+fn sample<D: Dim>(s: &crate::scene::Setup<D>, backend: Backend) -> Result<(String, u64, f64, u64), RunError> {
     let mut e = crate::engine::make_engine(backend, s.model.clone(), s.particles.clone(), 0, &s.history)?;
     if let Some(range) = s.skin_range {
         e.adapt_skin(range);
@@ -504,7 +512,7 @@ fn sample<D: Dim>(s: &crate::scene::Setup<D>, backend: Backend) -> Result<(Strin
         }
     }
     e.sync()?;
-    Ok((e.backend(), steps, clock.elapsed().as_secs_f64()))
+    Ok((e.backend(), steps, clock.elapsed().as_secs_f64(), e.gpu_bytes()))
 }
 
 /// Seconds as a person reads them.

@@ -169,6 +169,17 @@ fn check_and_info_describe_the_run() {
     let line = stdout.lines().find(|l| l.starts_with("wall time")).unwrap_or_else(|| panic!("a wall time in {stdout}"));
     let seconds: f64 = line.split("about ").nth(1).and_then(|r| r.split(' ').next()).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
     assert!(seconds > 0.0 && line.contains(" s on cpu (") && line.contains("steps timed from the start"), "{line}");
+    // On the GPU, also what it allocated by then: the estimate's figure for the same list.
+    if common::gpu_available("check_and_info_describe_the_run") {
+        let o = sable(&["check", &path, "--backend", "gpu"]);
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let per_particle = |tail: &str| -> f64 {
+            let line = stdout.lines().find(|l| l.starts_with("memory (gpu)") && l.contains(tail)).unwrap_or_else(|| panic!("{tail:?} in {stdout}"));
+            line.split('(').nth(2).and_then(|r| r.split(' ').next()).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN)
+        };
+        let (estimate, allocated) = (per_particle("with the list at start"), per_particle("allocated after those steps"));
+        assert!(allocated > 0.5 * estimate && allocated < 2.0 * estimate, "{estimate} B estimated, {allocated} B allocated: {stdout}");
+    }
     // A frame at nearly every step of a long run: its size is warned of.
     let chatty = write(dir.path(), "chatty.toml", &BASE.replace("duration = 0.02", "duration = 0.5").replace("output_interval = 0.0025", "output_interval = 1e-5"));
     let o = sable(&["check", &chatty]);
