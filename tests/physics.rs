@@ -415,6 +415,85 @@ fn sticking_impact_3d() {
     on_backends("sticking_impact_3d", check_sticking_impact::<D3>);
 }
 
+/// Chung and Ooi's (2011) test 6: an elastic alumina sphere (R = 2.5 mm, ρ = 4000 kg/m³,
+/// E = 380 GPa, ν = 0.23, μ = 0.092) strikes a rigid plane of the same material at 3.9 m/s and
+/// angle θ from the normal, under Hertz–Mindlin at δt = t_c/200. Returns (e_n, the centre's
+/// tangential velocity after, ω R after, the contact point's tangential velocity after), each
+/// over the speed, the relative change of the energy and the largest overlap over R.
+fn oblique_impact<D: Dim>(backend: Backend, theta_deg: f64) -> ((f64, f64, f64, f64), f64, f64) {
+    let (r, speed, mu) = (2.5e-3, 3.9, 0.092);
+    let mut mat = material(1.0, 1.0, mu, RestitutionMapping::Seed);
+    mat.density = 4000.0;
+    mat.elasticity = Elasticity::Moduli { youngs_modulus: 380e9, poisson_ratio: 0.23 };
+    let pair = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
+    let mass = mat.density * D::volume(r);
+    let (v_n, v_t) = (speed * theta_deg.to_radians().cos(), speed * theta_deg.to_radians().sin());
+    let dt = pair.binary_collision(mass, r, v_n).1 / 200.0;
+    let mut p = Particles::<D>::default();
+    let mut x = D::zero();
+    x[D::DIM - 1] = r + 3.3 * v_n * dt;
+    let mut u = vec_of::<D>(&[v_t]);
+    u[D::DIM - 1] = -v_n;
+    p.push(x, r, mat.density, u, Default::default(), 0);
+    let mut domain = cube::<D>(-1.0, 1.0, false);
+    domain.lo[D::DIM - 1] = 0.0;
+    let mut eng = engine(backend, model(&mat, domain, vec![floor::<D>()], D::zero(), dt, 0.1 * r), p);
+    let mut deepest = 0.0f64;
+    for _ in 0..400 {
+        eng.compute_forces().unwrap();
+        deepest = deepest.max(r - eng.snapshot().unwrap().position[0][D::DIM - 1]);
+        eng.integrate().unwrap();
+    }
+    eng.compute_forces().unwrap();
+    assert!(eng.contacts().unwrap().is_empty(), "the sphere has left the plane at θ = {theta_deg}°");
+    let q = eng.snapshot().unwrap();
+    let (v, w) = velocities_at(&q, D::zero(), eng.model().velocity_lag(eng.step_index()));
+    let n = -floor::<D>().normal;
+    let spin = D::ang_cross(w[0] * r, n);
+    let (tangential, normal) = (v[0][0], -D::dot(v[0], n));
+    let energy = |v: D::Vector, w: D::AngVector| 0.5 * mass * D::dot(v, v) + 0.5 * D::INERTIA_FACTOR * mass * r * r * D::ang_dot(w, w);
+    let e0 = 0.5 * mass * speed * speed;
+    ((normal / v_n, tangential / speed, -spin[0] / speed, (tangential + spin[0]) / speed), (energy(v[0], w[0]) - e0) / e0, deepest / r)
+}
+
+/// Test 6 of Chung and Ooi across θ = 5°…85°. Where the sphere slides throughout the contact,
+/// tan θ > (1 + 1/f) μ (1 + e_n) with I = f m R² (θ > 32.8° for a sphere, 29° for a disk),
+/// impulse gives the rebound: the centre's tangential velocity loses μ (1 + e_n) v_n, to 10⁻⁴ of
+/// the speed on either backend, and ω R gains μ (1 + e_n) v_n / f times the lever's mean over R,
+/// between 1 − ξ_max/(2R) and 1 (sable's lever is R − ξ/2). e_n stays 1 (the normal law is
+/// elastic) to 10⁻³ and no impact gains energy. Below the sliding angle the result depends on the
+/// tangential law (Mindlin's stiffness without partial slip here): printed, and in
+/// docs/validation.md, not asserted.
+fn check_oblique_impacts<D: Dim>(backend: Backend) {
+    let mu = 0.092;
+    let f = D::INERTIA_FACTOR;
+    for theta in [5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 85.0f64] {
+        let ((e_n, v_t, spin, slip), energy, deepest) = oblique_impact::<D>(backend, theta);
+        let (sin, cos) = (theta.to_radians().sin(), theta.to_radians().cos());
+        let impulse = mu * 2.0 * cos;
+        eprintln!(
+            "{backend:?} {}D θ = {theta:>2}°: e_n {e_n:.6}, v_t⁺/V {v_t:.5} (sliding: {:.5}), ωR/V {spin:.5} (sliding, lever R: {:.5}), contact point {slip:+.5} (before {sin:.5}), ΔE/E {energy:.1e}, ξ_max/R {deepest:.4}",
+            D::DIM,
+            sin - impulse,
+            impulse / f
+        );
+        assert!((e_n - 1.0).abs() < 1e-3 && energy < 1e-5, "{backend:?} θ = {theta}: e_n {e_n}, ΔE/E {energy}");
+        if theta.to_radians().tan() > 1.2 * (1.0 + 1.0 / f) * mu * 2.0 {
+            let (lo, hi) = ((1.0 - 0.5 * deepest) * impulse / f, impulse / f);
+            assert!((v_t - (sin - impulse)).abs() < 1e-4, "{backend:?} {}D θ = {theta}: v_t⁺ {v_t} against {}", D::DIM, sin - impulse);
+            assert!(spin > lo - 1e-4 && spin < hi + 1e-4, "{backend:?} {}D θ = {theta}: ωR {spin} outside [{lo}, {hi}]", D::DIM);
+        }
+    }
+}
+
+#[test]
+fn oblique_impacts_of_chung_and_ooi() {
+    on_backends("oblique_impacts_of_chung_and_ooi", |b| {
+        check_oblique_impacts::<D2>(b);
+        check_oblique_impacts::<D3>(b);
+    });
+}
+
 /// A column of equal grains on a floor: once settled, each contact carries the weight above it.
 /// The stiffness makes the top overlap 0.5 % of the radius (5 µm), so f32 positions (rounding
 /// about 10⁻⁹ m here) still resolve it to 0.1 %.
