@@ -1,9 +1,9 @@
 // Particle–particle contact forces, each pair evaluated once, in no atomics: forces (one
 // invocation per particle) evaluates the pairs of its row of the half list in row order, updating
 // their springs, and writes each pair's force on the row's particle to its slot and their sum to
-// the particle; lower_forces (one per particle) then adds, in the order of its lower row, the
-// opposite of the slot force of each pair whose row holds it, and its torque. A spring's w holds
-// its row's particle (bits of a u32), which the torque's geometry reads.
+// the particle; then its lower pairs (shared/lower_pairs.wgsl) are added by the walls stage, or
+// where it does not run by lower_forces (one per particle). A spring's w holds its row's
+// particle (bits of a u32), which the lower pairs' torque reads.
 // keep in sync with src/cpu/forces.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;         // xyz, radius
@@ -80,29 +80,7 @@ fn lower_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     if (i >= params.n) {
         return;
     }
-    let xi = pos[i];
-    let xi_lo = pos_lo[i].xyz;
-    var f = force[i].xyz;
-    var m = torque[i].xyz;
-    for (var k = lower_start[i]; k < lower_start[i + 1u]; k++) {
-        let slot = lower[k];
-        let c = slot_force[slot];
-        if (all(c == vec4<f32>(0.0))) {
-            continue;
-        }
-        f = f - c.xyz;
-        // The pair's geometry as its row's particle saw it (the same arithmetic, the same bits),
-        // and f_t = f + f_n n (zero, exactly, where the pair has no friction: the product is
-        // rounded before the sum): the torque a_i n × f_t, the row's particle's times a_i / a_o.
-        if (FRICTION) {
-            let o = bitcast<u32>(spring[slot].w);
-            let xo = pos[o];
-            let d = minimum_image((xi.xyz - xo.xyz) + (xi_lo - pos_lo[o].xyz));
-            let dist = length(d);
-            let n = d * (1.0 / dist);
-            m = m + cross(n, c.xyz + (n * c.w) * params.one) * lever(xi.w, xo.w + xi.w - dist);
-        }
-    }
-    force[i] = vec4<f32>(f, 0.0);
-    torque[i] = vec4<f32>(m, 0.0);
+    let r = add_lower_pairs(i, Resultant(force[i].xyz, torque[i].xyz));
+    force[i] = vec4<f32>(r.force, 0.0);
+    torque[i] = vec4<f32>(r.torque, 0.0);
 }

@@ -1,5 +1,7 @@
 // Particle–wall contact forces: one invocation per particle visits the walls it can reach (an
-// infinite-mass partner at its imposed velocity) and adds to the particle's force and torque.
+// infinite-mass partner at its imposed velocity) and adds to the particle's force and torque,
+// after the lower pairs of the half list (HALF: the pass over the particles the pairs would
+// need of their own, shared/lower_pairs.wgsl).
 // Its slots are a short list, one per wall in reach (src/boundary/wall_slots.rs).
 // keep in sync with src/cpu/walls.rs
 
@@ -21,6 +23,10 @@
 @group(0) @binding(16) var<storage, read> old_wall_reach: array<u32>;     // the last build's, by old slot
 @group(0) @binding(17) var<storage, read> old_wall_start: array<u32>;
 @group(0) @binding(18) var<storage, read> cell_particles: array<u32>;    // slot k was old slot cell_particles[k]
+@group(0) @binding(19) var<storage, read> lower_start: array<u32>;       // the half list's lower pairs
+@group(0) @binding(20) var<storage, read> lower: array<u32>;             // (shared/lower_pairs.wgsl)
+@group(0) @binding(21) var<storage, read> slot_force: array<vec4<f32>>;
+@group(0) @binding(22) var<storage, read> spring: array<vec4<f32>>;
 
 // Signed distance of particle i's centre from the wall's plane at params.time, positive inside
 // (compensated positions; `Wall::distance` on the CPU).
@@ -78,8 +84,12 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     let xi = pos[i];
     let vi = vel[i];
     let wi = omega[i];
-    var f = force[i].xyz;
-    var tq = torque[i].xyz;
+    var own = Resultant(force[i].xyz, torque[i].xyz);
+    if (HALF) {
+        own = add_lower_pairs(i, own);
+    }
+    var f = own.force;
+    var tq = own.torque;
     for (var w = 0u; w < params.n_walls; w++) {
         let slot = wall_slot_of(wall_start[i], wall_reach[i], w);
         if (slot < 0) {

@@ -1,5 +1,5 @@
-//! A GPU run with chosen stages of the MD step on the CPU (vello's bisection): `pairs` (forces
-//! and lower_forces), `walls` (walls_main) and `integrate` each run on the GPU or, as named in
+//! A GPU run with chosen stages of the MD step on the CPU (vello's bisection): `pairs` (forces),
+//! `walls` (walls_main, with the lower pairs) and `integrate` each run on the GPU or, as named in
 //! `SABLE_CPU_STAGES`, as their CPU twins on the GPU's state read back and widened to f64, their
 //! results written back where the GPU's stage leaves them (`src/gpu/engine/host_stages.rs`).
 //! A GPU run that parts from the CPU path is traced to a kernel by moving its stages to the CPU
@@ -58,7 +58,9 @@ impl<D: Dim> Hybrid<D> {
         self.on_cpu.contains(&stage)
     }
 
-    /// forces::pairs on the GPU's state and list; each particle's sum in row order.
+    /// Stage forces as forces::pairs on the GPU's state and list: the slots, and each particle's
+    /// sum over its own row of the half list (its partners of higher index), in row order; the
+    /// GPU adds the lower pairs after it.
     fn host_pairs(&mut self) -> Result<(), GpuError> {
         let mut p = self.gpu.snapshot()?;
         let (mut list, _, _) = self.gpu.list()?;
@@ -69,20 +71,21 @@ impl<D: Dim> Hybrid<D> {
         let (mut force, mut torque, mut normal) = (vec![], vec![], vec![]);
         let increment = m.spring_increment(self.gpu.step);
         forces::pairs(&mut p, &m.domain, &m.pairs, m.friction, increment, f64::INFINITY, &mut list, &mut slots, (&mut force, &mut torque, &mut normal));
-        let no_walls = vec![0u32; n + 1];
-        let resultant = Resultant::<D> {
-            pairs: PairSums::of(&list.row_start, &slots.zero, &force, &torque),
-            wall_start: &no_walls,
-            wall_force: SlotView::of(&[]),
-            wall_torque: SlotView::of(&[]),
-            friction: m.friction,
-        };
-        let (f, t) = resultant.all();
+        let (mut f, mut t) = (vec![D::zero(); n], vec![D::AngVector::default(); n]);
+        for i in 0..n {
+            for k in list.row(i).filter(|&k| list.partner[k] as usize > i && !slots.zero[k]) {
+                f[i] += force[k];
+                if m.friction {
+                    t[i] += torque[k];
+                }
+            }
+        }
         self.gpu.write_pairs(&f, &t, &list, &force, &normal)
     }
 
-    /// walls::walls on the GPU's state, every wall a slot of every particle (those out of a
-    /// particle's reach stay apart until the next build); added in wall order.
+    /// walls::walls on the GPU's state (its lower pairs added by lower_forces), every wall a slot
+    /// of every particle (those out of a particle's reach stay apart until the next build); added
+    /// in wall order.
     fn host_walls(&mut self) -> Result<(), GpuError> {
         let mut p = self.gpu.snapshot()?;
         let (mut spring, _, _) = self.gpu.wall_slots()?;
@@ -140,17 +143,16 @@ impl<D: Dim> Engine<D> for Hybrid<D> {
     }
     fn compute_forces(&mut self) -> Result<(), GpuError> {
         self.gpu.prepare()?;
-        let (pairs, walls) = (self.on_cpu(Stage::Pairs), self.on_cpu(Stage::Walls));
+        let pairs = self.on_cpu(Stage::Pairs);
+        let walls = self.on_cpu(Stage::Walls) && !self.gpu.model.walls.is_empty();
         if pairs {
             self.host_pairs()?;
         }
-        self.gpu.force_stages(!pairs, false);
-        if walls && !self.gpu.model.walls.is_empty() {
-            self.host_walls()
-        } else {
-            self.gpu.force_stages(false, !walls);
-            Ok(())
+        self.gpu.force_stages(!pairs, !walls);
+        if walls {
+            self.host_walls()?;
         }
+        Ok(())
     }
     fn integrate(&mut self) -> Result<(), GpuError> {
         if self.on_cpu(Stage::Integrate) {

@@ -69,6 +69,12 @@ fn packing<D: Dim>(periodic: bool, n: usize, seed: u64) -> (Model<D>, Particles<
     (model(&mat, domain, walls, gravity::<D>(), 2e-6, 2e-4), p, mat)
 }
 
+/// The largest of some differences, NaN if any is (f64::max would drop it: a run that blew up
+/// must not read as one that agrees).
+fn worst(differences: impl Iterator<Item = f64>) -> f64 {
+    differences.fold(0.0, |a: f64, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+}
+
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
@@ -265,7 +271,7 @@ fn whole_run<D: Dim>(model: Model<D>, p: Particles<D>, steps: usize) -> f64 {
     let g = gpu.snapshot().unwrap();
     let c = cpu.particles();
     let d_min = 2.0 * c.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-    (0..g.len()).map(|i| D::norm(c.position[i] - g.position[i]) / d_min).fold(0.0, f64::max)
+    worst((0..g.len()).map(|i| D::norm(c.position[i] - g.position[i]) / d_min))
 }
 
 fn column<D: Dim>(n: usize) -> (Model<D>, Particles<D>) {
@@ -343,7 +349,7 @@ fn cpu_stages_in_a_gpu_run_write_back_the_gpu_stage() {
                 e.integrate().unwrap();
             }
             let g = e.snapshot().unwrap();
-            (0..g.len()).map(|i| D::norm(c.position[i] - g.position[i]) / d_min).fold(0.0, f64::max)
+            worst((0..g.len()).map(|i| D::norm(c.position[i] - g.position[i]) / d_min))
         };
         let gpu = off(&mut GpuEngine::new(model.clone(), p.clone()).unwrap());
         let sets = [vec![Stage::Pairs], vec![Stage::Walls], vec![Stage::Integrate], vec![Stage::Pairs, Stage::Walls, Stage::Integrate]];
@@ -519,8 +525,8 @@ fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration
     let g = gpu.snapshot().unwrap();
     let c = cpu.particles();
     let scale = c.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max) + 9.81e-4;
-    let dv = (0..g.len()).map(|i| D::norm(c.velocity[i] - g.velocity[i])).fold(0.0, f64::max);
-    let dx = (0..g.len()).map(|i| D::norm(c.position[i] - g.position[i])).fold(0.0, f64::max);
+    let dv = worst((0..g.len()).map(|i| D::norm(c.velocity[i] - g.velocity[i])));
+    let dx = worst((0..g.len()).map(|i| D::norm(c.position[i] - g.position[i])));
     eprintln!("{}D periodic {periodic}, {acceleration:?}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m", D::DIM);
     assert!(dv < 1e-3 * scale, "velocities differ by {dv}");
     assert!(dx < 20.0 * EPS * 0.02 + 5.0 * 1e-4 * dv, "positions differ by {dx}");
@@ -643,7 +649,7 @@ fn cd_pile_on_the_gpu_matches_gauss_seidel() {
     gpu.compute_forces().unwrap();
     let g = gpu.snapshot().unwrap();
     let gsf = gs.particles().force;
-    let worst = (0..p.len()).map(|i| D2::norm(g.force[i] - gsf[i]) / (p.mass(i) * 9.81)).fold(0.0, f64::max);
+    let worst = worst((0..p.len()).map(|i| D2::norm(g.force[i] - gsf[i]) / (p.mass(i) * 9.81)));
     let mean = (0..p.len()).map(|i| D2::norm(gsf[i]) / (p.mass(i) * 9.81)).sum::<f64>() / p.len() as f64;
     eprintln!(
         "frictionless: Gauss–Seidel {:?}, GPU {:?}; resultants differ by {worst:.2e} of a grain's weight at most (mean resultant {mean:.3} weights)",

@@ -455,8 +455,9 @@ impl<D: Dim> GpuEngine<D> {
         Ok(())
     }
 
-    /// The pair stages (forces, and lower_forces for a half list) and the walls stage, those
-    /// asked for, in one submission, after [`Self::prepare`].
+    /// Stage forces, if asked, then the walls stage (which adds a half list's lower pairs
+    /// first), or where there are no walls or they are not asked for, a half list's lower pairs
+    /// alone (lower_forces): in one submission, after [`Self::prepare`].
     pub fn force_stages(&self, pairs: bool, walls: bool) {
         let binds = self.binds.as_ref().expect("made by the first rebuild");
         let mut enc = self.encoder();
@@ -464,12 +465,11 @@ impl<D: Dim> GpuEngine<D> {
             let mut pass = enc.begin_compute_pass(&Default::default());
             if pairs {
                 self.forces.dispatch(&mut pass, "forces", &binds.forces, self.n, WORKGROUP);
-                if self.variant.half {
-                    self.forces.dispatch(&mut pass, "lower_forces", &binds.forces, self.n, WORKGROUP);
-                }
             }
             if walls && self.n_walls > 0 {
                 self.walls.dispatch(&mut pass, "walls_main", &binds.walls, self.n, WORKGROUP);
+            } else if self.variant.half {
+                self.forces.dispatch(&mut pass, "lower_forces", &binds.forces, self.n, WORKGROUP);
             }
         }
         self.submit(enc);

@@ -23,9 +23,10 @@ impl<D: Dim> GpuEngine<D> {
         self.write(buffer, &index.iter().map(|&i| f(i as usize)).collect::<Vec<_>>());
     }
 
-    /// Stages forces and lower_forces from the host: each particle's force and torque from its
-    /// pairs, and per slot of `list` (the full list [`Self::list`] hands out, in input order)
-    /// the spring, the force on the row's particle and f_n.
+    /// Stage forces from the host: each particle's force and torque from the pairs of its own
+    /// row (for a half list, those of higher index: the walls stage or lower_forces adds the
+    /// others from the slots), and per slot of `list` (the full list [`Self::list`] hands out,
+    /// in input order) the spring, the force on the row's particle and f_n.
     pub fn write_pairs(&mut self, force: &[D::Vector], torque: &[D::AngVector], list: &NeighborList<D>, slot_force: &[D::Vector], normal_force: &[f64]) -> Result<(), GpuError> {
         let order = self.order()?;
         let (friction, half) = (self.variant.friction, self.variant.half);

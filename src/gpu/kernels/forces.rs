@@ -4,7 +4,7 @@ use super::{read, read_write, uniform, KernelSpec};
 
 pub const SPEC: KernelSpec = KernelSpec {
     name: "forces",
-    source: include_str!("../../../shaders/forces.wgsl"),
+    source: concat!(include_str!("../../../shaders/forces.wgsl"), include_str!("../../../shaders/shared/lower_pairs.wgsl")),
     entries: &["forces", "lower_forces"],
     bindings: &[
         uniform("params"),

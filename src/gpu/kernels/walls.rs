@@ -5,7 +5,7 @@ use super::{read, read_write, uniform, KernelSpec};
 
 pub const SPEC: KernelSpec = KernelSpec {
     name: "walls",
-    source: include_str!("../../../shaders/walls.wgsl"),
+    source: concat!(include_str!("../../../shaders/walls.wgsl"), include_str!("../../../shaders/shared/lower_pairs.wgsl")),
     entries: &["walls_main", "reach", "carry"],
     bindings: &[
         uniform("params"),
@@ -27,5 +27,9 @@ pub const SPEC: KernelSpec = KernelSpec {
         read("old_wall_reach"),
         read("old_wall_start"),
         read("cell_particles"),
+        read("lower_start"),
+        read("lower"),
+        read("slot_force"),
+        read("spring"),
     ],
 };
