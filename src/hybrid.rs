@@ -3,7 +3,8 @@
 //! `SABLE_CPU_STAGES`, as their CPU twins on the GPU's state read back and widened to f64, their
 //! results written back where the GPU's stage leaves them (`src/gpu/engine/host_stages.rs`).
 //! A GPU run that parts from the CPU path is traced to a kernel by moving its stages to the CPU
-//! one at a time: with all three there, it is the CPU path's arithmetic on f32-rounded state.
+//! one at a time: with all three there, it is the CPU path's arithmetic on f32-rounded state,
+//! but for the half list's lower pairs, which the GPU sums (lower_forces).
 
 use crate::contacts::{Contact, ContactState};
 use crate::cpu::chunks::SlotView;

@@ -324,7 +324,8 @@ fn collision<D: Dim>() -> (Model<D>, Particles<D>) {
 /// would leave: on a frictional polydisperse packing with walls (overlapping, so that forces
 /// and torques are large), each of pairs, walls and integrate on the CPU keeps the run as close
 /// to the CPU path as the plain GPU run, and with all three on the CPU the run is the CPU path's
-/// arithmetic on f32-rounded state: far closer than the GPU's f32 kernels.
+/// arithmetic on f32-rounded state but for the lower pairs' f32 sum: far closer than the GPU's
+/// f32 kernels.
 #[test]
 fn cpu_stages_in_a_gpu_run_write_back_the_gpu_stage() {
     if !gpu_available("cpu_stages_in_a_gpu_run_write_back_the_gpu_stage") {
