@@ -3,7 +3,9 @@
 // their springs, and writes each pair's force on the row's particle to its slot and their sum to
 // the particle; then its lower pairs (shared/lower_pairs.wgsl) are added by the walls stage, or
 // where it does not run by lower_forces (one per particle). A spring's w holds its row's
-// particle (bits of a u32), which the lower pairs' torque reads.
+// particle (bits of a u32), which the lower pairs' torque reads. With ROLLING a slot's history
+// and slot force are two vec4 each (history_slot): the rolling spring after ξ_t, the rolling
+// torque on the row's particle after its force.
 // keep in sync with src/cpu/forces.rs
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;         // xyz, radius
@@ -43,10 +45,15 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         let d = minimum_image((xj.xyz - xi.xyz) + (pos_lo[j].xyz - xi_lo));
         let dist = length(d);
         let overlap = xi.w + xj.w - dist;
+        let h = history_slot(k);
         if (overlap <= 0.0 || dist == 0.0) {
-            slot_force[k] = vec4<f32>(0.0);
+            slot_force[h] = vec4<f32>(0.0);
             if (FRICTION) {
-                spring[k] = vec4<f32>(vec3<f32>(0.0), bitcast<f32>(i));
+                spring[h] = vec4<f32>(vec3<f32>(0.0), bitcast<f32>(i));
+            }
+            if (ROLLING) {
+                spring[h + 1u] = vec4<f32>(0.0);
+                slot_force[h + 1u] = vec4<f32>(0.0);
             }
             continue;
         }
@@ -58,17 +65,29 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         var s = vec3<f32>(0.0);
         var moved = vec3<f32>(0.0);
         if (FRICTION) {
-            s = spring[k].xyz;
+            s = spring[h].xyz;
             moved = contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a_i, vel_half[j].xyz, omega_half[j].xyz, a_j, n)
                 * params.increment;
         }
-        let c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), reduced_radius(xi.w, xj.w), pairs[pair_params(mi, material[j])], s);
+        let p = pairs[pair_params(mi, material[j])];
+        let rr = reduced_radius(xi.w, xj.w);
+        let c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), rr, p, s);
         if (FRICTION) {
-            spring[k] = vec4<f32>(c.spring, bitcast<f32>(i));
+            spring[h] = vec4<f32>(c.spring, bitcast<f32>(i));
         }
-        slot_force[k] = vec4<f32>(c.force, c.normal_force);
+        slot_force[h] = vec4<f32>(c.force, c.normal_force);
         f = f + c.force;
         m = m + c.moment * a_i;
+        if (ROLLING) {
+            let wj = omega[j];
+            let inertia = 1.0 / (1.0 / inertia_about(wi.w, vi.w, a_i) + 1.0 / inertia_about(wj.w, vj.w, a_j));
+            let turned = (omega_half[i].xyz - omega_half[j].xyz) * params.increment;
+            let pressing = c.normal_force + select(0.0, p.adhesion, ADHESION);
+            let r = rolling_torque(p, overlap, rr, n, spring[h + 1u].xyz, turned, wi.xyz - wj.xyz, inertia, pressing);
+            spring[h + 1u] = vec4<f32>(r.spring, 0.0);
+            slot_force[h + 1u] = vec4<f32>(r.torque, 0.0);
+            m = m + r.torque;
+        }
     }
     force[i] = vec4<f32>(f, 0.0);
     torque[i] = vec4<f32>(m, 0.0);

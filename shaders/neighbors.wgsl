@@ -107,9 +107,10 @@ fn count_neighbors(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     visit_candidates(i, false);
 }
 
-// ξ_t of slot (i, j) in the old list, zero when absent: the old row of i's old slot, searched
-// for j's input index (binary search: old rows are sorted by their partners' input index).
-fn old_spring_of(i: u32, j: u32) -> vec4<f32> {
+// The slot of pair (i, j) in the old list, or NONE: the old row of i's old slot, searched for
+// j's input index (binary search: old rows are sorted by their partners' input index).
+const NONE: u32 = 0xffffffffu;
+fn old_slot_of(i: u32, j: u32) -> u32 {
     let was = cell_particles[i];
     let key = index[j];
     var a = old_row_start[was];
@@ -118,7 +119,7 @@ fn old_spring_of(i: u32, j: u32) -> vec4<f32> {
         let m = (a + b) / 2u;
         let v = old_index[old_partner[m]];
         if (v == key) {
-            return old_spring[m];
+            return m;
         }
         if (v < key) {
             a = m + 1u;
@@ -126,7 +127,7 @@ fn old_spring_of(i: u32, j: u32) -> vec4<f32> {
             b = m;
         }
     }
-    return vec4<f32>(0.0);
+    return NONE;
 }
 
 @compute @workgroup_size(64)
@@ -207,7 +208,20 @@ fn carry_springs(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
         return;
     }
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
-        spring[k] = vec4<f32>(old_spring_of(i, partner[k]).xyz, bitcast<f32>(i));
+        let h = history_slot(k);
+        let m = old_slot_of(i, partner[k]);
+        var carried = vec4<f32>(0.0);
+        var rolled = vec4<f32>(0.0);
+        if (m != NONE) {
+            carried = old_spring[history_slot(m)];
+            if (ROLLING) {
+                rolled = old_spring[history_slot(m) + 1u];
+            }
+        }
+        spring[h] = vec4<f32>(carried.xyz, bitcast<f32>(i));
+        if (ROLLING) {
+            spring[h + 1u] = rolled;
+        }
     }
 }
 

@@ -34,11 +34,21 @@ struct Terms {
     ratio: f32,
 }
 
-fn contact_terms(overlap: f32, p: PairParams, spring2: f32, smaller_radius: f32, reduced_radius: f32) -> Terms {
+// spring2, rolled2: |ξ_t|² and |M^k|² of the contact's springs.
+fn contact_terms(overlap: f32, p: PairParams, spring2: f32, rolled2: f32, smaller_radius: f32, reduced_radius: f32) -> Terms {
     if (overlap <= 0.0) {
         return Terms(0.0, 0.0, 0.0);
     }
-    return Terms(1.0, elastic_energy(p, overlap, reduced_radius, spring2), overlap / (2.0 * smaller_radius));
+    var energy = elastic_energy(p, overlap, reduced_radius, spring2);
+    if (ROLLING) {
+        energy = energy + rolling_energy(p, overlap, reduced_radius, rolled2);
+    }
+    return Terms(1.0, energy, overlap / (2.0 * smaller_radius));
+}
+
+// |v|² of a history vector (ξ_t or M^k).
+fn squared(v: vec4<f32>) -> f32 {
+    return dot(v.xyz, v.xyz);
 }
 
 const BLOCK: u32 = 256u;
@@ -61,11 +71,16 @@ fn own_columns(i: u32) -> array<f32, 5> {
         let xj = pos[j];
         let p = pairs[pair_params(material[i], material[j])];
         var s2 = 0.0;
+        var m2 = 0.0;
+        let h = history_slot(k);
         if (FRICTION) {
-            s2 = dot(spring[k].xyz, spring[k].xyz);
+            s2 = squared(spring[h]);
+        }
+        if (ROLLING) {
+            m2 = squared(spring[h + 1u]);
         }
         let dist = length(minimum_image((xj.xyz - xi.xyz) + (pos_lo[j].xyz - pos_lo[i].xyz)));
-        let t = contact_terms(xi.w + xj.w - dist, p, s2, min(xi.w, xj.w), reduced_radius(xi.w, xj.w));
+        let t = contact_terms(xi.w + xj.w - dist, p, s2, m2, min(xi.w, xj.w), reduced_radius(xi.w, xj.w));
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
     for (var wi = 0u; wi < params.n_walls; wi++) {
@@ -73,12 +88,17 @@ fn own_columns(i: u32) -> array<f32, 5> {
         let wall = walls[wi];
         let p = pairs[pair_params(material[i], wall.material)];
         var s2 = 0.0;
+        var m2 = 0.0;
+        let h = history_slot(u32(max(slot, 0)));
         if (FRICTION && slot >= 0) {
-            s2 = dot(wall_spring[slot].xyz, wall_spring[slot].xyz);
+            s2 = squared(wall_spring[h]);
+        }
+        if (ROLLING && slot >= 0) {
+            m2 = squared(wall_spring[h + 1u]);
         }
         let point = wall.point.xyz + wall.velocity.xyz * params.time;
         let overlap = xi.w - (dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz));
-        let t = contact_terms(overlap, p, s2, xi.w, xi.w);
+        let t = contact_terms(overlap, p, s2, m2, xi.w, xi.w);
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
     return array<f32, 5>(0.5 * dot(v, v) / inv_m, 0.5 * dot(w, w) / omega[i].w, acc.energy, acc.count, acc.ratio);

@@ -56,8 +56,8 @@ fn reach(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
 }
 
 // Then the springs follow their particles into the new slots, through wall_force (scratch until
-// the walls stage writes it), which the host copies to wall_spring: zero for a wall that was out
-// of reach.
+// the walls stage writes it, in the springs' layout: history_slot), which the host copies to
+// wall_spring: zero for a wall that was out of reach.
 @compute @workgroup_size(64)
 fn carry(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let k = flat_index(gid, groups);
@@ -71,7 +71,12 @@ fn carry(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
             continue;
         }
         let o = wall_slot_of(old_wall_start[m], old_wall_reach[m], w);
-        wall_force[s] = select(vec4<f32>(0.0), wall_spring[max(o, 0)], o >= 0);
+        let h = history_slot(u32(s));
+        let g = history_slot(u32(max(o, 0)));
+        wall_force[h] = select(vec4<f32>(0.0), wall_spring[g], o >= 0);
+        if (ROLLING) {
+            wall_force[h + 1u] = select(vec4<f32>(0.0), wall_spring[g + 1u], o >= 0);
+        }
     }
 }
 
@@ -97,10 +102,14 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
         }
         let wall = walls[w];
         let overlap = xi.w - wall_distance(i, wall);
+        let h = history_slot(u32(slot));
         if (overlap <= 0.0) {
             wall_force[slot] = vec4<f32>(0.0);
             if (FRICTION) {
-                wall_spring[slot] = vec4<f32>(0.0);
+                wall_spring[h] = vec4<f32>(0.0);
+            }
+            if (ROLLING) {
+                wall_spring[h + 1u] = vec4<f32>(0.0);
             }
             continue;
         }
@@ -110,17 +119,26 @@ fn walls_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
         var s = vec3<f32>(0.0);
         var moved = vec3<f32>(0.0);
         if (FRICTION) {
-            s = wall_spring[slot].xyz;
+            s = wall_spring[h].xyz;
             moved = contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a, wall.velocity.xyz, vec3<f32>(0.0), 0.0, n)
                 * params.increment;
         }
-        let c = contact_force(n, overlap, v_rel, moved, 1.0 / vi.w, xi.w, pairs[pair_params(material[i], wall.material)], s);
+        let p = pairs[pair_params(material[i], wall.material)];
+        let c = contact_force(n, overlap, v_rel, moved, 1.0 / vi.w, xi.w, p, s);
         if (FRICTION) {
-            wall_spring[slot] = vec4<f32>(c.spring, 0.0);
+            wall_spring[h] = vec4<f32>(c.spring, 0.0);
         }
         wall_force[slot] = vec4<f32>(c.force, c.normal_force);
         f = f + c.force;
         tq = tq + c.moment * a;
+        if (ROLLING) {
+            // A wall does not turn, and its inertia is infinite.
+            let pressing = c.normal_force + select(0.0, p.adhesion, ADHESION);
+            let r = rolling_torque(p, overlap, xi.w, n, wall_spring[h + 1u].xyz, omega_half[i].xyz * params.increment, wi.xyz,
+                                   inertia_about(wi.w, vi.w, a), pressing);
+            wall_spring[h + 1u] = vec4<f32>(r.spring, 0.0);
+            tq = tq + r.torque;
+        }
     }
     force[i] = vec4<f32>(f, 0.0);
     torque[i] = vec4<f32>(tq, 0.0);

@@ -360,7 +360,7 @@ fn check<D: Dim>(scene: &Scene, backend: Backend) -> Result<(), RunError> {
         laws.push("adhesion".into());
     }
     if m.pairs.has_rolling() {
-        laws.push("rolling resistance (the CPU path only, for now)".into());
+        laws.push("rolling resistance (MD)".into());
     }
     println!("contact law     {}", laws.join(", "));
     match m.cd() {

@@ -231,10 +231,6 @@ pub fn make_engine<D: Dim>(
             eprintln!("sable: time.integrator = \"gear\" runs on the CPU reference path");
             Ok(cpu(model, particles))
         }
-        Backend::Auto if model.pairs.has_rolling() => {
-            eprintln!("sable: rolling resistance runs on the CPU reference path (not on the GPU yet)");
-            Ok(cpu(model, particles))
-        }
         Backend::Auto => {
             // Unless told otherwise, a software adapter does not count: the CPU path is faster.
             let preference = std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "gpu".into());

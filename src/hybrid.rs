@@ -47,10 +47,14 @@ pub struct Hybrid<D: Dim> {
 }
 
 impl<D: Dim> Hybrid<D> {
-    /// Refuses contact dynamics, whose step is not these stages.
+    /// Refuses contact dynamics, whose step is not these stages, and rolling resistance in a
+    /// force stage (the write-backs carry no rolling springs).
     pub fn new(gpu: GpuEngine<D>, on_cpu: Vec<Stage>) -> Result<Self, GpuError> {
         if gpu.model.cd().is_some() {
             return Err(GpuError::Unsupported("SABLE_CPU_STAGES with contact dynamics (its step is not the MD stages)".into()));
+        }
+        if gpu.model.pairs.has_rolling() && on_cpu.iter().any(|&s| s != Stage::Integrate) {
+            return Err(GpuError::Unsupported("SABLE_CPU_STAGES=pairs or walls with rolling resistance (integrate alone runs)".into()));
         }
         Ok(Self { gpu, on_cpu })
     }

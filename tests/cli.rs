@@ -580,30 +580,30 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// Rolling resistance runs on the CPU (auto says so; the GPU refuses it with the reason), a run
-/// resumed from a checkpoint equals the uninterrupted one bit for bit (the rolling springs are in
-/// the checkpoint), and a scene where it cannot act is refused.
+/// Rolling resistance runs on both backends, a run resumed from a checkpoint equals the
+/// uninterrupted one bit for bit on each (the rolling springs are in the checkpoint), and a scene
+/// where it cannot act is refused.
 #[test]
-fn rolling_resistance_runs_on_the_cpu_and_resumes() {
+fn rolling_resistance_runs_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
     // Long enough for the grains to land: resumed at 0.05 s, with ten contacts rolling.
     let rolling = BASE.replace("friction = 0.5", "friction = 0.5\nrolling_friction = 0.2");
     let whole = write(dir.path(), "whole.toml", &rolling.replace("duration = 0.02", "duration = 0.06"));
     let half = write(dir.path(), "half.toml", &rolling.replace("duration = 0.02", "duration = 0.05"));
-    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    let o = sable(&["run", &whole, "--out", a.to_str().unwrap(), "--frames", "csv"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    if common::gpu_available("rolling_resistance_runs_on_the_cpu_and_resumes") {
-        let o = sable(&["run", &whole, "--out", dir.path().join("g").to_str().unwrap(), "--backend", "gpu"]);
-        assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("rolling_friction"), "{}", String::from_utf8_lossy(&o.stderr));
-    }
     let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--frames", "csv", "--backend", "cpu"]));
-    let ckpt = b.join("checkpoint.bin");
-    ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--frames", "csv", "--backend", "cpu", "--resume", ckpt.to_str().unwrap()]));
     let read = |p: &Path| std::fs::read(p).unwrap();
-    assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "final states differ");
-    assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")));
+    let backends: &[&str] = if common::gpu_available("rolling_resistance_runs_and_resumes") { &["cpu", "gpu"] } else { &["cpu"] };
+    for &backend in backends {
+        let (a, b) = (dir.path().join(format!("a_{backend}")), dir.path().join(format!("b_{backend}")));
+        ok(sable(&["run", &whole, "--out", a.to_str().unwrap(), "--backend", backend]));
+        ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--backend", backend]));
+        let ckpt = b.join("checkpoint.bin");
+        ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--backend", backend, "--resume", ckpt.to_str().unwrap()]));
+        assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "{backend}: final states differ");
+        assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "{backend}");
+        let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&a.join("checkpoint.bin")).unwrap();
+        assert!(c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0), "{backend}: the run must keep rolling springs");
+    }
     let no_friction = write(dir.path(), "slick.toml", &rolling.replace("friction = 0.5\n", ""));
     let o = sable(&["check", &no_friction]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("needs friction > 0"));

@@ -79,12 +79,25 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
 
-/// Each kernel against its CPU twin over three rounds, with linear springs or Hertz–Mindlin (its
-/// moduli give about the linear law's stiffness at the overlaps of the packing's speeds) with
-/// adhesion.
-fn check_kernels<D: Dim>(periodic: bool, hertz: bool) {
-    let (mut model, p, _) = packing::<D>(periodic, if D::DIM == 2 { 500 } else { 800 }, 7 + periodic as u64);
-    if hertz {
+/// The contact laws the kernels are checked with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Laws {
+    Linear,
+    /// Hertz–Mindlin (its moduli give about the linear law's stiffness at the overlaps of the
+    /// packing's speeds) with adhesion.
+    HertzAdhesive,
+    /// Linear springs with rolling resistance (μ_r = 0.3, η_r = 0.3).
+    Rolling,
+}
+
+/// Each kernel against its CPU twin over three rounds, with the given laws.
+fn check_kernels<D: Dim>(periodic: bool, laws: Laws) {
+    let (mut model, p, mut mat) = packing::<D>(periodic, if D::DIM == 2 { 500 } else { 800 }, 7 + periodic as u64);
+    if laws == Laws::Rolling {
+        (mat.rolling_friction, mat.rolling_damping) = (0.3, 0.3);
+        model.pairs = PairTable::new(&[mat]).unwrap();
+    }
+    if laws == Laws::HertzAdhesive {
         let mut mat = material(1.0, 0.5, 0.4, RestitutionMapping::Seed);
         mat.elasticity = Elasticity::Moduli { youngs_modulus: if D::DIM == 2 { 5e9 } else { 5e7 }, poisson_ratio: 0.25 };
         mat.tangential_damping_ratio = 0.5;
@@ -136,6 +149,18 @@ fn check_kernels<D: Dim>(periodic: bool, hertz: bool) {
         assert_eq!(cl.partner, gl.partner, "{}D partners", D::DIM);
         let touching = cfn.iter().filter(|&&f| f > 0.0).count();
         assert!(touching > 50, "the test must exercise contacts ({touching})");
+        // The rolling springs, slot for slot (zero in the first round: the grains start still).
+        if laws == Laws::Rolling {
+            assert_eq!(cl.rolling.len(), gl.rolling.len(), "{}D a rolling spring per slot", D::DIM);
+            let size = |m: D::AngVector| D::ang_to_xyz(m).iter().map(|x| x * x).sum::<f64>().sqrt();
+            let largest = cl.rolling.iter().map(|&m| size(m)).fold(0.0, f64::max);
+            let rolled = cl.rolling.iter().filter(|&&m| size(m) > 1e-3 * largest).count();
+            assert!(round == 0 || rolled > 20, "the test must exercise rolling springs ({rolled})");
+            for (k, (&c, &g)) in cl.rolling.iter().zip(&gl.rolling).enumerate() {
+                let tol = 1e-4 * largest + 1e-5 * size(c) + 1e-18;
+                assert!(size(c - g) <= tol, "{}D rolling spring {k}: {c:?} vs {g:?} (tol {tol})", D::DIM);
+            }
+        }
         // forces + walls.
         let cp = &cpu.particles();
         let gp = gpu.snapshot().unwrap();
@@ -209,11 +234,13 @@ fn kernels_match_cpu_twins() {
         return;
     }
     for periodic in [false, true] {
-        check_kernels::<D2>(periodic, false);
-        check_kernels::<D3>(periodic, false);
+        check_kernels::<D2>(periodic, Laws::Linear);
+        check_kernels::<D3>(periodic, Laws::Linear);
     }
-    check_kernels::<D2>(false, true);
-    check_kernels::<D3>(false, true);
+    for laws in [Laws::HertzAdhesive, Laws::Rolling] {
+        check_kernels::<D2>(false, laws);
+        check_kernels::<D3>(false, laws);
+    }
 }
 
 /// Span s = 0.97 (d_max/d_min ≈ 66, h(d) linear, a few grains of d_max added): the hierarchy's

@@ -238,7 +238,7 @@ fn adhesion_holds_a_grain_up_to_its_pull() {
 /// A grain (r = 1 mm, k_n = 10⁴ N/m, e_n = 0.5, μ = 0.5, γ_t/γ_n = 0.5) on a floor, under gravity tilted by θ
 /// along x (tan θ = `slope`), with rolling friction μ_r = 0.1 and η_r = 0.3, launched rolling without slip at
 /// `v0` along x: (its displacement along x, its speed) after `seconds`.
-fn rolling_grain<D: Dim>(v0: f64, slope: f64, seconds: f64) -> (f64, f64) {
+fn rolling_grain<D: Dim>(backend: Backend, v0: f64, slope: f64, seconds: f64) -> (f64, f64) {
     let r = 1e-3;
     let mut mat = material(1e4, 0.5, 0.5, RestitutionMapping::Seed);
     (mat.rolling_friction, mat.rolling_damping) = (0.1, 0.3);
@@ -259,41 +259,51 @@ fn rolling_grain<D: Dim>(v0: f64, slope: f64, seconds: f64) -> (f64, f64) {
     let t_c = std::f64::consts::PI * (mass / 1e4).sqrt();
     let mut domain = cube::<D>(-1.0, 1.0, false);
     domain.lo[D::DIM - 1] = 0.0;
-    let mut eng = CpuEngine::new(model(&mat, domain, vec![floor::<D>()], g, t_c / 50.0, 0.1 * r), p);
+    let mut eng = engine(backend, model(&mat, domain, vec![floor::<D>()], g, t_c / 50.0, 0.1 * r), p);
     for _ in 0..(seconds / (t_c / 50.0)) as usize {
-        eng.compute_forces();
-        eng.integrate();
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
     }
-    let q = eng.particles();
+    let q = eng.snapshot().unwrap();
     (q.position[0][0], D::norm(q.velocity[0]))
 }
 
-/// Rolling resistance (Ai et al.'s model C; CPU): a grain rolling on a floor at v₀ = 0.1 m/s stops
+/// Rolling resistance (Ai et al.'s model C), on both backends: a grain rolling on a floor at v₀ = 0.1 m/s stops
 /// where the capped rolling torque μ_r r f_n has taken its energy, after
 /// v₀² (1 + I/(m r²))/(2 μ_r g) (7.14 mm for the sphere, 7.65 mm for the disk), to 1 %, and stays
 /// there; on an incline it stays at rest below tan θ = μ_r (at 0.8 μ_r, leaning on its springs by
 /// less than twice the rolling spring's angle, at rest after 0.2 s) and rolls above it (at 1.2 μ_r,
 /// down the slope).
-fn check_rolling_resistance<D: Dim>() {
+fn check_rolling_resistance<D: Dim>(backend: Backend) {
     let (v0, mu_r) = (0.1, 0.1);
     let expected = v0 * v0 * (1.0 + D::INERTIA_FACTOR) / (2.0 * mu_r * 9.81);
-    let (distance, speed) = rolling_grain::<D>(v0, 0.0, 0.25);
-    eprintln!("{}D rolling resistance: stops after {distance:.5e} m against {expected:.5e} m, speed {speed:.1e} m/s", D::DIM);
-    assert!((distance - expected).abs() < 0.01 * expected, "{}D: {distance} against {expected}", D::DIM);
-    assert!(speed < 1e-4, "{}D: it stays stopped ({speed} m/s)", D::DIM);
+    let (distance, speed) = rolling_grain::<D>(backend, v0, 0.0, 0.25);
+    eprintln!("{backend:?} {}D rolling resistance: stops after {distance:.5e} m against {expected:.5e} m, speed {speed:.1e} m/s", D::DIM);
+    assert!((distance - expected).abs() < 0.01 * expected, "{backend:?} {}D: {distance} against {expected}", D::DIM);
+    assert!(speed < 1e-4, "{backend:?} {}D: it stays stopped ({speed} m/s)", D::DIM);
     // Held, the grain leans on its springs: the rolling spring's angle M/k_r at M = m g sin θ r.
     let lean = 0.8 * mu_r * 9.81 * 2500.0 * D::volume(1e-3) * 1e-3 / (2.25 * 1e4 * (mu_r * 1e-3f64).powi(2)) * 1e-3;
-    let (held, speed) = rolling_grain::<D>(0.0, 0.8 * mu_r, 0.2);
-    let (rolled, _) = rolling_grain::<D>(0.0, 1.2 * mu_r, 0.2);
-    eprintln!("{}D on an incline: {held:.2e} m (the spring's lean {lean:.2e} m) at {speed:.1e} m/s at tan θ = 0.8 μ_r, {rolled:.2e} m at 1.2 μ_r", D::DIM);
-    assert!(held.abs() < 2.0 * lean && speed < 1e-4, "{}D: held at 0.8 μ_r ({held} m, {speed} m/s)", D::DIM);
-    assert!(rolled > 1e-3, "{}D: rolls at 1.2 μ_r ({rolled} m)", D::DIM);
+    let (held, speed) = rolling_grain::<D>(backend, 0.0, 0.8 * mu_r, 0.2);
+    let (rolled, _) = rolling_grain::<D>(backend, 0.0, 1.2 * mu_r, 0.2);
+    eprintln!("{backend:?} {}D on an incline: {held:.2e} m (the spring's lean {lean:.2e} m) at {speed:.1e} m/s at tan θ = 0.8 μ_r, {rolled:.2e} m at 1.2 μ_r", D::DIM);
+    assert!(held.abs() < 2.0 * lean && speed < 1e-4, "{backend:?} {}D: held at 0.8 μ_r ({held} m, {speed} m/s)", D::DIM);
+    assert!(rolled > 1e-3, "{backend:?} {}D: rolls at 1.2 μ_r ({rolled} m)", D::DIM);
 }
 
 #[test]
 fn rolling_resistance_stops_a_grain_where_its_torque_says() {
-    check_rolling_resistance::<D2>();
-    check_rolling_resistance::<D3>();
+    check_rolling_resistance::<D2>(Backend::Cpu);
+    check_rolling_resistance::<D3>(Backend::Cpu);
+}
+
+/// The same on the GPU: 6.5·10⁵ steps of one grain, each with its readback.
+#[test]
+#[ignore = "slow tier (.ci/slow): 6.5·10⁵ GPU steps, some two minutes on lavapipe"]
+fn rolling_resistance_on_the_gpu_stops_a_grain_where_its_torque_says() {
+    if gpu_available("rolling_resistance_on_the_gpu_stops_a_grain_where_its_torque_says") {
+        check_rolling_resistance::<D2>(Backend::Gpu);
+        check_rolling_resistance::<D3>(Backend::Gpu);
+    }
 }
 
 /// A grain launched sliding along a floor ends rolling at 5/7 (sphere) or 2/3 (disk) of its speed,

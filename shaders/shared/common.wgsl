@@ -49,6 +49,8 @@ struct PairParams {
     tangential_damping_ratio: f32,
     restitution: f32,       // e_n (contact dynamics)
     adhesion: f32,          // f_a, N
+    rolling_friction: f32,  // μ_r
+    rolling_damping: f32,   // η_r
 }
 
 // Variants: one source, specialised by the scene.
@@ -58,6 +60,7 @@ override HERTZ: bool = false;     // the normal law: linear (k_n) or Hertz (K �
 override MINDLIN: bool = false;   // the tangential stiffness: linear (κ_t) or Mindlin's (K_t √(R* ξ_n))
 override ADHESION: bool = false;  // a touching contact's constant pull f_a
 override HALF: bool = true;       // MD's half neighbour list (each pair once), else full (CD)
+override ROLLING: bool = false;   // rolling resistance: a rolling spring per slot after ξ_t
 
 const WORKGROUP: u32 = 64u;
 const MAX_LEVELS: u32 = 12u;
@@ -259,6 +262,66 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec
     out.moment = cross(n, f_t);
     out.spring = s;
     return out;
+}
+
+// A slot's history: ξ_t, then with ROLLING the rolling spring M^k, in the two vec4 from this
+// index of the spring buffers (and of the slot forces: the force and f_n, then the rolling
+// torque on the row's particle). keep in sync with src/gpu/state.rs (history_vectors)
+fn history_slot(k: u32) -> u32 {
+    return select(k, 2u * k, ROLLING);
+}
+
+// Rolling resistance (Ai et al.'s model C, src/contact/rolling.rs): the torque on the first
+// grain and the new spring M^k, from the last step's spring, the relative rotation over the step
+// (increment), the relative spin (the dashpot), the reduced inertia about the contact point and
+// f_n + f_a; only the parts normal to n roll.
+struct RollingTorque {
+    torque: vec3<f32>,
+    spring: vec3<f32>,
+}
+
+fn rolling_part(w: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return cross(n, cross(w, n));
+}
+
+fn rolling_torque(p: PairParams, overlap: f32, reduced_radius: f32, n: vec3<f32>, spring_in: vec3<f32>,
+                  increment: vec3<f32>, spin: vec3<f32>, inertia: f32, pressing: f32) -> RollingTorque {
+    let lever = p.rolling_friction * reduced_radius;
+    let k_r = 2.25 * stiffness(p, overlap, reduced_radius).x * lever * lever;
+    let limit = lever * pressing;
+    let projected = rolling_part(spring_in, n);
+    let projected_len = length(projected);
+    var rotated = projected;
+    if (projected_len > 0.0) {
+        rotated = projected * (length(spring_in) / projected_len);
+    }
+    let trial = rotated - rolling_part(increment, n) * k_r;
+    let size = length(trial);
+    if (size > limit) {
+        var capped = trial;
+        if (size > 0.0) {
+            capped = trial * (limit / size);
+        }
+        return RollingTorque(capped, capped);
+    }
+    let torque = trial - rolling_part(spin, n) * (p.rolling_damping * 2.0 * sqrt(inertia * k_r));
+    let total = length(torque);
+    if (total > limit) {
+        return RollingTorque(torque * (limit / total), trial);
+    }
+    return RollingTorque(torque, trial);
+}
+
+// The energy the rolling spring holds, |M^k|²/(2 k_r).
+fn rolling_energy(p: PairParams, overlap: f32, reduced_radius: f32, spring2: f32) -> f32 {
+    let lever = p.rolling_friction * reduced_radius;
+    let k_r = 2.25 * stiffness(p, overlap, reduced_radius).x * lever * lever;
+    return select(0.0, 0.5 * spring2 / k_r, k_r > 0.0);
+}
+
+// I + m a²: a grain's moment of inertia about a contact point at lever a (from 1/I and 1/m).
+fn inertia_about(inv_inertia: f32, inv_mass: f32, a: f32) -> f32 {
+    return 1.0 / inv_inertia + a * a / inv_mass;
 }
 
 fn pair_params(a: u32, b: u32) -> u32 {

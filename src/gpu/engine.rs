@@ -90,9 +90,6 @@ impl<D: Dim> GpuEngine<D> {
         if model.integrator == crate::model::Integrator::Gear {
             return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
         }
-        if model.pairs.has_rolling() {
-            return Err(GpuError::Unsupported("rolling_friction: rolling resistance is not on the GPU yet (the CPU runs it: --backend cpu)".into()));
-        }
         Ok(())
     }
 
@@ -342,16 +339,18 @@ impl<D: Dim> GpuEngine<D> {
         let total = state::read_u32_at(&self.ctx, &self.lists[new].row_start, n as u64)? as u64;
         if total > self.lists[new].capacity() {
             let limit = self.ctx.limits.max_storage_buffer_binding_size;
-            let bytes = total * if self.variant.friction { 16 } else { 4 };
+            let bytes = state::spring_bytes(self.variant, total).max(total * 4);
             if bytes > limit {
                 return Err(GpuError::TooLarge { what: format!("neighbour list of {total} slots"), n: n as usize, needed: bytes, limit });
             }
-            self.lists[new].grow(&self.ctx.device, total, self.variant.friction);
+            self.lists[new].grow(&self.ctx.device, total, self.variant);
         }
         let wall_slots = if reach { state::read_u32_at(&self.ctx, &self.buf.wall_start, n as u64)? as u64 } else { n as u64 * self.n_walls as u64 };
-        let wall_room = wall_slots > self.buf.wall_force.size() / 16;
+        // wall_force holds the carry's springs in their layout (history_vectors a slot).
+        let stride = self.variant.history_vectors();
+        let wall_room = wall_slots * stride > self.buf.wall_force.size() / 16;
         if wall_room {
-            self.buf.wall_force = storage_buffer(&self.ctx.device, "wall_force", state::capacity_for(wall_slots) * 16);
+            self.buf.wall_force = storage_buffer(&self.ctx.device, "wall_force", state::capacity_for(wall_slots) * 16 * stride);
         }
         let bind_neighbors = self.bind(&self.neighbors, new);
         let bind_walls = self.bind(&self.walls, new);
@@ -375,7 +374,7 @@ impl<D: Dim> GpuEngine<D> {
                 self.buf.wall_spring = storage_buffer(&self.ctx.device, "wall_spring", self.buf.wall_force.size());
             }
             if wall_slots > 0 {
-                enc.copy_buffer_to_buffer(&self.buf.wall_force, 0, &self.buf.wall_spring, 0, wall_slots * 16);
+                enc.copy_buffer_to_buffer(&self.buf.wall_force, 0, &self.buf.wall_spring, 0, wall_slots * 16 * stride);
             }
         }
         if walls {
@@ -388,7 +387,7 @@ impl<D: Dim> GpuEngine<D> {
         self.current = new;
         // The slot forces' room: with springs, the idle list's spring buffer (dead until the next
         // build reads it as the new list's), else a buffer of their own.
-        let bytes = self.lists[new].capacity() * 16;
+        let bytes = self.lists[new].capacity() * 16 * self.variant.history_vectors();
         let room = if self.variant.friction { &mut self.lists[1 - new].spring } else { &mut self.buf.slot_force };
         if room.size() < bytes {
             *room = storage_buffer(&self.ctx.device, if self.variant.friction { "spring" } else { "slot_force" }, bytes);
@@ -600,13 +599,18 @@ impl<D: Dim> GpuEngine<D> {
     /// The current neighbour list with its springs, and per slot the force and f_n (input order).
     pub fn list(&self) -> Result<state::ListReadback<D>, GpuError> {
         let slot_force = self.find(self.current, "slot_force").expect("a slot force buffer");
-        self.lists[self.current].read(&self.ctx, slot_force, &self.order()?, self.variant.friction, self.variant.half)
+        self.lists[self.current].read(&self.ctx, slot_force, &self.order()?, self.variant)
     }
 
     /// Per particle and wall: (ξ_t, force on the particle, f_n) (input order; zero out of reach).
     pub fn wall_slots(&self) -> Result<state::SlotReadback<D>, GpuError> {
+        Ok(self.wall_history()?.0)
+    }
+
+    /// [`Self::wall_slots`] with the rolling springs (empty unless the scene resists rolling).
+    fn wall_history(&self) -> Result<(state::SlotReadback<D>, Vec<D::AngVector>), GpuError> {
         let layout = self.wall_layout()?;
-        self.buf.wall_slots::<D>(&self.ctx, &self.order()?, &layout, self.n_walls as usize, self.variant.friction)
+        self.buf.wall_slots::<D>(&self.ctx, &self.order()?, &layout, self.n_walls as usize, self.variant)
     }
 
     /// The wall slots' layout on the device now.
@@ -643,10 +647,10 @@ impl<D: Dim> GpuEngine<D> {
     /// The springs a checkpoint keeps; before the first force evaluation too (the slot forces
     /// are not read: until then they have no room).
     pub fn history(&self) -> Result<History<D>, GpuError> {
-        let (list, _) = self.lists[self.current].read_springs(&self.ctx, &self.order()?, self.variant.friction, self.variant.half)?;
-        let (wall_spring, _, _) = self.wall_slots()?;
+        let (list, _) = self.lists[self.current].read_springs(&self.ctx, &self.order()?, self.variant)?;
+        let ((wall_spring, _, _), wall_rolling) = self.wall_history()?;
         let cd_floor = self.cd.as_ref().map_or(0.0, |cd| cd.floor);
-        Ok(History { cd_floor, ..History::from_parts(&list, &wall_spring, &[], self.n_walls as usize) })
+        Ok(History { cd_floor, ..History::from_parts(&list, &wall_spring, &wall_rolling, self.n_walls as usize) })
     }
 
     /// The list with the force of every slot and wall slot, for measurements.

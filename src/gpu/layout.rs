@@ -78,6 +78,9 @@ wgsl_struct! {
         pub restitution: f32,
         /// f_a, N.
         pub adhesion: f32,
+        /// μ_r and η_r of the rolling resistance.
+        pub rolling_friction: f32,
+        pub rolling_damping: f32,
     }
 }
 

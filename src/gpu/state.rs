@@ -4,6 +4,7 @@
 //! estimate.
 
 use super::context::{GpuContext, GpuError};
+use super::kernels::Variant;
 use super::layout;
 use crate::boundary::WallSlots;
 use crate::history::History;
@@ -109,7 +110,8 @@ named_buffers! {
         row_start,
         /// u32 per slot.
         partner,
-        /// Per slot: ξ_t (MD) or the contact force (CD's warm start); 16 bytes when unused.
+        /// Per slot: ξ_t (MD) or the contact force (CD's warm start), then with rolling
+        /// resistance the rolling spring M^k (`Variant::history_vectors`); 16 bytes when unused.
         spring,
     }
 }
@@ -228,6 +230,32 @@ pub fn capacity_for(slots: u64) -> u64 {
     (slots + slots / 8 + 64).next_multiple_of(4)
 }
 
+/// Bytes of a spring buffer of `capacity` slots (16 when the variant keeps no springs).
+pub fn spring_bytes(variant: Variant, capacity: u64) -> u64 {
+    if variant.friction { capacity * 16 * variant.history_vectors() } else { 16 }
+}
+
+/// The history vectors of slots with springs `spring` and rolling springs `rolling` (empty:
+/// zero) as the GPU holds them: ξ_t, then with `rolls` M^k.
+pub fn history_vectors<D: Dim>(spring: &[D::Vector], rolling: &[D::AngVector], rolls: bool) -> Vec<[f32; 4]> {
+    let mut out = Vec::with_capacity(spring.len() * if rolls { 2 } else { 1 });
+    for (k, &s) in spring.iter().enumerate() {
+        out.push(vec4::<D>(s, 0.0));
+        if rolls {
+            out.push(ang4::<D>(rolling.get(k).copied().unwrap_or_default(), 0.0));
+        }
+    }
+    out
+}
+
+/// [`history_vectors`] read back: (ξ_t, M^k) per slot (M^k empty unless `rolls`).
+pub fn split_history<D: Dim>(raw: &[[f32; 4]], rolls: bool) -> (Vec<D::Vector>, Vec<D::AngVector>) {
+    if !rolls {
+        return (raw.iter().map(from4::<D>).collect(), vec![]);
+    }
+    raw.chunks_exact(2).map(|h| (from4::<D>(&h[0]), ang_from4::<D>(&h[1]))).unzip()
+}
+
 /// GPU bytes a scene of `n` particles on `n_cells` cells whose list needs `slots` slots and
 /// whose walls `wall_slots` ([`WallSlots::len`]) takes: (total, largest single buffer), the
 /// buffers of [`Buffers::upload`] and its lists once both have been built for `slots`. Contact dynamics adds its Jacobi buffers (the velocities before
@@ -237,14 +265,15 @@ pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots
     let (n, nw, cells) = (n as u64, model.walls.len() as u64, n_cells as u64);
     let capacity = capacity_for(slots as u64);
     let wall_capacity = capacity_for(wall_slots as u64);
-    let spring = if model.keeps_history() { 16 } else { 0 };
+    let spring = if model.keeps_history() { 16 * Variant::of(model).history_vectors() } else { 0 };
     let blocks = n.div_ceil(BLOCK as u64);
     // Ten vec4 (pos, pos_lo, vel, vel_half, vel_half_lo, omega, omega_half, force, torque,
     // pos_ref), twelve u32 (material, cell_of, cell_particles, two cursors, index, old_index,
     // slot_of, the walls in reach and their slots' rows, now and at the last build).
     let per_particle = 10 * 16 + 12 * 4;
-    // The wall slots: force, and spring (16 bytes when none).
-    let walls = 2 * 4 + wall_capacity * 16 + if spring > 0 { wall_capacity * spring } else { 16 };
+    // The wall slots: force (with rolling resistance, room for the carry's springs), and
+    // spring (16 bytes when none).
+    let walls = 2 * 4 + wall_capacity * spring.max(16) + if spring > 0 { wall_capacity * spring } else { 16 };
     // Two lists (row_start, partner, spring) and one slot force, the current list's: with
     // springs, in the idle list's spring buffer; a half list holds each pair once, and its lower
     // rows live in the idle list's rows and partners.
@@ -263,16 +292,16 @@ pub fn memory_estimate<D: Dim>(model: &Model<D>, n: usize, n_cells: usize, slots
 impl List {
     /// A list holding `list` (its springs as given, when the scene keeps them) in room for its
     /// slots.
-    fn upload<D: Dim>(ctx: &GpuContext, list: &NeighborList<D>, friction: bool) -> Self {
+    fn upload<D: Dim>(ctx: &GpuContext, list: &NeighborList<D>, variant: Variant) -> Self {
         // At least 4, so that the partners' 16 bytes at least are all slots the springs have.
         let capacity = (list.partner.len() as u64).max(1).next_multiple_of(4);
         let dev = &ctx.device;
         let with = |label: &str, bytes: u64, contents: &[u8]| with_room(ctx, label, bytes, contents);
-        let spring: Vec<[f32; 4]> = list.spring.iter().map(|&s| vec4::<D>(s, 0.0)).collect();
+        let spring = history_vectors::<D>(&list.spring, &list.rolling, variant.rolling);
         List {
             row_start: init_buffer(dev, "row_start", bytemuck::cast_slice(&list.row_start), STORAGE),
             partner: with("partner", capacity * 4, bytemuck::cast_slice(&list.partner)),
-            spring: with("spring", if friction { capacity * 16 } else { 16 }, if friction { bytemuck::cast_slice(&spring) } else { &[] }),
+            spring: with("spring", spring_bytes(variant, capacity), bytemuck::cast_slice(&spring)),
         }
     }
 
@@ -283,24 +312,24 @@ impl List {
     }
 
     /// Room for [`capacity_for`] `slots` (its contents are lost: it is about to be filled).
-    pub fn grow(&mut self, device: &wgpu::Device, slots: u64, friction: bool) {
+    pub fn grow(&mut self, device: &wgpu::Device, slots: u64, variant: Variant) {
         let capacity = capacity_for(slots);
         self.partner = storage_buffer(device, "partner", capacity * 4);
-        if friction {
-            self.spring = storage_buffer(device, "spring", capacity * 16);
+        if variant.friction {
+            self.spring = storage_buffer(device, "spring", spring_bytes(variant, capacity));
         }
     }
 
     /// The list with its springs in input order (a half list made full), and where each slot is
     /// stored.
-    pub fn read_springs<D: Dim>(&self, ctx: &GpuContext, order: &Order, friction: bool, half: bool) -> Result<SpringReadback<D>, GpuError> {
+    pub fn read_springs<D: Dim>(&self, ctx: &GpuContext, order: &Order, variant: Variant) -> Result<SpringReadback<D>, GpuError> {
         let n = order.index.len();
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
-        let spring = if friction { read_f32x4(ctx, &self.spring, slots)?.iter().map(from4::<D>).collect() } else { vec![] };
-        let (list, moved) = order.export_list(&NeighborList { row_start, partner, spring, rolling: vec![] });
-        if !half {
+        let (spring, rolling) = if variant.friction { split_history::<D>(&read_f32x4(ctx, &self.spring, slots * variant.history_vectors() as usize)?, variant.rolling) } else { (vec![], vec![]) };
+        let (list, moved) = order.export_list(&NeighborList { row_start, partner, spring, rolling });
+        if !variant.half {
             return Ok((list, moved.into_iter().map(|k| (k, false)).collect()));
         }
         let (full, from) = NeighborList::from_half(&list);
@@ -309,11 +338,13 @@ impl List {
 
     /// The list with its springs, and per slot the force on the row's particle and f_n (from
     /// `slot_force`, written by the last force evaluation), in input order.
-    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, order: &Order, friction: bool, half: bool) -> Result<ListReadback<D>, GpuError> {
-        let (list, from) = self.read_springs(ctx, order, friction, half)?;
-        let stored = read_f32x4(ctx, slot_force, from.iter().map(|&(k, _)| k as usize + 1).max().unwrap_or(0))?;
-        let force = from.iter().map(|&(k, mirror)| if mirror { -from4::<D>(&stored[k as usize]) } else { from4::<D>(&stored[k as usize]) }).collect();
-        let normal_force = from.iter().map(|&(k, _)| stored[k as usize][3] as f64).collect();
+    pub fn read<D: Dim>(&self, ctx: &GpuContext, slot_force: &Buffer, order: &Order, variant: Variant) -> Result<ListReadback<D>, GpuError> {
+        let (list, from) = self.read_springs(ctx, order, variant)?;
+        let stride = variant.history_vectors() as usize;
+        let stored = read_f32x4(ctx, slot_force, from.iter().map(|&(k, _)| k as usize + 1).max().unwrap_or(0) * stride)?;
+        let at = |k: u32| &stored[k as usize * stride];
+        let force = from.iter().map(|&(k, mirror)| if mirror { -from4::<D>(at(k)) } else { from4::<D>(at(k)) }).collect();
+        let normal_force = from.iter().map(|&(k, _)| at(k)[3] as f64).collect();
         Ok((list, force, normal_force))
     }
 }
@@ -324,7 +355,8 @@ impl Buffers {
     /// `walls` are the wall slots to start with (as both now and old).
     pub fn upload<D: Dim>(ctx: &GpuContext, model: &Model<D>, p: &Particles<D>, history: &History<D>, n_cells: u64, walls: &WallSlots) -> (Self, [List; 2]) {
         let (n, nw) = (p.len(), model.walls.len());
-        let friction = model.keeps_history();
+        let variant = Variant::of(model);
+        let (friction, stride) = (variant.friction, variant.history_vectors() as usize);
         let dev = &ctx.device;
         let init = |label: &str, contents: &[u8]| init_buffer(dev, label, contents, STORAGE);
         let zeros = |label: &str, bytes: u64| storage_buffer(dev, label, bytes);
@@ -336,15 +368,17 @@ impl Buffers {
         let force: Vec<[f32; 4]> = (0..n).map(|i| vec4::<D>(p.force[i], 0.0)).collect();
         let torque: Vec<[f32; 4]> = (0..n).map(|i| ang4::<D>(p.torque[i], 0.0)).collect();
         let pairs: Vec<layout::PairParams> = model.pairs.entries.iter().map(layout::PairParams::from).collect();
-        let mut dense = vec![[0f32; 4]; if friction { n * nw } else { 0 }];
+        // Each wall slot's history vectors, as one element of the carry.
+        let mut dense = vec![[[0f32; 4]; 2]; if friction { n * nw } else { 0 }];
         if friction {
-            for (&[i, w], &s) in history.wall_pairs.iter().zip(&history.wall_spring) {
-                dense[i as usize * nw + w as usize] = vec4::<D>(s, 0.0);
+            let rolling = |k: usize| history.wall_rolling.get(k).copied().unwrap_or_default();
+            for (k, (&[i, w], &s)) in history.wall_pairs.iter().zip(&history.wall_spring).enumerate() {
+                dense[i as usize * nw + w as usize] = [vec4::<D>(s, 0.0), ang4::<D>(rolling(k), 0.0)];
             }
         }
         // Stored in input order until the first list build.
         let identity: Vec<u32> = (0..n as u32).collect();
-        let wall_spring = walls.carry(&WallSlots::every_wall(n, nw), &dense, &identity);
+        let wall_spring: Vec<[f32; 4]> = walls.carry(&WallSlots::every_wall(n, nw), &dense, &identity).iter().flat_map(|h| h[..stride].to_vec()).collect();
         let wall_capacity = capacity_for(walls.len() as u64);
         let reach = gpu_reach(walls, n, nw);
         let columns = columns(nw) as u64;
@@ -355,7 +389,9 @@ impl Buffers {
         let kept_pairs: Vec<[u32; 2]> = kept.iter().map(|&k| history.pairs[k]).collect();
         let spring = if history.pair_spring.is_empty() { vec![] } else { kept.iter().map(|&k| history.pair_spring[k]).collect() };
         let old = NeighborList::<D>::from_sorted_pairs(n, &kept_pairs, spring, vec![]);
-        let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), friction), List::upload(ctx, &old, friction)];
+        let rolling = if history.pair_rolling.is_empty() { vec![] } else { kept.iter().map(|&k| history.pair_rolling[k]).collect() };
+        let old = NeighborList { rolling, ..old };
+        let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), variant), List::upload(ctx, &old, variant)];
         let buffers = Buffers {
             params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),
             pos: init("pos", bytemuck::cast_slice(&pos)),
@@ -379,8 +415,8 @@ impl Buffers {
             index: init("index", bytemuck::cast_slice(&identity)),
             old_index: init("old_index", bytemuck::cast_slice(&identity)),
             slot_of: init("slot_of", bytemuck::cast_slice(&identity)),
-            wall_spring: with_room(ctx, "wall_spring", if friction { wall_capacity * 16 } else { 16 }, bytemuck::cast_slice(&wall_spring)),
-            wall_force: zeros("wall_force", wall_capacity * 16),
+            wall_spring: with_room(ctx, "wall_spring", spring_bytes(variant, wall_capacity), bytemuck::cast_slice(&wall_spring)),
+            wall_force: zeros("wall_force", wall_capacity * 16 * stride as u64),
             wall_reach: init("wall_reach", bytemuck::cast_slice(&reach)),
             old_wall_reach: init("old_wall_reach", bytemuck::cast_slice(&reach)),
             wall_start: init("wall_start", bytemuck::cast_slice(&walls.start)),
@@ -432,16 +468,24 @@ impl Buffers {
         Ok(if every_wall { WallSlots::every_wall(n, n_walls) } else { WallSlots::from_reach(read_u32(ctx, &self.wall_reach, n)?, n_walls) })
     }
 
-    /// Per particle and wall in input order (zero out of reach): (ξ_t, force on the particle, f_n).
-    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, order: &Order, layout: &WallSlots, n_walls: usize, friction: bool) -> Result<SlotReadback<D>, GpuError> {
+    /// Per particle and wall in input order (zero out of reach): (ξ_t, force on the particle, f_n)
+    /// and the rolling springs (empty unless the variant rolls).
+    pub fn wall_slots<D: Dim>(&self, ctx: &GpuContext, order: &Order, layout: &WallSlots, n_walls: usize, variant: Variant) -> Result<(SlotReadback<D>, Vec<D::AngVector>), GpuError> {
         let slots = layout.len();
-        let read = |b: &Buffer| -> Result<Vec<[f32; 4]>, GpuError> {
-            let raw = if slots > 0 { read_f32x4(ctx, b, slots)? } else { vec![] };
-            Ok(order.export_rows(&layout.dense(&raw), n_walls))
+        // A slot's one or two vectors (the rest zero), per particle and wall.
+        let read = |b: &Buffer, stride: usize| -> Result<Vec<[[f32; 4]; 2]>, GpuError> {
+            let raw = if slots > 0 { read_f32x4(ctx, b, slots * stride)? } else { vec![] };
+            let per_slot: Vec<[[f32; 4]; 2]> = raw.chunks_exact(stride).map(|h| [h[0], h.get(1).copied().unwrap_or_default()]).collect();
+            Ok(order.export_rows(&layout.dense(&per_slot), n_walls))
         };
-        let spring = if friction { read(&self.wall_spring)?.iter().map(from4::<D>).collect() } else { vec![] };
-        let wf = read(&self.wall_force)?;
-        Ok((spring, wf.iter().map(from4::<D>).collect(), wf.iter().map(|v| v[3] as f64).collect()))
+        let (spring, rolling) = if variant.friction {
+            let h = read(&self.wall_spring, variant.history_vectors() as usize)?;
+            (h.iter().map(|v| from4::<D>(&v[0])).collect(), if variant.rolling { h.iter().map(|v| ang_from4::<D>(&v[1])).collect() } else { vec![] })
+        } else {
+            (vec![], vec![])
+        };
+        let wf: Vec<[f32; 4]> = read(&self.wall_force, 1)?.iter().map(|v| v[0]).collect();
+        Ok(((spring, wf.iter().map(from4::<D>).collect(), wf.iter().map(|v| v[3] as f64).collect()), rolling))
     }
 }
 
@@ -456,6 +500,8 @@ impl From<&crate::material::PairParams> for layout::PairParams {
             tangential_damping_ratio: q.tangential_damping_ratio as f32,
             restitution: q.restitution.unwrap_or(0.0) as f32,
             adhesion: q.adhesion as f32,
+            rolling_friction: q.rolling_friction as f32,
+            rolling_damping: q.rolling_damping as f32,
         }
     }
 }

@@ -46,11 +46,10 @@ impl<D: Dim> NeighborList<D> {
         (pairs, springs, rolling)
     }
     /// The full list of a half one (each pair in the row of its lower index only, as the GPU keeps
-    /// it in MD): each pair in both rows, rows still ascending, the springs of the higher index's
-    /// row opposite; and per slot the half list's slot it comes from and whether it is that
+    /// it in MD): each pair in both rows, rows still ascending, the springs (tangential and
+    /// rolling) of the higher index's row opposite; and per slot the half list's slot it comes from and whether it is that
     /// slot's mirror (a per-slot vector follows as `v` or `-v`).
     pub fn from_half(half: &Self) -> (Self, Vec<(u32, bool)>) {
-        debug_assert!(half.rolling.is_empty(), "the GPU keeps no rolling springs");
         let n = half.row_start.len().saturating_sub(1);
         let mut count = vec![0u32; n];
         for i in 0..n {
@@ -80,7 +79,8 @@ impl<D: Dim> NeighborList<D> {
             }
         }
         let spring = if half.spring.is_empty() { vec![] } else { from.iter().map(|&(k, m)| if m { -half.spring[k as usize] } else { half.spring[k as usize] }).collect() };
-        (Self { row_start, partner, spring, rolling: vec![] }, from)
+        let rolling = if half.rolling.is_empty() { vec![] } else { from.iter().map(|&(k, m)| if m { -half.rolling[k as usize] } else { half.rolling[k as usize] }).collect() };
+        (Self { row_start, partner, spring, rolling }, from)
     }
     /// A list holding exactly `pairs` (sorted by i then j) with their springs (and rolling
     /// springs, or none).

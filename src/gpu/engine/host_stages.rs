@@ -29,8 +29,8 @@ impl<D: Dim> GpuEngine<D> {
     /// in input order) the spring, the force on the row's particle and f_n.
     pub fn write_pairs(&mut self, force: &[D::Vector], torque: &[D::AngVector], list: &NeighborList<D>, slot_force: &[D::Vector], normal_force: &[f64]) -> Result<(), GpuError> {
         let order = self.order()?;
-        let (friction, half) = (self.variant.friction, self.variant.half);
-        let (own, from) = self.lists[self.current].read_springs::<D>(&self.ctx, &order, friction, half)?;
+        let friction = self.variant.friction;
+        let (own, from) = self.lists[self.current].read_springs::<D>(&self.ctx, &order, self.variant)?;
         if own.row_start != list.row_start || own.partner != list.partner {
             return Err(GpuError::Runtime("a host stage's list is not the GPU's".into()));
         }

@@ -77,20 +77,25 @@ pub struct Variant {
     /// MD's half neighbour list (each pair in one row), else the full list contact dynamics
     /// keeps.
     pub half: bool,
+    /// Some pair resists rolling (MD, with friction): a rolling spring per slot after ξ_t.
+    pub rolling: bool,
 }
 
 impl Variant {
-    /// Every variant there is, for the shader tests.
-    pub const ALL: [Variant; 32] = {
-        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false }; 32];
+    /// Every variant there is, for the shader tests: the 32 without rolling resistance, then
+    /// the 8 with it (which MD with friction alone runs).
+    pub const ALL: [Variant; 40] = {
+        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false, rolling: false }; 40];
         let mut k = 0;
-        while k < 32 {
+        while k < 40 {
+            let rolling = k >= 32;
             all[k] = Variant {
-                friction: k & 1 == 1,
+                friction: k & 1 == 1 || rolling,
                 dim: 2 + (k >> 1 & 1) as u32,
                 hertz_mindlin: k & 4 != 0,
                 adhesion: k & 8 != 0,
-                half: k & 16 != 0,
+                half: k & 16 != 0 || rolling,
+                rolling,
             };
             k += 1;
         }
@@ -101,9 +106,15 @@ impl Variant {
     pub fn of<D: crate::math::Dim>(model: &crate::model::Model<D>) -> Self {
         let hertz_mindlin = model.pairs.laws().0 == crate::contact::normal::NormalLaw::Hertz;
         let adhesion = model.pairs.has_adhesion();
-        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion, half: crate::gpu::state::half_list(model) }
+        let rolling = model.pairs.has_rolling();
+        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion, half: crate::gpu::state::half_list(model), rolling }
     }
-    pub fn constants(&self) -> [(&'static str, f64); 6] {
+    /// Vectors of history per slot: ξ_t (or CD's force), then with rolling resistance the
+    /// rolling spring (`history_slot` in shaders/shared/common.wgsl).
+    pub fn history_vectors(&self) -> u64 {
+        if self.rolling { 2 } else { 1 }
+    }
+    pub fn constants(&self) -> [(&'static str, f64); 7] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("FRICTION", flag(self.friction)),
@@ -112,6 +123,7 @@ impl Variant {
             ("MINDLIN", flag(self.hertz_mindlin)),
             ("ADHESION", flag(self.adhesion)),
             ("HALF", flag(self.half)),
+            ("ROLLING", flag(self.rolling)),
         ]
     }
 }
