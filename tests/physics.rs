@@ -3,6 +3,9 @@
 mod common;
 
 use common::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sable::boundary::Wall;
 use sable::cpu::reduce::velocities_at;
 use sable::cpu::CpuEngine;
 use sable::history::History;
@@ -1254,4 +1257,89 @@ fn a_blow_up_between_outputs_is_caught_at_once() {
             other => panic!("{backend:?}: {:?}", other.map(|r| r.steps)),
         }
     });
+}
+
+/// A half-pile of 360 frictional disks (d = 0.8–1.2 mm, μ = 0.5, k_n = 10⁵ N/m, e_n = 0.5) and
+/// its angle of repose with rolling friction μ_r: the disks settle in a box 12 mm wide against a
+/// wall on the left, the right wall is taken away, and the column collapses to the right. The
+/// angle is that of a line fitted to the free surface (the top of the highest disk in bins of
+/// 2 mm, up to the first empty bin: beyond it, disks that rolled away) between 20 % and 80 % of
+/// the pile's height at the wall. Returns (angle in degrees, height at the wall, run-out in m)
+/// 1.5 s after the wall is taken away, and the angle half a second before.
+fn pile_angle(rolling_friction: f64) -> ((f64, f64, f64), f64) {
+    let mut mat = material(1e5, 0.5, 0.5, RestitutionMapping::Seed);
+    (mat.rolling_friction, mat.rolling_damping) = (rolling_friction, 0.3);
+    mat.tangential_damping_ratio = 0.5;
+    let (width, columns, rows) = (0.012, 10, 36);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut p = Particles::<D2>::default();
+    for row in 0..rows {
+        for column in 0..columns {
+            let x = [0.0006 + 1.2e-3 * column as f64 + if row % 2 == 1 { 0.0003 } else { 0.0 }, 0.0006 + 1.2e-3 * row as f64];
+            p.push(vec_of::<D2>(&x), rng.gen_range(0.0004..0.0006), mat.density, D2::zero(), 0.0, 0);
+        }
+    }
+    let wall = |x: f64, nx: f64| Wall::<D2> { point: vec_of::<D2>(&[x, 0.0]), normal: vec_of::<D2>(&[nx, 0.0]), velocity: D2::zero(), material: 0 };
+    let mut domain = cube::<D2>(0.0, 0.1, false);
+    domain.hi[0] = 0.15;
+    let params = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
+    let dt = params.binary_collision(0.5 * mat.density * std::f64::consts::PI * 0.0004f64.powi(2), 0.0, 0.0).1 / 50.0;
+    let boxed = model(&mat, domain.clone(), vec![floor::<D2>(), wall(0.0, 1.0), wall(width, -1.0)], gravity::<D2>(), dt, 1e-4);
+    let run = |eng: &mut CpuEngine<D2>, seconds: f64| {
+        for _ in 0..(seconds / dt) as usize {
+            eng.compute_forces();
+            eng.integrate();
+        }
+    };
+    let mut eng = CpuEngine::new(boxed, p);
+    run(&mut eng, 0.3);
+    let mut history = eng.history();
+    let kept: Vec<usize> = (0..history.wall_pairs.len()).filter(|&k| history.wall_pairs[k][1] < 2).collect();
+    history.wall_spring = kept.iter().map(|&k| history.wall_spring[k]).collect();
+    if !history.wall_rolling.is_empty() {
+        history.wall_rolling = kept.iter().map(|&k| history.wall_rolling[k]).collect();
+    }
+    history.wall_pairs = kept.iter().map(|&k| history.wall_pairs[k]).collect();
+    let open = model(&mat, domain, vec![floor::<D2>(), wall(0.0, 1.0)], gravity::<D2>(), dt, 1e-4);
+    let mut eng = CpuEngine::with_history(open, eng.particles(), eng.step, &history);
+    let slope = |q: &Particles<D2>| {
+        let bin = 0.002;
+        let reach = (0..q.len()).map(|i| q.position[i][0] + q.radius[i]).fold(0.0, f64::max);
+        let mut top = vec![0.0f64; (reach / bin).ceil() as usize];
+        for i in 0..q.len() {
+            let k = ((q.position[i][0] / bin) as usize).min(top.len() - 1);
+            top[k] = top[k].max(q.position[i][1] + q.radius[i]);
+        }
+        let foot = top.iter().position(|&h| h == 0.0).unwrap_or(top.len());
+        top.truncate(foot);
+        let height = top[0];
+        let points: Vec<(f64, f64)> = top.iter().enumerate().filter(|(_, &h)| h >= 0.2 * height && h <= 0.8 * height).map(|(k, &h)| ((k as f64 + 0.5) * bin, h)).collect();
+        assert!(points.len() >= 3, "μ_r = {rolling_friction}: a slope of {} bins ({top:?})", points.len());
+        let n = points.len() as f64;
+        let (mx, my) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
+        let slope = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / points.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+        ((-slope).atan().to_degrees(), height, foot as f64 * bin)
+    };
+    run(&mut eng, 1.0);
+    let before = slope(&eng.particles()).0;
+    run(&mut eng, 0.5);
+    (slope(&eng.particles()), before)
+}
+
+/// The angle of repose of a collapsed half-pile rises with the rolling friction μ_r (reported in
+/// docs/validation.md): at each step of μ_r = 0, 0.05, 0.1, 0.2, and by 3° at least over them;
+/// each pile's angle steady to 1° over its last half second.
+#[test]
+#[ignore = "slow tier (.ci/slow): four collapses of 360 disks, some two and a half minutes"]
+fn the_angle_of_repose_rises_with_rolling_friction() {
+    let angles: Vec<f64> = [0.0, 0.05, 0.1, 0.2]
+        .iter()
+        .map(|&mu_r| {
+            let ((angle, height, reach), before) = pile_angle(mu_r);
+            eprintln!("μ_r = {mu_r}: angle of repose {angle:.1}° ({before:.1}° half a second before), height at the wall {:.1} mm, run-out {:.1} mm", height * 1e3, reach * 1e3);
+            assert!((angle - before).abs() < 1.0, "μ_r = {mu_r}: the pile must have settled ({before}° then {angle}°)");
+            angle
+        })
+        .collect();
+    assert!(angles.windows(2).all(|w| w[1] > w[0]) && angles[3] > angles[0] + 3.0, "the angle rises with μ_r: {angles:?}");
 }
