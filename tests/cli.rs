@@ -582,7 +582,7 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
 
 /// Rolling resistance runs on both backends, a run resumed from a checkpoint equals the
 /// uninterrupted one bit for bit on each (the rolling springs are in the checkpoint), and a scene
-/// where it cannot act is refused.
+/// where it cannot act is refused: without friction, and in contact dynamics but by Gauss–Seidel.
 #[test]
 fn rolling_resistance_runs_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
@@ -609,7 +609,21 @@ fn rolling_resistance_runs_and_resumes() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("needs friction > 0"));
     let cd = rolling.replace("dimension = 2", "dimension = 2\nmethod = \"cd\"").replace("[time]\n", "[time]\ndt = 1e-5\n");
     let o = sable(&["check", &write(dir.path(), "cd.toml", &cd)]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("contact dynamics is not built yet"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "Gauss–Seidel runs rolling resistance: {}", String::from_utf8_lossy(&o.stderr));
+    // Contact dynamics resumes bit for bit too: the rolling torques are its warm start.
+    let cd = cd.replace("dt = 1e-5", "dt = 1e-4");
+    let whole = write(dir.path(), "cd_whole.toml", &cd.replace("duration = 0.02", "duration = 0.06"));
+    let half = write(dir.path(), "cd_half.toml", &cd.replace("duration = 0.02", "duration = 0.05"));
+    let (a, b) = (dir.path().join("a_cd"), dir.path().join("b_cd"));
+    ok(sable(&["run", &whole, "--out", a.to_str().unwrap(), "--backend", "cpu"]));
+    ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--backend", "cpu"]));
+    ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--backend", "cpu", "--resume", b.join("checkpoint.bin").to_str().unwrap()]));
+    assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "CD: final states differ");
+    assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "CD");
+    let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&a.join("checkpoint.bin")).unwrap();
+    assert!(c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0), "CD: the run must keep rolling torques");
+    let o = sable(&["check", &write(dir.path(), "jacobi.toml", &format!("{cd}\n[cd]\nsolver = \"jacobi\"\n"))]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("gauss_seidel\" only"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 /// `sable check` states the resolution of the f32 positions the GPU's neighbour search reads, and

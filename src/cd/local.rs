@@ -29,6 +29,10 @@ pub struct Contact<D: Dim> {
     pub target_n: f64,
     /// u_t⁺ of a sticking contact, −e_t u_t⁻, m/s.
     pub target_t: D::Vector,
+    /// The rolling torque's limit per newton of f_n + f_a, μ_r R* (0: no rolling resistance), m.
+    pub rolling: f64,
+    /// W_r = 1/I_i + 1/I_j (a wall: 1/I_i), the spin a unit angular impulse gives, 1/(kg m²).
+    pub w_r: f64,
 }
 
 /// The targets of a contact from its gap g at r_m and its relative velocity u⁻ at the start of
@@ -83,4 +87,19 @@ pub fn solve<D: Dim>(c: &Contact<D>, u: D::Vector, f_old: D::Vector, dt: f64) ->
     let size = D::norm(g_t);
     let f_t = if size <= limit { g_t } else { g_t * (limit / size) };
     n * g_n + f_t
+}
+
+/// The rolling friction law (seed, "Rolling friction law") at contact `c`: the torque M on i (−M
+/// on j) against the spin ω_r = ω_i − ω_j, whose rolling part (normal to n; the twist about n is
+/// left free) is zero while |M| < μ_r R* (f_n + f_a), and M = −μ_r R* (f_n + f_a) ω_r/|ω_r| while
+/// the grains roll over each other. `spin` is ω_r now, while the contact carries `m_old`; with
+/// b = ω_r − δt W_r M_old the spin without it, M* = −b/(δt W_r) (its rolling part) stops the
+/// rolling, projected onto the disk |M| ≤ μ_r R* (f_n + f_a) (exact, as W_r is isotropic).
+#[inline]
+pub fn solve_rolling<D: Dim>(c: &Contact<D>, spin: D::AngVector, m_old: D::AngVector, normal_force: f64, dt: f64) -> D::AngVector {
+    let rolling = |w: D::AngVector| D::cross(c.normal, D::ang_cross(w, c.normal));
+    let limit = c.rolling * (normal_force + c.adhesion).max(0.0);
+    let trial = rolling(spin - m_old * (dt * c.w_r)) * (-1.0 / (dt * c.w_r));
+    let size = D::ang_dot(trial, trial).sqrt();
+    if size <= limit { trial } else { trial * (limit / size) }
 }

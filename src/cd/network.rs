@@ -105,6 +105,23 @@ pub fn apply<D: Dim>(
     }
 }
 
+/// ω_r = ω_i − ω_j of contact `c` (a wall: ω_i), from angular velocities `w`.
+#[inline]
+pub fn relative_spin<D: Dim>(c: &Contact<D>, w: &[D::AngVector]) -> D::AngVector {
+    if c.wall { w[c.i as usize] } else { w[c.i as usize] - w[c.j as usize] }
+}
+
+/// Adds the angular impulse δt ΔM (ΔM on i, −ΔM on j) to the angular velocities.
+#[inline]
+pub fn apply_torque<D: Dim>(c: &Contact<D>, dm: D::AngVector, dt: f64, inv_inertia: &[f64], w: &mut [D::AngVector]) {
+    let i = c.i as usize;
+    w[i] += dm * (dt * inv_inertia[i]);
+    if !c.wall {
+        let j = c.j as usize;
+        w[j] -= dm * (dt * inv_inertia[j]);
+    }
+}
+
 impl<D: Dim> Input<'_, D> {
     /// The unit normal from i to j (minimum image) and the distance of their centres.
     #[inline]
@@ -135,6 +152,8 @@ impl<D: Dim> Input<'_, D> {
             adhesion: 0.0,
             target_n: 0.0,
             target_t: D::zero(),
+            rolling: if self.rotation { pp.rolling_friction * crate::contact::reduced_radius(p.radius[i], p.radius[j]) } else { 0.0 },
+            w_r: p.inv_inertia[i] + p.inv_inertia[j],
         };
         self.set_targets(&mut c, pp.restitution.unwrap_or(0.0));
         c.adhesion = if c.gap <= 0.0 { pp.adhesion } else { 0.0 };
@@ -160,6 +179,8 @@ impl<D: Dim> Input<'_, D> {
             adhesion: 0.0,
             target_n: 0.0,
             target_t: D::zero(),
+            rolling: if self.rotation { pw.rolling_friction * p.radius[i] } else { 0.0 },
+            w_r: p.inv_inertia[i],
         };
         self.set_targets(&mut c, pw.restitution.unwrap_or(0.0));
         c.adhesion = if c.gap <= 0.0 { pw.adhesion } else { 0.0 };

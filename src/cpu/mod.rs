@@ -412,23 +412,42 @@ impl<D: Dim> CpuEngine<D> {
         let t0 = self.stopwatch.start();
         let report = match cd.solver {
             Solver::Jacobi => {
+                assert!(!m.pairs.has_rolling(), "rolling resistance in contact dynamics runs with Gauss–Seidel only (scenes refuse Jacobi)");
                 cd_jacobi::solve(&input, &self.list, (&mut slot_force, &mut wall_force), &mut v, &mut w, cd, &mut self.cd_floor)
             }
             Solver::GaussSeidel => {
                 let (contacts, index) = network::build(&input, &self.list);
                 let mut f: Vec<D::Vector> =
                     contacts.iter().zip(&index).map(|(c, &k)| -(if c.wall { wall_force[k] } else { slot_force[k] })).collect();
+                // The rolling torques on i, kept in the list's and the wall slots' rolling
+                // springs from step to step (empty without rolling resistance).
+                let rolls = m.pairs.has_rolling();
+                self.wall_rolling.resize(if rolls { n * nw } else { 0 }, Default::default());
+                let mut turned: Vec<D::AngVector> = if rolls {
+                    contacts.iter().zip(&index).map(|(c, &k)| if c.wall { self.wall_rolling[k] } else { self.list.rolling[k] }).collect()
+                } else {
+                    vec![]
+                };
                 let inv = (&p.radius[..], &p.inv_mass[..], &p.inv_inertia[..]);
-                let report = gauss_seidel::solve(&contacts, &mut f, inv, &mut v, &mut w, &m.walls, dt, m.friction, cd, self.step);
+                let report = gauss_seidel::solve(&contacts, (&mut f, &mut turned), inv, &mut v, &mut w, &m.walls, dt, m.friction, cd, self.step);
                 slot_force.iter_mut().for_each(|s| *s = D::zero());
                 wall_force.iter_mut().for_each(|s| *s = D::zero());
-                for ((c, &k), &fc) in contacts.iter().zip(&index).zip(&f) {
+                self.list.rolling.iter_mut().chain(self.wall_rolling.iter_mut()).for_each(|s| *s = Default::default());
+                for (a, (c, &k)) in contacts.iter().zip(&index).enumerate() {
+                    let fc = f[a];
                     if c.wall {
                         wall_force[k] = -fc;
+                        if rolls {
+                            self.wall_rolling[k] = turned[a];
+                        }
                         continue;
                     }
+                    let mirror = self.pair_slots.mirror[k] as usize;
                     slot_force[k] = -fc;
-                    slot_force[self.pair_slots.mirror[k] as usize] = fc;
+                    slot_force[mirror] = fc;
+                    if rolls {
+                        (self.list.rolling[k], self.list.rolling[mirror]) = (turned[a], -turned[a]);
+                    }
                 }
                 report
             }
@@ -440,6 +459,14 @@ impl<D: Dim> CpuEngine<D> {
         let (mut force, mut torque) = (vec![D::zero(); n], vec![D::AngVector::default(); n]);
         for i in 0..n {
             (force[i], torque[i]) = cd_jacobi::resultant(&input, &self.list, (&slot_force, &wall_force), i);
+            if !self.list.rolling.is_empty() {
+                for k in self.list.row(i) {
+                    torque[i] += self.list.rolling[k];
+                }
+                for k in 0..nw {
+                    torque[i] += self.wall_rolling[i * nw + k];
+                }
+            }
             for k in self.list.row(i) {
                 self.normal_force[k] = -D::dot(slot_force[k], input.normal(i, self.list.partner[k] as usize).0);
             }
