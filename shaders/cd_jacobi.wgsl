@@ -8,7 +8,8 @@
 // (U = U_free + δt M⁻¹ Σ F; it also counts the iterations since a restart in flags[2]),
 // reduce_stats at a convergence check (per block: Σ(|Δf| − resolution)₊, Σ|f|, loaded slots,
 // worst relative change), finish (resultant force and torque, f_n per slot, U⁺ into the half-step buffers),
-// end (r = r_m + (δt/2) U⁺).
+// end (r = r_m + (δt/2) U⁺). With ROLLING a slot (and a wall slot) of every iterate holds two
+// vec4 (history_slot): the force, then the rolling torque on the row's particle.
 // keep in sync with src/cpu/cd_jacobi.rs (and src/cd/local.rs, src/cd/network.rs)
 
 struct CdInfo {
@@ -62,6 +63,8 @@ struct Contact {
     adhesion: f32,          // f_a when touching (gap ≤ 0), else 0
     target_n: f32,
     target_t: vec3<f32>,
+    rolling: f32,           // μ_r R*: the rolling torque's limit per newton, m (0: none)
+    w_r: f32,               // 1/I_i + 1/I_j (a wall: 1/I_i)
 }
 
 // u = (j's contact point velocity) − (i's); a wall has vj = its velocity, no spin.
@@ -117,6 +120,8 @@ fn pair_contact(i: u32, j: u32) -> Contact {
     let p = pairs[pair_params(material[i], material[j])];
     c.friction = select(0.0, p.friction, FRICTION);
     c.adhesion = select(0.0, p.adhesion, ADHESION && c.gap <= 0.0);
+    c.rolling = select(0.0, p.rolling_friction * reduced_radius(xi.w, xj.w), ROLLING);
+    c.w_r = omega[i].w + omega[j].w;
     let spin = omega_minus[i].xyz * xi.w + omega_minus[j].xyz * xj.w;
     set_targets(&c, relative(vel_minus[i].xyz, spin, vel_minus[j].xyz, c.normal), p.restitution);
     return c;
@@ -134,6 +139,8 @@ fn wall_contact(i: u32, w: u32) -> Contact {
     let p = pairs[pair_params(material[i], wall.material)];
     c.friction = select(0.0, p.friction, FRICTION);
     c.adhesion = select(0.0, p.adhesion, ADHESION && c.gap <= 0.0);
+    c.rolling = select(0.0, p.rolling_friction * xi.w, ROLLING);
+    c.w_r = omega[i].w;
     set_targets(&c, relative(vel_minus[i].xyz, omega_minus[i].xyz * xi.w, wall.velocity.xyz, c.normal), p.restitution);
     return c;
 }
@@ -166,6 +173,18 @@ fn local_solve(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> vec3<f32> {
         f_t = g_t * (limit / size);
     }
     return n * g_n + f_t;
+}
+
+// The rolling friction law of src/cd/local.rs (solve_rolling): the torque on i that stops the
+// rolling part of the spin ω_i − ω_j, projected onto |M| ≤ μ_r R* (f_n + f_a).
+fn local_rolling(c: Contact, spin: vec3<f32>, m_old: vec3<f32>, normal_force: f32) -> vec3<f32> {
+    let limit = c.rolling * max(normal_force + c.adhesion, 0.0);
+    let trial = rolling_part(spin - m_old * (params.dt * c.w_r), c.normal) * (-1.0 / (params.dt * c.w_r));
+    let size = length(trial);
+    if (size <= limit) {
+        return trial;
+    }
+    return trial * (limit / size);
 }
 
 @compute @workgroup_size(64)
@@ -213,25 +232,78 @@ fn resolution(speed: f32, w_n: f32, f: f32) -> f32 {
 }
 
 // One slot's update from the previous iterate y: the relaxed local solution x (force on j), the
-// next iterate x + β (x − x_prev) (Nesterov's momentum; β = 0 without), and the slot's stats
-// ((|Δf| − resolution)₊, |f|, loaded, (|Δf| − resolution)₊ / max(|f|, floor)), Δf the local correction before
-// relaxation (src/cpu/cd_jacobi.rs).
+// next iterate x + β (x − x_prev) (Nesterov's momentum; β = 0 without), the local solution, and
+// |Δf| and |x|, Δf the local correction before relaxation (src/cpu/cd_jacobi.rs).
 struct SlotUpdate {
     x: vec3<f32>,
     y: vec3<f32>,
+    solution: vec3<f32>,
+    change: f32,
+    size: f32,
+}
+
+fn update_slot(c: Contact, u: vec3<f32>, f_old: vec3<f32>, omega_a: f32, x_prev: vec3<f32>, beta: f32) -> SlotUpdate {
+    let solution = local_solve(c, u, f_old);
+    let correction = solution - f_old;
+    let x = f_old + correction * omega_a;
+    return SlotUpdate(x, x + (x - x_prev) * beta, solution, length(correction), length(x));
+}
+
+// The change of ω_i − ω_j the impulse δt Δf (on j; −Δf on i) makes, with lever = r_i/I_i − r_j/I_j
+// (a wall: r_i/I_i) (src/cd/network.rs, spin_change).
+fn spin_change(c: Contact, df: vec3<f32>, lever: f32) -> vec3<f32> {
+    return cross(c.normal, df) * (-(params.dt * lever));
+}
+
+// The same for the rolling torque on i (its change and size counted as the forces its limit would
+// take, over μ_r R*), at the local solution's f_n, from the spin the local force correction
+// leaves (the contact's own block in Gauss–Seidel's order).
+fn update_torque(c: Contact, spin: vec3<f32>, m_old: vec3<f32>, normal_force: f32, omega_a: f32, m_prev: vec3<f32>, beta: f32) -> SlotUpdate {
+    let correction = local_rolling(c, spin, m_old, normal_force) - m_old;
+    let x = m_old + correction * omega_a;
+    return SlotUpdate(x, x + (x - m_prev) * beta, x, length(correction) / c.rolling, length(x) / c.rolling);
+}
+
+// A slot's stats ((|Δf| − resolution)₊, |f|, loaded, (|Δf| − resolution)₊ / max(|f|, floor)).
+fn slot_stats(change: f32, size: f32, res: f32) -> vec4<f32> {
+    let beyond = max(change - res, 0.0);
+    // Neither force nor floor positive (every contact just opened): a change counts as a whole one.
+    let scale = max(size, cd.floor);
+    let relative = select(select(0.0, 1.0, beyond > 0.0), beyond / scale, scale > 0.0);
+    return vec4<f32>(beyond, size, select(0.0, 1.0, size > 0.0), relative);
+}
+
+// A slot's iterate, as the buffers hold it: the force on the row's particle (−f), and with
+// ROLLING the rolling torque on it.
+struct Iterate {
+    force: vec3<f32>,
+    torque: vec3<f32>,
+}
+
+struct SlotStep {
+    next: Iterate,          // y, the next iterate
+    x: Iterate,             // the relaxed local solution (for the momentum)
     stats: vec4<f32>,
 }
 
-fn update_slot(c: Contact, u: vec3<f32>, f_old: vec3<f32>, omega_a: f32, x_prev: vec3<f32>, beta: f32, res: f32) -> SlotUpdate {
-    let correction = local_solve(c, u, f_old) - f_old;
-    let x = f_old + correction * omega_a;
-    let beyond = max(length(correction) - res, 0.0);
-    let f = length(x);
-    // Neither force nor floor positive (every contact just opened): a change counts as a whole one.
-    let scale = max(f, cd.floor);
-    let relative = select(select(0.0, 1.0, beyond > 0.0), beyond / scale, scale > 0.0);
-    let stats = vec4<f32>(beyond, f, select(0.0, 1.0, f > 0.0), relative);
-    return SlotUpdate(x, x + (x - x_prev) * beta, stats);
+// A slot's update from the iterate it stores and (with momentum) its last x: the force, then with
+// ROLLING the torque from the spin the force's local correction leaves (its lever
+// r_i/I_i − r_j/I_j), the stats of both.
+fn slot_step(c: Contact, u: vec3<f32>, spin: vec3<f32>, lever: f32, stored: Iterate, last: Iterate, omega_a: f32, beta: f32, res: f32) -> SlotStep {
+    let up = update_slot(c, u, -stored.force, omega_a, -last.force, beta);
+    var step = SlotStep(Iterate(-up.y, vec3<f32>(0.0)), Iterate(-up.x, vec3<f32>(0.0)), vec4<f32>(0.0));
+    var change = up.change;
+    var size = up.size;
+    if (ROLLING && c.rolling > 0.0) {
+        let turned = spin + spin_change(c, up.solution + stored.force, lever);
+        let t = update_torque(c, turned, stored.torque, dot(up.solution, c.normal), omega_a, last.torque, beta);
+        step.next.torque = t.y;
+        step.x.torque = t.x;
+        change = change + t.change;
+        size = size + t.size;
+    }
+    step.stats = slot_stats(change, size, res);
+    return step;
 }
 
 // Stats of two slots or blocks: sums of x, y, z and the max of w.
@@ -262,42 +334,66 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     var s = vec4<f32>(0.0);
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
+        let h = history_slot(k);
         let c = pair_contact(i, j);
         let u = relative(vi, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
-        let res = resolution(speed_i + length(vel[j].xyz) + length(omega[j].xyz) * pos[j].w, c.w_n, length(force_in[k].xyz));
-        var x_prev = vec3<f32>(0.0);
-        if (accelerated) {
-            x_prev = -previous[k].xyz;
+        let res = resolution(speed_i + length(vel[j].xyz) + length(omega[j].xyz) * pos[j].w, c.w_n, length(force_in[h].xyz));
+        var stored = Iterate(force_in[h].xyz, vec3<f32>(0.0));
+        var last = Iterate(vec3<f32>(0.0), vec3<f32>(0.0));
+        if (ROLLING) {
+            stored.torque = force_in[h + 1u].xyz;
         }
-        let up = update_slot(c, u, -force_in[k].xyz, relaxation(z[i], z[j]), x_prev, beta, res);
-        force_out[k] = vec4<f32>(-up.y, 0.0);
         if (accelerated) {
-            previous[k] = vec4<f32>(-up.x, 0.0);
+            last.force = previous[h].xyz;
+            if (ROLLING) {
+                last.torque = previous[h + 1u].xyz;
+            }
+        }
+        let spin = omega[i].xyz - omega[j].xyz;
+        let up = slot_step(c, u, spin, pos[i].w * omega[i].w - pos[j].w * omega[j].w, stored, last, relaxation(z[i], z[j]), beta, res);
+        force_out[h] = vec4<f32>(up.next.force, 0.0);
+        if (accelerated) {
+            previous[h] = vec4<f32>(up.x.force, 0.0);
+        }
+        if (ROLLING) {
+            force_out[h + 1u] = vec4<f32>(up.next.torque, 0.0);
+            if (accelerated) {
+                previous[h + 1u] = vec4<f32>(up.x.torque, 0.0);
+            }
         }
         s = merge_stats(s, up.stats);
     }
     for (var w = 0u; w < params.n_walls; w++) {
-        let slot = i * params.n_walls + w;
+        let h = history_slot(i * params.n_walls + w);
         let c = wall_contact(i, w);
-        if (!wall_eligible(c)) {
-            wall_out[slot] = vec4<f32>(0.0);
-            if (accelerated) {
-                wall_previous[slot] = vec4<f32>(0.0);
+        var up = SlotStep(Iterate(vec3<f32>(0.0), vec3<f32>(0.0)), Iterate(vec3<f32>(0.0), vec3<f32>(0.0)), vec4<f32>(0.0));
+        if (wall_eligible(c)) {
+            let u = relative(vi, spin_i, walls[w].velocity.xyz, c.normal);
+            let res = resolution(speed_i + length(walls[w].velocity.xyz), c.w_n, length(wall_in[h].xyz));
+            var stored = Iterate(wall_in[h].xyz, vec3<f32>(0.0));
+            var last = Iterate(vec3<f32>(0.0), vec3<f32>(0.0));
+            if (ROLLING) {
+                stored.torque = wall_in[h + 1u].xyz;
             }
-            continue;
+            if (accelerated) {
+                last.force = wall_previous[h].xyz;
+                if (ROLLING) {
+                    last.torque = wall_previous[h + 1u].xyz;
+                }
+            }
+            up = slot_step(c, u, omega[i].xyz, pos[i].w * omega[i].w, stored, last, relaxation(z[i], 1u), beta, res);
+            s = merge_stats(s, up.stats);
         }
-        let u = relative(vi, spin_i, walls[w].velocity.xyz, c.normal);
-        let res = resolution(speed_i + length(walls[w].velocity.xyz), c.w_n, length(wall_in[slot].xyz));
-        var x_prev = vec3<f32>(0.0);
+        wall_out[h] = vec4<f32>(up.next.force, 0.0);
         if (accelerated) {
-            x_prev = -wall_previous[slot].xyz;
+            wall_previous[h] = vec4<f32>(up.x.force, 0.0);
         }
-        let up = update_slot(c, u, -wall_in[slot].xyz, relaxation(z[i], 1u), x_prev, beta, res);
-        wall_out[slot] = vec4<f32>(-up.y, 0.0);
-        if (accelerated) {
-            wall_previous[slot] = vec4<f32>(-up.x, 0.0);
+        if (ROLLING) {
+            wall_out[h + 1u] = vec4<f32>(up.next.torque, 0.0);
+            if (accelerated) {
+                wall_previous[h + 1u] = vec4<f32>(up.x.torque, 0.0);
+            }
         }
-        s = merge_stats(s, up.stats);
     }
     stats[index[i]] = s;
 }
@@ -308,14 +404,22 @@ fn resultant(i: u32) -> array<vec3<f32>, 2> {
     var m = vec3<f32>(0.0);
     let xi = pos[i];
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
-        let F = force_out[k].xyz;
+        let F = force_out[history_slot(k)].xyz;
         f = f + F;
         m = m + cross(pair_normal(i, partner[k]).xyz, F) * xi.w;
     }
     for (var w = 0u; w < params.n_walls; w++) {
-        let F = wall_out[i * params.n_walls + w].xyz;
+        let F = wall_out[history_slot(i * params.n_walls + w)].xyz;
         f = f + F;
         m = m + cross(-walls[w].normal.xyz, F) * xi.w;
+    }
+    if (ROLLING) {
+        for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+            m = m + force_out[history_slot(k) + 1u].xyz;
+        }
+        for (var w = 0u; w < params.n_walls; w++) {
+            m = m + wall_out[history_slot(i * params.n_walls + w) + 1u].xyz;
+        }
     }
     return array<vec3<f32>, 2>(f, m);
 }
@@ -376,12 +480,16 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     torque[i] = vec4<f32>(r[1], 0.0);
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let n = pair_normal(i, partner[k]).xyz;
-        let F = force_out[k].xyz;
-        slot_force[k] = vec4<f32>(F, -dot(F, n));
+        let h = history_slot(k);
+        let F = force_out[h].xyz;
+        slot_force[h] = vec4<f32>(F, -dot(F, n));
+        if (ROLLING) {
+            slot_force[h + 1u] = force_out[h + 1u];
+        }
     }
     for (var w = 0u; w < params.n_walls; w++) {
         let slot = i * params.n_walls + w;
-        let F = wall_out[slot].xyz;
+        let F = wall_out[history_slot(slot)].xyz;
         wall_force[slot] = vec4<f32>(F, dot(F, walls[w].normal.xyz));
     }
     vel_half[i] = vec4<f32>(vel[i].xyz, 0.0);

@@ -231,10 +231,6 @@ pub fn make_engine<D: Dim>(
             eprintln!("sable: time.integrator = \"gear\" runs on the CPU reference path");
             Ok(cpu(model, particles))
         }
-        Backend::Auto if model.cd().is_some() && model.pairs.has_rolling() => {
-            eprintln!("sable: rolling resistance in contact dynamics runs on the CPU reference path (Gauss–Seidel)");
-            Ok(cpu(model, particles))
-        }
         Backend::Auto => {
             // Unless told otherwise, a software adapter does not count: the CPU path is faster.
             let preference = std::env::var("SABLE_ADAPTER").unwrap_or_else(|_| "gpu".into());

@@ -582,7 +582,8 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
 
 /// Rolling resistance runs on both backends, a run resumed from a checkpoint equals the
 /// uninterrupted one bit for bit on each (the rolling springs are in the checkpoint), and a scene
-/// where it cannot act is refused: without friction, and in contact dynamics but by Gauss–Seidel.
+/// where it cannot act is refused (without friction); in contact dynamics too (the CPU resumes
+/// it bit for bit; the GPU's Jacobi runs it).
 #[test]
 fn rolling_resistance_runs_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
@@ -622,8 +623,15 @@ fn rolling_resistance_runs_and_resumes() {
     assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "CD");
     let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&a.join("checkpoint.bin")).unwrap();
     assert!(c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0), "CD: the run must keep rolling torques");
-    let o = sable(&["check", &write(dir.path(), "jacobi.toml", &format!("{cd}\n[cd]\nsolver = \"jacobi\"\n"))]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("gauss_seidel\" only"), "{}", String::from_utf8_lossy(&o.stderr));
+    if common::gpu_available("rolling_resistance_runs_and_resumes") {
+        // The GPU's Jacobi runs it too (0.04 s, at most 500 iterations a step: the first
+        // contacts), and keeps the torques in its checkpoint.
+        let g = dir.path().join("g_cd");
+        let short = write(dir.path(), "cd_gpu.toml", &format!("{}\n[cd]\nmax_iterations = 500\n", cd.replace("duration = 0.02", "duration = 0.04")));
+        ok(sable(&["run", &short, "--out", g.to_str().unwrap(), "--backend", "gpu"]));
+        let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&g.join("checkpoint.bin")).unwrap();
+        assert!(c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0), "GPU CD: the run must keep rolling torques");
+    }
 }
 
 /// `sable check` states the resolution of the f32 positions the GPU's neighbour search reads, and

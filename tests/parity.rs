@@ -535,11 +535,15 @@ fn with_cd<D: Dim>(mut m: Model<D>, dt: f64, iterations: u32, tolerance: f64) ->
 
 /// `cd_jacobi.wgsl` against `cpu/cd_jacobi.rs`: a fixed number of iterations per step on a
 /// random frictional packing (overlaps, moving walls or periodic), 5 steps, with and without
-/// momentum. Velocities agree to
-/// 10⁻³ of the velocity scale (f32 forces summed over some 10² iterations); positions to the
+/// momentum, and with rolling resistance (μ_r = 0.3). Velocities and spins agree to
+/// 10⁻³ of their scales (f32 forces summed over some 10² iterations); positions to the
 /// rounding of two half drifts per step, 10 ε L, plus what the velocity difference moves.
-fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration) {
-    let (model, p, _) = packing::<D>(periodic, 150, 11);
+fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration, rolling: bool) {
+    let (mut model, p, mut mat) = packing::<D>(periodic, 150, 11);
+    if rolling {
+        mat.rolling_friction = 0.3;
+        model.pairs = PairTable::new(&[mat]).unwrap();
+    }
     let mut model = with_cd(model, 1e-4, 40, 1e-12);
     if let sable::model::Method::Cd(c) = &mut model.method {
         c.acceleration = acceleration;
@@ -555,8 +559,20 @@ fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration
     let scale = c.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max) + 9.81e-4;
     let dv = worst((0..g.len()).map(|i| D::norm(c.velocity[i] - g.velocity[i])));
     let dx = worst((0..g.len()).map(|i| D::norm(c.position[i] - g.position[i])));
-    eprintln!("{}D periodic {periodic}, {acceleration:?}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m", D::DIM);
+    let spin = |p: &Particles<D>, i: usize| D::ang_to_xyz(p.angular_velocity[i]);
+    let spin_scale = (0..g.len()).map(|i| spin(&c, i).iter().map(|x| x * x).sum::<f64>().sqrt()).fold(0.0, f64::max) + scale / 1e-3;
+    let dw = worst((0..g.len()).map(|i| {
+        let (a, b) = (spin(&c, i), spin(&g, i));
+        (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+    }));
+    eprintln!("{}D periodic {periodic}, {acceleration:?}, rolling {rolling}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δω| {dw:.2e} of {spin_scale:.2e} rad/s, |Δx| {dx:.2e} m", D::DIM);
     assert!(dv < 1e-3 * scale, "velocities differ by {dv}");
+    assert!(dw < 1e-3 * spin_scale, "spins differ by {dw}");
+    if rolling {
+        let h = cpu.history();
+        let torques = h.pair_rolling.iter().chain(&h.wall_rolling).filter(|&&m| m != Default::default()).count();
+        assert!(torques >= 10, "the test must exercise rolling torques ({torques})");
+    }
     assert!(dx < 20.0 * EPS * 0.02 + 5.0 * 1e-4 * dv, "positions differ by {dx}");
     // Contacts that carry a force f32 resolves (where the network has opened, forces of some
     // 10⁻¹³ N are left on the CPU and the GPU's are 0): above 10⁻⁶ of the largest or of the mean
@@ -574,11 +590,14 @@ fn cd_jacobi_matches_cpu_twin() {
         return;
     }
     for a in [sable::cd::Acceleration::None, sable::cd::Acceleration::Nesterov] {
-        check_cd_jacobi::<D2>(false, a);
-        check_cd_jacobi::<D2>(true, a);
-        check_cd_jacobi::<D3>(false, a);
-        check_cd_jacobi::<D3>(true, a);
+        check_cd_jacobi::<D2>(false, a, false);
+        check_cd_jacobi::<D2>(true, a, false);
+        check_cd_jacobi::<D3>(false, a, false);
+        check_cd_jacobi::<D3>(true, a, false);
     }
+    check_cd_jacobi::<D2>(false, sable::cd::Acceleration::Nesterov, true);
+    check_cd_jacobi::<D3>(false, sable::cd::Acceleration::Nesterov, true);
+    check_cd_jacobi::<D3>(false, sable::cd::Acceleration::None, true);
 }
 
 /// The 2D pile of 400 frictional disks of examples/pour_2d.toml settled by MD, at rest and rounded

@@ -1259,13 +1259,13 @@ fn a_blow_up_between_outputs_is_caught_at_once() {
     });
 }
 
-/// The rolling friction law in contact dynamics (seed, "Rolling friction law"; Gauss–Seidel,
-/// CPU): a rigid grain (r = 1 mm, μ = 0.5, μ_r = 0.1) launched rolling without slip at v₀ = 0.1
+/// The rolling friction law in contact dynamics (seed, "Rolling friction law"; CPU, by
+/// `solver`): a rigid grain (r = 1 mm, μ = 0.5, μ_r = 0.1) launched rolling without slip at v₀ = 0.1
 /// m/s on a floor stops, under the torque μ_r r f_n, after v₀²(1 + I/(m r²))/(2 μ_r g) to 10⁻³
 /// (δt = 10⁻⁴ s: the last step's share), and then stays (below 10⁻¹² m/s); on an incline it is
 /// held at tan θ = 0.8 μ_r (it moves less than 10⁻¹² m) and rolls down at 1.2 μ_r with
 /// a = g (sin θ − μ_r cos θ)/(1 + I/(m r²)).
-fn check_cd_rolling<D: Dim>() {
+fn check_cd_rolling<D: Dim>(solver: sable::cd::Solver) {
     let (r, v0, mu_r, dt) = (1e-3, 0.1, 0.1, 1e-4);
     let k = D::INERTIA_FACTOR;
     let grain = |v0: f64, slope: f64, seconds: f64| {
@@ -1279,7 +1279,7 @@ fn check_cd_rolling<D: Dim>() {
         let theta = slope.atan();
         let mut g = vec_of::<D>(&[9.81 * theta.sin()]);
         g[D::DIM - 1] = -9.81 * theta.cos();
-        let m = cd_model(model(&mat, cube::<D>(-1.0, 1.0, false), vec![floor::<D>()], g, dt, 0.1 * r), sable::cd::Solver::GaussSeidel, 1e-10);
+        let m = cd_model(model(&mat, cube::<D>(-1.0, 1.0, false), vec![floor::<D>()], g, dt, 0.1 * r), solver, 1e-10);
         let mut eng = CpuEngine::new(m, p);
         for _ in 0..(seconds / dt) as usize {
             eng.step();
@@ -1289,23 +1289,25 @@ fn check_cd_rolling<D: Dim>() {
     };
     let expected = v0 * v0 * (1.0 + k) / (2.0 * mu_r * 9.81);
     let (distance, speed) = grain(v0, 0.0, 0.2);
-    eprintln!("{}D CD rolling friction: stops after {distance:.6e} m against {expected:.6e} m, speed {speed:.1e} m/s", D::DIM);
+    eprintln!("{solver:?} {}D CD rolling friction: stops after {distance:.6e} m against {expected:.6e} m, speed {speed:.1e} m/s", D::DIM);
     assert!((distance - expected).abs() < 1e-3 * expected && speed < 1e-12, "{}D: {distance} against {expected}, {speed} m/s", D::DIM);
     let (held, speed) = grain(0.0, 0.8 * mu_r, 0.1);
-    eprintln!("{}D CD on an incline at 0.8 μ_r: {held:.1e} m, {speed:.1e} m/s", D::DIM);
+    eprintln!("{solver:?} {}D CD on an incline at 0.8 μ_r: {held:.1e} m, {speed:.1e} m/s", D::DIM);
     assert!(held.abs() < 1e-12 && speed < 1e-12, "{}D: held at 0.8 μ_r ({held} m, {speed} m/s)", D::DIM);
     let seconds = 0.1;
     let (rolled, speed) = grain(0.0, 1.2 * mu_r, seconds);
     let theta = (1.2 * mu_r).atan();
     let a = 9.81 * (theta.sin() - mu_r * theta.cos()) / (1.0 + k);
-    eprintln!("{}D CD on an incline at 1.2 μ_r: {speed:.6e} m/s after {seconds} s against {:.6e} ({rolled:.2e} m)", D::DIM, a * seconds);
+    eprintln!("{solver:?} {}D CD on an incline at 1.2 μ_r: {speed:.6e} m/s after {seconds} s against {:.6e} ({rolled:.2e} m)", D::DIM, a * seconds);
     assert!((speed - a * seconds).abs() < 1e-6 * a * seconds, "{}D: rolls at 1.2 μ_r ({speed} m/s against {})", D::DIM, a * seconds);
 }
 
 #[test]
 fn cd_rolling_friction_stops_and_holds_a_grain() {
-    check_cd_rolling::<D2>();
-    check_cd_rolling::<D3>();
+    for solver in [sable::cd::Solver::GaussSeidel, sable::cd::Solver::Jacobi] {
+        check_cd_rolling::<D2>(solver);
+        check_cd_rolling::<D3>(solver);
+    }
 }
 
 /// A half-pile of 360 frictional disks (d = 0.8–1.2 mm, μ = 0.5, k_n = 10⁵ N/m, e_n = 0.5) and

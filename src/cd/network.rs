@@ -111,6 +111,15 @@ pub fn relative_spin<D: Dim>(c: &Contact<D>, w: &[D::AngVector]) -> D::AngVector
     if c.wall { w[c.i as usize] } else { w[c.i as usize] - w[c.j as usize] }
 }
 
+/// The change of ω_r = ω_i − ω_j that the impulse δt Δf of contact `c` (Δf on j, −Δf on i) makes:
+/// −δt (n × Δf) (r_i/I_i − r_j/I_j) (a wall: r_i/I_i alone), as [`apply`] would.
+#[inline]
+pub fn spin_change<D: Dim>(c: &Contact<D>, df: D::Vector, dt: f64, radius: &[f64], inv_inertia: &[f64]) -> D::AngVector {
+    let i = c.i as usize;
+    let lever = if c.wall { radius[i] * inv_inertia[i] } else { radius[i] * inv_inertia[i] - radius[c.j as usize] * inv_inertia[c.j as usize] };
+    D::cross(c.normal, df) * (-(dt * lever))
+}
+
 /// Adds the angular impulse δt ΔM (ΔM on i, −ΔM on j) to the angular velocities.
 #[inline]
 pub fn apply_torque<D: Dim>(c: &Contact<D>, dm: D::AngVector, dt: f64, inv_inertia: &[f64], w: &mut [D::AngVector]) {

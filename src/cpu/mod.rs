@@ -392,7 +392,7 @@ impl<D: Dim> CpuEngine<D> {
         let mut slot_force = std::mem::take(&mut self.list.spring);
         slot_force.resize(slots, D::zero());
         self.wall_spring.resize(n * nw, D::zero());
-        let mut wall_force = std::mem::take(&mut self.wall_spring);
+        let wall_force = std::mem::take(&mut self.wall_spring);
         let mut p = std::mem::take(&mut self.particles);
         let m = &self.model;
         let input = network::Input {
@@ -410,43 +410,39 @@ impl<D: Dim> CpuEngine<D> {
         let mut v: Vec<D::Vector> = p.velocity.iter().map(|&v| v + m.gravity * dt).collect();
         let mut w = p.angular_velocity.clone();
         let t0 = self.stopwatch.start();
+        // The iterate: forces, and with rolling resistance the rolling torques, on each slot's
+        // row particle, kept in the list's and the wall slots' springs from step to step.
+        let rolls = m.pairs.has_rolling();
+        self.wall_rolling.resize(if rolls { n * nw } else { 0 }, Default::default());
+        let mut it = cd_jacobi::Iterate {
+            force: slot_force,
+            wall_force,
+            torque: if rolls { std::mem::take(&mut self.list.rolling) } else { vec![] },
+            wall_torque: std::mem::take(&mut self.wall_rolling),
+        };
         let report = match cd.solver {
-            Solver::Jacobi => {
-                assert!(!m.pairs.has_rolling(), "rolling resistance in contact dynamics runs with Gauss–Seidel only (scenes refuse Jacobi)");
-                cd_jacobi::solve(&input, &self.list, (&mut slot_force, &mut wall_force), &mut v, &mut w, cd, &mut self.cd_floor)
-            }
+            Solver::Jacobi => cd_jacobi::solve(&input, &self.list, &mut it, &mut v, &mut w, cd, &mut self.cd_floor),
             Solver::GaussSeidel => {
                 let (contacts, index) = network::build(&input, &self.list);
-                let mut f: Vec<D::Vector> =
-                    contacts.iter().zip(&index).map(|(c, &k)| -(if c.wall { wall_force[k] } else { slot_force[k] })).collect();
-                // The rolling torques on i, kept in the list's and the wall slots' rolling
-                // springs from step to step (empty without rolling resistance).
-                let rolls = m.pairs.has_rolling();
-                self.wall_rolling.resize(if rolls { n * nw } else { 0 }, Default::default());
-                let mut turned: Vec<D::AngVector> = if rolls {
-                    contacts.iter().zip(&index).map(|(c, &k)| if c.wall { self.wall_rolling[k] } else { self.list.rolling[k] }).collect()
-                } else {
-                    vec![]
-                };
+                let stored = |c: &crate::cd::local::Contact<D>, k: usize| if c.wall { (it.wall_force[k], it.wall_torque.get(k)) } else { (it.force[k], it.torque.get(k)) };
+                let mut f: Vec<D::Vector> = contacts.iter().zip(&index).map(|(c, &k)| -stored(c, k).0).collect();
+                let mut turned: Vec<D::AngVector> = if rolls { contacts.iter().zip(&index).map(|(c, &k)| *stored(c, k).1.expect("a torque per slot")).collect() } else { vec![] };
                 let inv = (&p.radius[..], &p.inv_mass[..], &p.inv_inertia[..]);
                 let report = gauss_seidel::solve(&contacts, (&mut f, &mut turned), inv, &mut v, &mut w, &m.walls, dt, m.friction, cd, self.step);
-                slot_force.iter_mut().for_each(|s| *s = D::zero());
-                wall_force.iter_mut().for_each(|s| *s = D::zero());
-                self.list.rolling.iter_mut().chain(self.wall_rolling.iter_mut()).for_each(|s| *s = Default::default());
+                it.force.iter_mut().chain(it.wall_force.iter_mut()).for_each(|s| *s = D::zero());
+                it.torque.iter_mut().chain(it.wall_torque.iter_mut()).for_each(|s| *s = Default::default());
                 for (a, (c, &k)) in contacts.iter().zip(&index).enumerate() {
-                    let fc = f[a];
                     if c.wall {
-                        wall_force[k] = -fc;
+                        it.wall_force[k] = -f[a];
                         if rolls {
-                            self.wall_rolling[k] = turned[a];
+                            it.wall_torque[k] = turned[a];
                         }
                         continue;
                     }
                     let mirror = self.pair_slots.mirror[k] as usize;
-                    slot_force[k] = -fc;
-                    slot_force[mirror] = fc;
+                    (it.force[k], it.force[mirror]) = (-f[a], f[a]);
                     if rolls {
-                        (self.list.rolling[k], self.list.rolling[mirror]) = (turned[a], -turned[a]);
+                        (it.torque[k], it.torque[mirror]) = (turned[a], -turned[a]);
                     }
                 }
                 report
@@ -458,20 +454,12 @@ impl<D: Dim> CpuEngine<D> {
         self.wall_normal_force = vec![0.0; n * nw];
         let (mut force, mut torque) = (vec![D::zero(); n], vec![D::AngVector::default(); n]);
         for i in 0..n {
-            (force[i], torque[i]) = cd_jacobi::resultant(&input, &self.list, (&slot_force, &wall_force), i);
-            if !self.list.rolling.is_empty() {
-                for k in self.list.row(i) {
-                    torque[i] += self.list.rolling[k];
-                }
-                for k in 0..nw {
-                    torque[i] += self.wall_rolling[i * nw + k];
-                }
-            }
+            (force[i], torque[i]) = cd_jacobi::resultant(&input, &self.list, &it, i);
             for k in self.list.row(i) {
-                self.normal_force[k] = -D::dot(slot_force[k], input.normal(i, self.list.partner[k] as usize).0);
+                self.normal_force[k] = -D::dot(it.force[k], input.normal(i, self.list.partner[k] as usize).0);
             }
             for k in 0..nw {
-                self.wall_normal_force[i * nw + k] = D::dot(wall_force[i * nw + k], m.walls[k].normal);
+                self.wall_normal_force[i * nw + k] = D::dot(it.wall_force[i * nw + k], m.walls[k].normal);
             }
         }
         p.velocity_half.clone_from(&v);
@@ -479,10 +467,12 @@ impl<D: Dim> CpuEngine<D> {
         (p.velocity, p.angular_velocity, p.force, p.torque) = (v, w, force, torque);
         self.particles = p;
         self.forces_in_slots = false;
-        self.slot_force = slot_force.clone();
-        self.list.spring = slot_force;
-        self.wall_force = wall_force.clone();
-        self.wall_spring = wall_force;
+        self.slot_force = it.force.clone();
+        self.list.spring = it.force;
+        self.wall_force = it.wall_force.clone();
+        self.wall_spring = it.wall_force;
+        self.list.rolling = it.torque;
+        self.wall_rolling = it.wall_torque;
         self.cd_totals.add(report);
     }
 

@@ -90,9 +90,6 @@ impl<D: Dim> GpuEngine<D> {
         if model.integrator == crate::model::Integrator::Gear {
             return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
         }
-        if model.cd().is_some() && model.pairs.has_rolling() {
-            return Err(GpuError::Unsupported("rolling_friction in contact dynamics (the CPU's Gauss–Seidel runs it: --backend cpu)".into()));
-        }
         Ok(())
     }
 

@@ -862,11 +862,6 @@ impl Scene {
         if pairs.has_rolling() && !friction {
             return Err(self.err("material", "rolling_friction needs friction > 0: without friction the grains' rotations are not integrated"));
         }
-        if let Method::Cd(cd) = &method {
-            if pairs.has_rolling() && cd.solver != crate::cd::Solver::GaussSeidel {
-                return Err(self.err("material", "rolling_friction in contact dynamics runs with cd.solver = \"gauss_seidel\" only (Jacobi, and so the GPU, does not run it yet)"));
-            }
-        }
         let wall_margin = match s.measure.wall_margin {
             Some(x) => non_negative("measure.wall_margin", x)?,
             None => 0.0,

@@ -28,7 +28,8 @@ named_buffers! {
         /// Per particle, the convergence statistics; per block of 256, their sums.
         stats,
         partials,
-        /// The other iterate of the slot and wall slot forces.
+        /// The other iterate of the slot and wall slot forces (and rolling torques,
+        /// `Variant::history_vectors`).
         slot_next,
         wall_next,
         /// With momentum: the relaxed solutions x of the last iteration (slots, wall slots);
@@ -54,6 +55,9 @@ impl CdState {
         let n = e.n as u64;
         let zeros = |label: &str, bytes: u64| storage_buffer(&e.ctx.device, label, bytes);
         let variant = Variant { friction: e.model.friction, ..Variant::of(&e.model) };
+        // A slot's vectors: the force, and with rolling resistance the rolling torque.
+        let stride = variant.history_vectors();
+        let wall_slots = n * e.n_walls as u64 * 16 * stride;
         let buf = CdBuffers {
             cd: e.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("cd info"),
@@ -69,11 +73,11 @@ impl CdState {
             stats: zeros("cd stats", n * 16),
             partials: zeros("cd partials", (n as u32).div_ceil(BLOCK) as u64 * 16),
             slot_next: zeros("slot_next", 16),
-            wall_next: zeros("wall_next", n * e.n_walls as u64 * 16),
+            wall_next: zeros("wall_next", wall_slots),
             previous: zeros("cd previous", 16),
             wall_previous: zeros(
                 "cd wall previous",
-                if params.acceleration == Acceleration::None { 16 } else { n * e.n_walls as u64 * 16 },
+                if params.acceleration == Acceleration::None { 16 } else { wall_slots },
             ),
         };
         Self {
@@ -217,13 +221,14 @@ impl<D: Dim> GpuEngine<D> {
         let mut enc = self.encoder();
         let cd = self.cd.as_ref().expect("a CD engine");
         let l = &self.lists[self.current];
-        let wall_slots = self.n as u64 * self.n_walls as u64;
+        let stride = self.variant.history_vectors();
+        let wall_slots = self.n as u64 * self.n_walls as u64 * stride;
         let accelerated = params.acceleration != Acceleration::None;
         if accelerated {
             // The step ends on the last x, not the extrapolated y: into the last iterate's
             // buffers, then gathered once more.
             let (slots, walls) = if last == 0 { (&cd.buf.slot_next, &cd.buf.wall_next) } else { (&l.spring, &self.buf.wall_spring) };
-            enc.copy_buffer_to_buffer(&cd.buf.previous, 0, slots, 0, l.capacity() * 16);
+            enc.copy_buffer_to_buffer(&cd.buf.previous, 0, slots, 0, l.capacity() * 16 * stride);
             if wall_slots > 0 {
                 enc.copy_buffer_to_buffer(&cd.buf.wall_previous, 0, walls, 0, wall_slots * 16);
             }
@@ -237,7 +242,7 @@ impl<D: Dim> GpuEngine<D> {
         }
         if last == 0 {
             // Both iterates hold the list's capacity: copied whole, no readback of its length.
-            enc.copy_buffer_to_buffer(&cd.buf.slot_next, 0, &l.spring, 0, l.capacity() * 16);
+            enc.copy_buffer_to_buffer(&cd.buf.slot_next, 0, &l.spring, 0, l.capacity() * 16 * stride);
             if wall_slots > 0 {
                 enc.copy_buffer_to_buffer(&cd.buf.wall_next, 0, &self.buf.wall_spring, 0, wall_slots * 16);
             }
@@ -273,11 +278,12 @@ impl<D: Dim> GpuEngine<D> {
     /// The second iterate holds as many slots as the current list.
     fn ensure_cd_capacity(&mut self) {
         let capacity = self.lists[self.current].capacity();
+        let bytes = capacity * 16 * self.variant.history_vectors();
         let cd = self.cd.as_mut().expect("a CD engine");
         if cd.capacity < capacity {
-            cd.buf.slot_next = storage_buffer(&self.ctx.device, "slot_next", capacity * 16);
+            cd.buf.slot_next = storage_buffer(&self.ctx.device, "slot_next", bytes);
             if cd.params.acceleration != Acceleration::None {
-                cd.buf.previous = storage_buffer(&self.ctx.device, "cd previous", capacity * 16);
+                cd.buf.previous = storage_buffer(&self.ctx.device, "cd previous", bytes);
             }
             cd.capacity = capacity;
         }

@@ -77,24 +77,25 @@ pub struct Variant {
     /// MD's half neighbour list (each pair in one row), else the full list contact dynamics
     /// keeps.
     pub half: bool,
-    /// Some pair resists rolling (MD, with friction): a rolling spring per slot after ξ_t.
+    /// Some pair resists rolling (with friction): a rolling spring (MD) or torque (CD) per slot
+    /// after ξ_t or the force.
     pub rolling: bool,
 }
 
 impl Variant {
     /// Every variant there is, for the shader tests: the 32 without rolling resistance, then
-    /// the 8 with it (which MD with friction alone runs).
-    pub const ALL: [Variant; 40] = {
-        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false, rolling: false }; 40];
+    /// the 16 with it (which needs friction).
+    pub const ALL: [Variant; 48] = {
+        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false, rolling: false }; 48];
         let mut k = 0;
-        while k < 40 {
+        while k < 48 {
             let rolling = k >= 32;
             all[k] = Variant {
                 friction: k & 1 == 1 || rolling,
                 dim: 2 + (k >> 1 & 1) as u32,
                 hertz_mindlin: k & 4 != 0,
                 adhesion: k & 8 != 0,
-                half: k & 16 != 0 || rolling,
+                half: k & 16 != 0,
                 rolling,
             };
             k += 1;
