@@ -487,7 +487,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     let extent = crate::boundary::servo::box_extent(&m.domain, &m.walls, o.time);
                     let strain = crate::measure::strain::strain(&strain_reference, &extent, D::DIM);
                     let anisotropy = crate::measure::anisotropy::anisotropy(&p, &m.domain, &contacts, strain_reference.axis);
-                    series.write(&o, &measured, (&strain, &anisotropy), cd_totals).map_err(|e| (series_path.clone(), e))?;
+                    let principal = crate::measure::anisotropy::principal_anisotropy(&p, &m.domain, &contacts);
+                    series.write(&o, &measured, (&strain, &anisotropy, &principal), cd_totals).map_err(|e| (series_path.clone(), e))?;
                     let (v, w) = velocities_at(&p, gravity, m.velocity_lag(step));
                     let frame = Frame::<D> {
                         time: o.time,

@@ -373,6 +373,10 @@ impl<D: Dim> Stepper<D> {
         d.set_item("a_c", a.contact)?;
         d.set_item("a_n", a.normal)?;
         d.set_item("a_t", a.tangential)?;
+        let q = sable::measure::anisotropy::principal_anisotropy(&p, &model.domain, &c);
+        d.set_item("a_c_principal", q.contact)?;
+        d.set_item("a_n_principal", q.normal)?;
+        d.set_item("a_t_principal", q.tangential)?;
         Ok(d)
     }
 }

@@ -6,11 +6,15 @@
 //! 2D and 5/2 (T_aa − T_ll) in 3D (T_ll the mean of the other axes' components), the second
 //! harmonic of a distribution (1 + a cos 2θ) and its 3D counterpart. a_c is F's, a_c + a_n χ_n's
 //! and a_c + a_n + a_t χ's; in 2D sin φ ≈ (a_c + a_n + a_t)/2 where the branch lengths do not
-//! correlate with the forces.
+//! correlate with the forces. On each tensor's own principal axes ([`principal_anisotropy`])
+//! the anisotropy is 2(T₁ − T₂) in 2D and 5/2 (T₁ − T₃) in 3D (T₁ ≥ … its principal values): the
+//! same where the axial direction is principal, never negative, and free of the test's frame
+//! (in simple shear the principal axes turn away from the cell's).
 
 use crate::boundary::Domain;
 use crate::contacts::ContactState;
 use crate::math::Dim;
+use crate::measure::stress::{principal, Tensor};
 use crate::state::Particles;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -25,6 +29,24 @@ pub struct Anisotropy {
 
 /// The anisotropies of `c` along `axis` (0 without contacts).
 pub fn anisotropy<D: Dim>(p: &Particles<D>, domain: &Domain<D>, c: &ContactState<D>, axis: usize) -> Anisotropy {
+    let factor = if D::DIM == 2 { 2.0 } else { 2.5 };
+    of_tensors::<D>(p, domain, c, |t| {
+        let lateral = (0..D::DIM).filter(|&a| a != axis).map(|a| t[a][a]).sum::<f64>() / (D::DIM - 1) as f64;
+        factor * (t[axis][axis] - lateral)
+    })
+}
+
+/// The anisotropies of `c` on the principal axes of each tensor (0 without contacts).
+pub fn principal_anisotropy<D: Dim>(p: &Particles<D>, domain: &Domain<D>, c: &ContactState<D>) -> Anisotropy {
+    let factor = if D::DIM == 2 { 2.0 } else { 2.5 };
+    of_tensors::<D>(p, domain, c, |t| {
+        let e = principal(t, D::DIM);
+        factor * (e[0] - e[D::DIM - 1])
+    })
+}
+
+/// The anisotropies of F, χ_n and χ by `measure` (of a normalised tensor), as a_c, a_n, a_t.
+fn of_tensors<D: Dim>(p: &Particles<D>, domain: &Domain<D>, c: &ContactState<D>, measure: impl Fn(&Tensor) -> f64) -> Anisotropy {
     let (mut fabric, mut normal, mut total) = ([[0.0; 3]; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
     let (mut pairs, mut force_sum) = (0usize, 0.0);
     for (_, _, l, f) in c.touching_pairs(p, domain) {
@@ -45,14 +67,10 @@ pub fn anisotropy<D: Dim>(p: &Particles<D>, domain: &Domain<D>, c: &ContactState
         return Anisotropy::default();
     }
     let mean_force = force_sum / pairs as f64;
-    let factor = if D::DIM == 2 { 2.0 } else { 2.5 };
-    let along = |t: &[[f64; 3]; 3], scale: f64| {
-        let lateral = (0..D::DIM).filter(|&a| a != axis).map(|a| t[a][a]).sum::<f64>() / (D::DIM - 1) as f64;
-        factor * (t[axis][axis] - lateral) / scale
-    };
-    let contact = along(&fabric, pairs as f64);
-    let with_normal = along(&normal, pairs as f64 * mean_force);
-    let with_all = along(&total, pairs as f64 * mean_force);
+    let scaled = |t: &Tensor, scale: f64| measure(&t.map(|row| row.map(|x| x / scale)));
+    let contact = scaled(&fabric, pairs as f64);
+    let with_normal = scaled(&normal, pairs as f64 * mean_force);
+    let with_all = scaled(&total, pairs as f64 * mean_force);
     Anisotropy { contact, normal: with_normal - contact, tangential: with_all - with_normal }
 }
 
@@ -82,5 +100,10 @@ mod tests {
         assert!(a.contact.abs() < 1e-15, "{a:?}");
         assert!((a.normal - 2.0 * (1.0 / 3.0 - 2.0 / 3.0)).abs() < 1e-15, "{a:?}");
         assert!(a.tangential.abs() < 1e-15, "{a:?}");
+        // On the principal axes: χ_n = diag(2/3, 1/3); χ = [[2/3, −1/12], [−1/12, 1/3]], whose
+        // principal values differ by √5/6.
+        let q = principal_anisotropy(&p, &domain, &c);
+        assert!(q.contact.abs() < 1e-15 && (q.normal - 2.0 / 3.0).abs() < 1e-15, "{q:?}");
+        assert!((q.tangential - (5f64.sqrt() - 2.0) / 3.0).abs() < 1e-15, "{q:?}");
     }
 }

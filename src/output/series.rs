@@ -33,7 +33,8 @@ fn stress_components<D: Dim>() -> &'static [(usize, usize, &'static str)] {
 /// it and `z_region`, the contacts per grain of the grains whose centres lie in it; last the
 /// strains of the walls' box from its start, compression positive (`measure::strain`):
 /// `eps_1,eps_3,eps_v,eps_q`, and the contact, normal and tangential force anisotropies along
-/// the same axial direction (`measure::anisotropy`): `a_c,a_n,a_t`.
+/// the same axial direction (`measure::anisotropy`): `a_c,a_n,a_t`, and on each tensor's
+/// principal axes: `a_c_principal,a_n_principal,a_t_principal`.
 pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     let mut h: Vec<String> =
         ["step", "t", "n_particles", "n_contacts", "ke_trans", "ke_rot", "elastic_energy", "max_overlap_ratio"]
@@ -51,7 +52,7 @@ pub fn header<D: Dim>(n_walls: usize) -> Vec<String> {
     h.extend(stress_components::<D>().iter().map(|c| c.2.to_string()));
     h.extend(["cd_iterations", "cd_residual", "cd_error", "cd_capped"].map(String::from));
     h.extend(["p_region", "q_region", "sin_phi_region", "z_region"].map(String::from));
-    h.extend(["eps_1", "eps_3", "eps_v", "eps_q", "a_c", "a_n", "a_t"].map(String::from));
+    h.extend(["eps_1", "eps_3", "eps_v", "eps_q", "a_c", "a_n", "a_t", "a_c_principal", "a_n_principal", "a_t_principal"].map(String::from));
     h
 }
 
@@ -149,7 +150,7 @@ impl SeriesWriter {
     }
 
     /// Appends the row of `o` and `m`; `cd`: the run's CD solve totals so far (None for MD).
-    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements, (strain, a): (&Strain, &Anisotropy), cd: Option<Totals>) -> std::io::Result<()> {
+    pub fn write<D: Dim>(&mut self, o: &Observation<D>, m: &Measurements, (strain, a, q): (&Strain, &Anisotropy, &Anisotropy), cd: Option<Totals>) -> std::io::Result<()> {
         let mut row = vec![
             o.step.to_string(),
             o.time.to_string(),
@@ -199,6 +200,7 @@ impl SeriesWriter {
             None => row.extend(["nan"; 4].map(String::from)),
         }
         row.extend([strain.axial, strain.lateral, strain.volumetric, strain.deviatoric, a.contact, a.normal, a.tangential].map(|x| (x + 0.0).to_string()));
+        row.extend([q.contact, q.normal, q.tangential].map(|x| (x + 0.0).to_string()));
         self.append(record(&row).as_bytes())?;
         if let Some(t) = cd {
             (self.previous, self.carried) = (t, Totals::default());
