@@ -1310,33 +1310,43 @@ fn cd_rolling_friction_stops_and_holds_a_grain() {
     }
 }
 
-/// A half-pile of 360 frictional disks (d = 0.8–1.2 mm, μ = 0.5, k_n = 10⁵ N/m, e_n = 0.5) and
-/// its angle of repose with rolling friction μ_r: the disks settle in a box 12 mm wide against a
-/// wall on the left, the right wall is taken away, and the column collapses to the right. The
-/// angle is that of a line fitted to the free surface (the top of the highest disk in bins of
-/// 2 mm, up to the first empty bin: beyond it, disks that rolled away) between 20 % and 80 % of
-/// the pile's height at the wall. Returns (angle in degrees, height at the wall, run-out in m)
-/// 1.5 s after the wall is taken away, and the angle half a second before.
-fn pile_angle(rolling_friction: f64) -> ((f64, f64, f64), f64) {
-    let mut mat = material(1e5, 0.5, 0.5, RestitutionMapping::Seed);
+/// A half-pile of frictional grains (d = 0.8–1.2 mm, μ = 0.5, e_n = 0.5) and its angle of
+/// repose with rolling friction μ_r: 360 disks (k_n = 10⁵ N/m), or 720 spheres (k_n = 10³ N/m:
+/// overlaps of some 10⁻³ d under the column) in a slice 3.6 mm deep and periodic across, settle
+/// in a box 12 mm wide against a wall on the left, the right wall is
+/// taken away, and the column collapses to the right. The angle is that of a line fitted to the
+/// free surface (the top of the highest grain in bins of 2 mm, up to the first empty bin: beyond
+/// it, grains that rolled away) between 20 % and 80 % of the pile's height at the wall. Returns
+/// (angle in degrees, height at the wall, run-out in m) 1.5 s after the wall is taken away, and
+/// the angle half a second before.
+fn pile_angle<D: Dim>(rolling_friction: f64) -> ((f64, f64, f64), f64) {
+    let mut mat = material(if D::DIM == 2 { 1e5 } else { 1e3 }, 0.5, 0.5, RestitutionMapping::Seed);
     (mat.rolling_friction, mat.rolling_damping) = (rolling_friction, 0.3);
     mat.tangential_damping_ratio = 0.5;
-    let (width, columns, rows) = (0.012, 10, 36);
+    let (width, spacing) = (0.012, 1.2e-3);
+    let (columns, layers, rows) = if D::DIM == 2 { (10, 1, 36) } else { (8, 3, 30) };
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut p = Particles::<D2>::default();
+    let mut p = Particles::<D>::default();
     for row in 0..rows {
-        for column in 0..columns {
-            let x = [0.0006 + 1.2e-3 * column as f64 + if row % 2 == 1 { 0.0003 } else { 0.0 }, 0.0006 + 1.2e-3 * row as f64];
-            p.push(vec_of::<D2>(&x), rng.gen_range(0.0004..0.0006), mat.density, D2::zero(), 0.0, 0);
+        for layer in 0..layers {
+            for column in 0..columns {
+                let shift = if row % 2 == 1 { 0.25 * spacing } else { 0.0 };
+                let mut x = vec_of::<D>(&[0.5 * spacing + spacing * column as f64 + shift, 0.5 * spacing + spacing * layer as f64 + shift]);
+                x[D::DIM - 1] = 0.5 * spacing + spacing * row as f64;
+                p.push(x, rng.gen_range(0.0004..0.0006), mat.density, D::zero(), Default::default(), 0);
+            }
         }
     }
-    let wall = |x: f64, nx: f64| Wall::<D2> { point: vec_of::<D2>(&[x, 0.0]), normal: vec_of::<D2>(&[nx, 0.0]), velocity: D2::zero(), material: 0 };
-    let mut domain = cube::<D2>(0.0, 0.1, false);
+    let wall = |x: f64, nx: f64| Wall::<D> { point: vec_of::<D>(&[x]), normal: vec_of::<D>(&[nx]), velocity: D::zero(), material: 0 };
+    let mut domain = cube::<D>(0.0, 0.1, false);
     domain.hi[0] = 0.15;
+    if D::DIM == 3 {
+        (domain.hi[1], domain.periodic[1]) = (spacing * layers as f64, true);
+    }
     let params = *PairTable::new(std::slice::from_ref(&mat)).unwrap().get(0, 0);
-    let dt = params.binary_collision(0.5 * mat.density * std::f64::consts::PI * 0.0004f64.powi(2), 0.0, 0.0).1 / 50.0;
-    let boxed = model(&mat, domain.clone(), vec![floor::<D2>(), wall(0.0, 1.0), wall(width, -1.0)], gravity::<D2>(), dt, 1e-4);
-    let run = |eng: &mut CpuEngine<D2>, seconds: f64| {
+    let dt = params.binary_collision(0.5 * mat.density * D::volume(0.0004), 0.0, 0.0).1 / 50.0;
+    let boxed = model(&mat, domain.clone(), vec![floor::<D>(), wall(0.0, 1.0), wall(width, -1.0)], gravity::<D>(), dt, 1e-4);
+    let run = |eng: &mut CpuEngine<D>, seconds: f64| {
         for _ in 0..(seconds / dt) as usize {
             eng.compute_forces();
             eng.integrate();
@@ -1351,15 +1361,16 @@ fn pile_angle(rolling_friction: f64) -> ((f64, f64, f64), f64) {
         history.wall_rolling = kept.iter().map(|&k| history.wall_rolling[k]).collect();
     }
     history.wall_pairs = kept.iter().map(|&k| history.wall_pairs[k]).collect();
-    let open = model(&mat, domain, vec![floor::<D2>(), wall(0.0, 1.0)], gravity::<D2>(), dt, 1e-4);
+    let open = model(&mat, domain, vec![floor::<D>(), wall(0.0, 1.0)], gravity::<D>(), dt, 1e-4);
     let mut eng = CpuEngine::with_history(open, eng.particles(), eng.step, &history);
-    let slope = |q: &Particles<D2>| {
+    let up = D::DIM - 1;
+    let slope = |q: &Particles<D>| {
         let bin = 0.002;
         let reach = (0..q.len()).map(|i| q.position[i][0] + q.radius[i]).fold(0.0, f64::max);
         let mut top = vec![0.0f64; (reach / bin).ceil() as usize];
         for i in 0..q.len() {
             let k = ((q.position[i][0] / bin) as usize).min(top.len() - 1);
-            top[k] = top[k].max(q.position[i][1] + q.radius[i]);
+            top[k] = top[k].max(q.position[i][up] + q.radius[i]);
         }
         let foot = top.iter().position(|&h| h == 0.0).unwrap_or(top.len());
         top.truncate(foot);
@@ -1380,17 +1391,27 @@ fn pile_angle(rolling_friction: f64) -> ((f64, f64, f64), f64) {
 /// The angle of repose of a collapsed half-pile rises with the rolling friction μ_r (reported in
 /// docs/validation.md): at each step of μ_r = 0, 0.05, 0.1, 0.2, and by 3° at least over them;
 /// each pile's angle steady to 1° over its last half second.
-#[test]
-#[ignore = "slow tier (.ci/slow): four collapses of 360 disks, some two and a half minutes"]
-fn the_angle_of_repose_rises_with_rolling_friction() {
+fn check_angle_of_repose<D: Dim>() {
     let angles: Vec<f64> = [0.0, 0.05, 0.1, 0.2]
         .iter()
         .map(|&mu_r| {
-            let ((angle, height, reach), before) = pile_angle(mu_r);
-            eprintln!("μ_r = {mu_r}: angle of repose {angle:.1}° ({before:.1}° half a second before), height at the wall {:.1} mm, run-out {:.1} mm", height * 1e3, reach * 1e3);
-            assert!((angle - before).abs() < 1.0, "μ_r = {mu_r}: the pile must have settled ({before}° then {angle}°)");
+            let ((angle, height, reach), before) = pile_angle::<D>(mu_r);
+            eprintln!("{}D, μ_r = {mu_r}: angle of repose {angle:.1}° ({before:.1}° half a second before), height at the wall {:.1} mm, run-out {:.1} mm", D::DIM, height * 1e3, reach * 1e3);
+            assert!((angle - before).abs() < 1.0, "{}D, μ_r = {mu_r}: the pile must have settled ({before}° then {angle}°)", D::DIM);
             angle
         })
         .collect();
-    assert!(angles.windows(2).all(|w| w[1] > w[0]) && angles[3] > angles[0] + 3.0, "the angle rises with μ_r: {angles:?}");
+    assert!(angles.windows(2).all(|w| w[1] > w[0]) && angles[3] > angles[0] + 3.0, "{}D: the angle rises with μ_r: {angles:?}", D::DIM);
+}
+
+#[test]
+#[ignore = "slow tier (.ci/slow): four collapses of 360 disks, some two and a half minutes"]
+fn the_angle_of_repose_rises_with_rolling_friction() {
+    check_angle_of_repose::<D2>();
+}
+
+#[test]
+#[ignore = "slow tier (.ci/slow): four collapses of 720 spheres, some minutes"]
+fn the_angle_of_repose_of_spheres_rises_with_rolling_friction() {
+    check_angle_of_repose::<D3>();
 }
