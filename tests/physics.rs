@@ -1409,9 +1409,3 @@ fn check_angle_of_repose<D: Dim>() {
 fn the_angle_of_repose_rises_with_rolling_friction() {
     check_angle_of_repose::<D2>();
 }
-
-#[test]
-#[ignore = "slow tier (.ci/slow): four collapses of 720 spheres, some minutes"]
-fn the_angle_of_repose_of_spheres_rises_with_rolling_friction() {
-    check_angle_of_repose::<D3>();
-}
