@@ -93,14 +93,14 @@ pub fn solve_contacts<D: Dim>(
 ) -> Vec<[f64; 4]> {
     let p = input.particles;
     let nw = input.walls.len();
-    let rolls = !old.torque.is_empty() || !old.wall_torque.is_empty();
     rows(list, nw, new)
         .into_par_iter()
         .zip(rows(list, nw, previous))
         .enumerate()
         .map(|(i, (out, prev))| {
             let mut s = [0.0; 4];
-            // Contact c with the stored force and torque of its slot, into slot `at` of the rows.
+            // Contact c from its slot's stored force and torque into its slot of `new` and
+            // `previous` (torques: none without rolling resistance).
             let mut update = |c: &local::Contact<D>, (stored, stored_m): (D::Vector, D::AngVector), (out, out_m): (&mut D::Vector, Option<&mut D::AngVector>), (prev, prev_m): (&mut D::Vector, Option<&mut D::AngVector>), zj: u32| {
                 let omega = relaxation.unwrap_or(1.0 / z[i].max(zj) as f64);
                 let f_old = -stored;
@@ -134,19 +134,17 @@ pub fn solve_contacts<D: Dim>(
             for (s, k) in list.row(i).enumerate() {
                 let j = list.partner[k] as usize;
                 let stored_m = old.torque.get(k).copied().unwrap_or(zero);
-                let m = if rolls { (torque.get_mut(s), prev_torque.get_mut(s)) } else { (None, None) };
-                update(&input.pair(i, j), (old.force[k], stored_m), (&mut force[s], m.0), (&mut prev_force[s], m.1), z[j]);
+                update(&input.pair(i, j), (old.force[k], stored_m), (&mut force[s], torque.get_mut(s)), (&mut prev_force[s], prev_torque.get_mut(s)), z[j]);
             }
             for k in 0..nw {
                 let c = input.wall(i, k);
                 if input.wall_eligible(&c) {
                     let stored_m = old.wall_torque.get(i * nw + k).copied().unwrap_or(zero);
-                    let m = if rolls { (wall_torque.get_mut(k), prev_wall_torque.get_mut(k)) } else { (None, None) };
-                    update(&c, (old.wall_force[i * nw + k], stored_m), (&mut wall_force[k], m.0), (&mut prev_wall[k], m.1), 1);
+                    update(&c, (old.wall_force[i * nw + k], stored_m), (&mut wall_force[k], wall_torque.get_mut(k)), (&mut prev_wall[k], prev_wall_torque.get_mut(k)), 1);
                 } else {
                     (wall_force[k], prev_wall[k]) = (D::zero(), D::zero());
-                    if rolls {
-                        (wall_torque[k], prev_wall_torque[k]) = (zero, zero);
+                    if let (Some(m), Some(prev_m)) = (wall_torque.get_mut(k), prev_wall_torque.get_mut(k)) {
+                        (*m, *prev_m) = (zero, zero);
                     }
                 }
             }
