@@ -3,7 +3,8 @@
 // their springs, and writes each pair's force on the row's particle to its slot and their sum to
 // the particle; then its lower pairs (shared/lower_pairs.wgsl) are added by the walls stage, or
 // where it does not run by lower_forces (one per particle). A spring's w holds its row's
-// particle (bits of a u32), which the lower pairs' torque reads. With ROLLING a slot's history
+// particle (bits of a u32), which the lower pairs' torque reads, and with BONDS whether the pair
+// is bonded (BOND_BIT): a bonded pair acts apart too, until its bond breaks. With ROLLING a slot's history
 // and slot force are two vec4 each (history_slot): the rolling spring after ξ_t, the rolling
 // torque on the row's particle after its force.
 // keep in sync with src/cpu/forces.rs
@@ -46,10 +47,15 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         let dist = length(d);
         let overlap = xi.w + xj.w - dist;
         let h = history_slot(k);
-        if (overlap <= 0.0 || dist == 0.0) {
+        var bonded = false;
+        if (BONDS) {
+            bonded = (bitcast<u32>(spring[h].w) & BOND_BIT) != 0u
+                || (params.bonding != 0u && overlap > 0.0 && bonds(pairs[pair_params(mi, material[j])]));
+        }
+        if ((overlap <= 0.0 && !bonded) || dist == 0.0) {
             slot_force[h] = vec4<f32>(0.0);
             if (FRICTION) {
-                spring[h] = vec4<f32>(vec3<f32>(0.0), bitcast<f32>(i));
+                spring[h] = vec4<f32>(vec3<f32>(0.0), bitcast<f32>(i | select(0u, BOND_BIT, bonded)));
             }
             if (ROLLING) {
                 spring[h + 1u] = vec4<f32>(0.0);
@@ -71,9 +77,28 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         }
         let p = pairs[pair_params(mi, material[j])];
         let rr = reduced_radius(xi.w, xj.w);
-        let c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), rr, p, s);
+        var c: ContactForce;
+        var held = false;
+        if (BONDS && bonded) {
+            let b = bonded_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), rr, p, s);
+            c = b.contact;
+            held = b.holds;
+        }
+        if (!held) {
+            if (overlap <= 0.0) {
+                // A bond broke apart: nothing acts.
+                slot_force[h] = vec4<f32>(0.0);
+                spring[h] = vec4<f32>(vec3<f32>(0.0), bitcast<f32>(i));
+                if (ROLLING) {
+                    spring[h + 1u] = vec4<f32>(0.0);
+                    slot_force[h + 1u] = vec4<f32>(0.0);
+                }
+                continue;
+            }
+            c = contact_force(n, overlap, v_rel, moved, 1.0 / (vi.w + vj.w), rr, p, s);
+        }
         if (FRICTION) {
-            spring[h] = vec4<f32>(c.spring, bitcast<f32>(i));
+            spring[h] = vec4<f32>(c.spring, bitcast<f32>(i | select(0u, BOND_BIT, held)));
         }
         slot_force[h] = vec4<f32>(c.force, c.normal_force);
         f = f + c.force;

@@ -15,7 +15,8 @@
 // forces' lower pass walks. count_lower and fill_lower build them as rows of the list bound as
 // row_start and partner from the list bound as old_* (the engine binds the two lists swapped),
 // through the cursors as above; sort_rows then orders them by input index, and resolve_lower
-// turns each into the slot of its pair. A spring's w holds its row's particle (bits of a u32),
+// turns each into the slot of its pair. A spring's w holds its row's particle (bits of a u32, with
+// BONDS its bond in BOND_BIT),
 // for the forces' lower pass.
 // keep in sync with src/cpu/neighbors.rs
 
@@ -218,7 +219,8 @@ fn carry_springs(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
                 rolled = old_spring[history_slot(m) + 1u];
             }
         }
-        spring[h] = vec4<f32>(carried.xyz, bitcast<f32>(i));
+        // The row's particle, and the carried bond.
+        spring[h] = vec4<f32>(carried.xyz, bitcast<f32>(i | (bitcast<u32>(carried.w) & BOND_BIT)));
         if (ROLLING) {
             spring[h + 1u] = rolled;
         }

@@ -35,8 +35,8 @@ struct Terms {
 }
 
 // spring2, rolled2: |ξ_t|² and |M^k|² of the contact's springs.
-fn contact_terms(overlap: f32, p: PairParams, spring2: f32, rolled2: f32, smaller_radius: f32, reduced_radius: f32) -> Terms {
-    if (overlap <= 0.0) {
+fn contact_terms(overlap: f32, bonded: bool, p: PairParams, spring2: f32, rolled2: f32, smaller_radius: f32, reduced_radius: f32) -> Terms {
+    if (overlap <= 0.0 && !bonded) {
         return Terms(0.0, 0.0, 0.0);
     }
     var energy = elastic_energy(p, overlap, reduced_radius, spring2);
@@ -72,15 +72,17 @@ fn own_columns(i: u32) -> array<f32, 5> {
         let p = pairs[pair_params(material[i], material[j])];
         var s2 = 0.0;
         var m2 = 0.0;
+        var bonded = false;
         let h = history_slot(k);
         if (FRICTION) {
             s2 = squared(spring[h]);
+            bonded = BONDS && (bitcast<u32>(spring[h].w) & BOND_BIT) != 0u;
         }
         if (ROLLING) {
             m2 = squared(spring[h + 1u]);
         }
         let dist = length(minimum_image((xj.xyz - xi.xyz) + (pos_lo[j].xyz - pos_lo[i].xyz)));
-        let t = contact_terms(xi.w + xj.w - dist, p, s2, m2, min(xi.w, xj.w), reduced_radius(xi.w, xj.w));
+        let t = contact_terms(xi.w + xj.w - dist, bonded, p, s2, m2, min(xi.w, xj.w), reduced_radius(xi.w, xj.w));
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
     for (var wi = 0u; wi < params.n_walls; wi++) {
@@ -98,7 +100,7 @@ fn own_columns(i: u32) -> array<f32, 5> {
         }
         let point = wall.point.xyz + wall.velocity.xyz * params.time;
         let overlap = xi.w - (dot(xi.xyz - point, wall.normal.xyz) + dot(pos_lo[i].xyz, wall.normal.xyz));
-        let t = contact_terms(overlap, p, s2, m2, xi.w, xi.w);
+        let t = contact_terms(overlap, false, p, s2, m2, xi.w, xi.w);
         acc = Terms(acc.count + t.count, acc.energy + t.energy, max(acc.ratio, t.ratio));
     }
     return array<f32, 5>(0.5 * dot(v, v) / inv_m, 0.5 * dot(w, w) / omega[i].w, acc.energy, acc.count, acc.ratio);

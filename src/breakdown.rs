@@ -225,7 +225,7 @@ mod tests {
         p.push(v(0.01, 0.01), 5e-3, 2500.0, D2::zero(), 0.0, 0);
         p.push(v(0.01, 0.0154), 5e-4, 2500.0, D2::zero(), 0.0, 0);
         p.id = vec![7, 3];
-        let list = NeighborList { row_start: vec![0, 1, 2], partner: vec![1, 0], spring: vec![D2::zero(); 2], rolling: vec![] };
+        let list = NeighborList { row_start: vec![0, 1, 2], partner: vec![1, 0], spring: vec![D2::zero(); 2], rolling: vec![], bond: vec![] };
         let touching = ContactState { list, slot_force: vec![], wall_force: vec![] };
         let (what, cause) = judge(&p, &touching, &[], 0.1 / 0.5 + 0.01, None).expect("an overlap");
         assert!(what.contains("particle 7 (r = 5.000e-3 m") && what.contains("particle 3 (r = 5.000e-4 m"), "{what}");

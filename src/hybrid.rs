@@ -75,7 +75,8 @@ impl<D: Dim> Hybrid<D> {
         let mut slots = PairSlots::of(&list, &identity, &m.domain, &p.position, &p.radius);
         let (mut force, mut torque, mut normal) = (vec![], vec![], vec![]);
         let increment = m.spring_increment(self.gpu.step);
-        forces::pairs(&mut p, &m.domain, &m.pairs, m.friction, increment, f64::INFINITY, &mut list, &mut slots, (&mut force, &mut torque, &mut normal));
+        let step = forces::PairStep { friction: m.friction, increment, closing: f64::INFINITY, bonding: m.bonds_at(self.gpu.step) };
+        forces::pairs(&mut p, &m.domain, &m.pairs, step, &mut list, &mut slots, (&mut force, &mut torque, &mut normal));
         let (mut f, mut t) = (vec![D::zero(); n], vec![D::AngVector::default(); n]);
         for i in 0..n {
             for k in list.row(i).filter(|&k| list.partner[k] as usize > i && !slots.zero[k]) {

@@ -47,6 +47,10 @@ pub struct PairParams {
     pub rolling_friction: f64,
     /// η_r, the rolling dashpot's ratio to its critical damping.
     pub rolling_damping: f64,
+    /// F_n and F_t, the pull and the shear force a bond carries, N ([`crate::contact::bond`]);
+    /// 0: the pair forms no bonds.
+    pub bond_tensile_strength: f64,
+    pub bond_shear_strength: f64,
 }
 
 impl PairParams {
@@ -182,6 +186,9 @@ pub struct Material {
     /// μ_r (0: none) and η_r of the rolling resistance.
     pub rolling_friction: f64,
     pub rolling_damping: f64,
+    /// F_n and F_t of its bonds, N (0: it forms none).
+    pub bond_tensile_strength: f64,
+    pub bond_shear_strength: f64,
 }
 
 /// A material's elastic constants, which choose its laws.
@@ -204,8 +211,8 @@ pub enum NormalDamping {
 /// Mixing of two materials into pair parameters: linear stiffnesses in series (2k₁k₂/(k₁+k₂), so
 /// equal materials keep k); for Hertz–Mindlin the effective moduli 1/E* = (1 − ν₁²)/E₁ + (1 −
 /// ν₂²)/E₂ and 1/G* = (2 − ν₁)/G₁ + (2 − ν₂)/G₂ with G = E/(2(1 + ν)); geometric means of μ and
-/// e_n, the arithmetic mean of γ₀ and γ_t/γ_n; f_a and μ_r by geometric mean (none with a material
-/// without), η_r by arithmetic mean.
+/// e_n, the arithmetic mean of γ₀ and γ_t/γ_n; f_a, μ_r and the bond strengths by geometric mean
+/// (none with a material without), η_r by arithmetic mean.
 pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
     let series = |x: f64, y: f64| if x + y > 0.0 { 2.0 * x * y / (x + y) } else { 0.0 };
     let (normal_law, tangential_law, normal_stiffness, tangential_stiffness) = match (a.elasticity, b.elasticity) {
@@ -271,6 +278,8 @@ pub fn mix(a: &Material, b: &Material) -> Result<PairParams, String> {
         adhesion: (a.adhesion * b.adhesion).sqrt(),
         rolling_friction: (a.rolling_friction * b.rolling_friction).sqrt(),
         rolling_damping: 0.5 * (a.rolling_damping + b.rolling_damping),
+        bond_tensile_strength: (a.bond_tensile_strength * b.bond_tensile_strength).sqrt(),
+        bond_shear_strength: (a.bond_shear_strength * b.bond_shear_strength).sqrt(),
     })
 }
 
@@ -309,6 +318,10 @@ impl PairTable {
     /// True when some pair resists rolling: only then is rolling history kept.
     pub fn has_rolling(&self) -> bool {
         self.entries.iter().any(|p| p.rolling_friction > 0.0)
+    }
+    /// True when some pair forms bonds: only then is bond history kept.
+    pub fn has_bonds(&self) -> bool {
+        self.entries.iter().any(crate::contact::bond::bonds)
     }
     /// True when some pair has friction: only then is tangential history kept.
     pub fn has_friction(&self) -> bool {

@@ -23,6 +23,9 @@ pub struct Model<D: Dim> {
     pub method: Method,
     /// The MD time integrator.
     pub integrator: Integrator,
+    /// The step at which the touching pairs of bonding materials are bonded
+    /// ([`crate::contact::bond`]); none: the scene forms no bonds.
+    pub bond_step: Option<u64>,
 }
 
 /// How MD advances positions and velocities.
@@ -50,6 +53,11 @@ impl<D: Dim> Model<D> {
     #[inline]
     pub fn pair(&self, a: u32, b: u32) -> &PairParams {
         self.pairs.get(a, b)
+    }
+    /// Whether step `step` bonds the pairs that touch.
+    #[inline]
+    pub fn bonds_at(&self, step: u64) -> bool {
+        self.bond_step == Some(step)
     }
     /// Time of step `step`, s.
     #[inline]

@@ -84,6 +84,7 @@ impl Order {
         let partner = slots.iter().map(|&k| self.index[list.partner[k as usize] as usize]).collect();
         let spring = if list.spring.is_empty() { vec![] } else { gather(&slots, &list.spring) };
         let rolling = if list.rolling.is_empty() { vec![] } else { gather(&slots, &list.rolling) };
-        (NeighborList { row_start, partner, spring, rolling }, slots)
+        let bond = if list.bond.is_empty() { vec![] } else { gather(&slots, &list.bond) };
+        (NeighborList { row_start, partner, spring, rolling, bond }, slots)
     }
 }

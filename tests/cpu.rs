@@ -178,7 +178,8 @@ fn check_pairs_once<D: Dim>() {
     for round in 0..3 {
         let before = list.clone();
         let closing = if round == 0 { f64::INFINITY } else { 2.0 * moved };
-        sable::cpu::forces::pairs(&mut p, &domain, &table, true, increment, closing, &mut list, &mut pair_slots, (&mut slot_force, &mut slot_torque, &mut normal_force));
+        let step = sable::cpu::forces::PairStep { friction: true, increment, closing, bonding: false };
+        sable::cpu::forces::pairs(&mut p, &domain, &table, step, &mut list, &mut pair_slots, (&mut slot_force, &mut slot_torque, &mut normal_force));
         let no_walls = vec![0u32; p.len() + 1];
         let resultant = sable::cpu::forces::Resultant::<D> {
             pairs: sable::cpu::forces::PairSums::of(&list.row_start, &pair_slots.zero, &slot_force, &slot_torque),

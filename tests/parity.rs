@@ -88,13 +88,21 @@ enum Laws {
     HertzAdhesive,
     /// Linear springs with rolling resistance (μ_r = 0.3, η_r = 0.3).
     Rolling,
+    /// Linear springs with rolling resistance and bonds formed at the first step, weak enough
+    /// that some break.
+    Bonded,
 }
 
 /// Each kernel against its CPU twin over three rounds, with the given laws.
 fn check_kernels<D: Dim>(periodic: bool, laws: Laws) {
     let (mut model, p, mut mat) = packing::<D>(periodic, if D::DIM == 2 { 500 } else { 800 }, 7 + periodic as u64);
-    if laws == Laws::Rolling {
+    if laws == Laws::Rolling || laws == Laws::Bonded {
         (mat.rolling_friction, mat.rolling_damping) = (0.3, 0.3);
+        if laws == Laws::Bonded {
+            let strength = if D::DIM == 2 { 5e-3 } else { 1e-4 };
+            (mat.bond_tensile_strength, mat.bond_shear_strength) = (strength, strength);
+            model.bond_step = Some(0);
+        }
         model.pairs = PairTable::new(&[mat]).unwrap();
     }
     if laws == Laws::HertzAdhesive {
@@ -107,6 +115,7 @@ fn check_kernels<D: Dim>(periodic: bool, laws: Laws) {
     let pair = *model.pairs.get(0, 0);
     let mut cpu = CpuEngine::new(model.clone(), p.clone());
     let mut gpu = GpuEngine::new(model, p).unwrap();
+    let (mut formed, mut pulled) = (0, 0);
     for round in 0..3 {
         cpu.compute_forces();
         gpu.compute_forces().unwrap();
@@ -149,8 +158,18 @@ fn check_kernels<D: Dim>(periodic: bool, laws: Laws) {
         assert_eq!(cl.partner, gl.partner, "{}D partners", D::DIM);
         let touching = cfn.iter().filter(|&&f| f > 0.0).count();
         assert!(touching > 50, "the test must exercise contacts ({touching})");
+        // The bonds, slot for slot: formed in the first round, some pulling, some broken since.
+        if laws == Laws::Bonded {
+            assert_eq!(cl.bond, gl.bond, "{}D bonds", D::DIM);
+            let bonds = cl.bond.iter().filter(|&&b| b).count();
+            let pulling = cl.bond.iter().zip(&cfn).filter(|&(&b, &f)| b && f < 0.0).count();
+            eprintln!("{}D round {round}: {bonds} bonded slots, {pulling} pulling", D::DIM);
+            assert!(bonds > 50, "the test must exercise bonds ({bonds} bonded)");
+            (formed, pulled) = (formed.max(bonds), pulled.max(pulling));
+            assert!(round < 2 || bonds < formed, "the test must break bonds ({bonds} of {formed} left)");
+        }
         // The rolling springs, slot for slot (zero in the first round: the grains start still).
-        if laws == Laws::Rolling {
+        if laws == Laws::Rolling || laws == Laws::Bonded {
             assert_eq!(cl.rolling.len(), gl.rolling.len(), "{}D a rolling spring per slot", D::DIM);
             let size = |m: D::AngVector| D::ang_to_xyz(m).iter().map(|x| x * x).sum::<f64>().sqrt();
             let largest = cl.rolling.iter().map(|&m| size(m)).fold(0.0, f64::max);
@@ -226,6 +245,7 @@ fn check_kernels<D: Dim>(periodic: bool, laws: Laws) {
         cpu = CpuEngine::with_history(cpu.model.clone(), p.clone(), step, &h);
         gpu = GpuEngine::with_history(gpu.model.clone(), p, step, &h).unwrap();
     }
+    assert!(laws != Laws::Bonded || pulled > 0, "the test must exercise bonds that pull");
 }
 
 #[test]
@@ -237,7 +257,7 @@ fn kernels_match_cpu_twins() {
         check_kernels::<D2>(periodic, Laws::Linear);
         check_kernels::<D3>(periodic, Laws::Linear);
     }
-    for laws in [Laws::HertzAdhesive, Laws::Rolling] {
+    for laws in [Laws::HertzAdhesive, Laws::Rolling, Laws::Bonded] {
         check_kernels::<D2>(false, laws);
         check_kernels::<D3>(false, laws);
     }

@@ -10,7 +10,7 @@ use sable::cpu::reduce::velocities_at;
 use sable::cpu::CpuEngine;
 use sable::history::History;
 use sable::engine::{make_engine, Backend, Engine};
-use sable::material::{Elasticity, NormalDamping, PairTable, RestitutionMapping};
+use sable::material::{Elasticity, Material, NormalDamping, PairTable, RestitutionMapping};
 use sable::model::Model;
 use sable::math::{Dim, D2, D3};
 use sable::state::Particles;
@@ -1408,4 +1408,140 @@ fn check_angle_of_repose<D: Dim>() {
 #[ignore = "slow tier (.ci/slow): four collapses of 360 disks, some two and a half minutes"]
 fn the_angle_of_repose_rises_with_rolling_friction() {
     check_angle_of_repose::<D2>();
+}
+
+/// A bonding material: k_n (N/m), restitution `e` (1: no dashpot), μ = 0.5, γ_t/γ_n =
+/// `tangential_damping`, a bond of tensile strength F_n and shear strength F_n.
+fn bonding(k: f64, e: f64, tangential_damping: f64, strength: f64) -> Material {
+    let mut mat = if e < 1.0 { material(k, e, 0.5, RestitutionMapping::Seed) } else { Material { friction: 0.5, ..elastic(k) } };
+    mat.tangential_damping_ratio = tangential_damping;
+    (mat.bond_tensile_strength, mat.bond_shear_strength) = (strength, strength);
+    mat
+}
+
+/// Whether the pair (i, j) is bonded in a history.
+fn bonded<D: Dim>(h: &History<D>, i: u32, j: u32) -> bool {
+    h.pairs.iter().zip(&h.pair_bond).any(|(&p, &b)| b && p == [i, j])
+}
+
+/// Two undamped grains (r = 1 mm, k_n = 10⁵ N/m) bonded at contact (ξ₀ = 10⁻⁸ m) fly apart at
+/// relative speed v₀: (still bonded, relative speed) after `seconds`, at δt = t_c/500.
+fn pulled_pair<D: Dim>(backend: Backend, strength: f64, v0: f64, seconds: f64) -> (bool, f64) {
+    let (r, mat) = (1e-3, bonding(1e5, 1.0, 0.0, strength));
+    let mut p = Particles::<D>::default();
+    for (x, v) in [(-r + 5e-9, -0.5 * v0), (r - 5e-9, 0.5 * v0)] {
+        p.push(vec_of::<D>(&[x]), r, mat.density, vec_of::<D>(&[v]), Default::default(), 0);
+    }
+    let reduced = 0.5 * mat.density * D::volume(r);
+    let dt = std::f64::consts::PI * (reduced / 1e5).sqrt() / 500.0;
+    let mut m = model(&mat, cube::<D>(-0.05, 0.05, false), vec![], D::zero(), dt, 0.2 * r);
+    m.bond_step = Some(0);
+    let mut eng = engine(backend, m, p);
+    for _ in 0..(seconds / dt) as usize {
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
+    }
+    let q = eng.snapshot().unwrap();
+    (bonded(&eng.history().unwrap(), 0, 1), D::norm(q.velocity[1] - q.velocity[0]))
+}
+
+/// A bond's tensile strength, on both backends: two grains flying apart at v₀ stretch their bond
+/// until it holds them or breaks. Undamped, it breaks once ½ m* v₀² + ½ k_n ξ₀² passes
+/// F_n²/(2 k_n), at v_c = F_n/√(k_n m*) from contact; at 0.9 v_c it holds through three periods of
+/// the bond's oscillation, at 1.5 v_c it breaks and the grains part at √(v₀² − v_c²) (to 1 %, at
+/// δt = t_c/500: the stretch overshoots the strength by one step's motion at most).
+fn check_bond_strength<D: Dim>(backend: Backend) {
+    let (strength, r) = (0.05, 1e-3);
+    let reduced = 0.5 * 2500.0 * D::volume(r);
+    let v_c = strength / (1e5 * reduced).sqrt();
+    let period = 2.0 * std::f64::consts::PI * (reduced / 1e5).sqrt();
+    let (held, _) = pulled_pair::<D>(backend, strength, 0.9 * v_c, 3.0 * period);
+    let (kept, speed) = pulled_pair::<D>(backend, strength, 1.5 * v_c, period);
+    let expected = (1.25f64 * v_c * v_c + 1e-16 * 1e5 / reduced).sqrt();
+    eprintln!("{backend:?} {}D bond: held at 0.9 v_c: {held}; at 1.5 v_c broken: {}, parting at {speed:.5e} against {expected:.5e} m/s", D::DIM, !kept);
+    assert!(held, "{backend:?} {}D: the bond holds below its strength", D::DIM);
+    assert!(!kept && (speed - expected).abs() < 0.01 * expected, "{backend:?} {}D: breaks and parts at {speed} against {expected}", D::DIM);
+}
+
+#[test]
+fn a_bond_breaks_at_its_tensile_strength() {
+    on_backends("a_bond_breaks_at_its_tensile_strength", |b| {
+        check_bond_strength::<D2>(b);
+        check_bond_strength::<D3>(b);
+    });
+}
+
+/// A column of three grains (r = 1 mm) hanging, bonded, from a grain A of R = 2 mm wedged
+/// between two vertical walls (held by their friction, four times its load), k_n = 10⁵ N/m (2D)
+/// or 10³ N/m (3D), e_n = 0.05, bonds of tensile strength `strength` times a hanging grain's
+/// weight m g. It starts at rest in its static state: each bond stretched by the weight below it
+/// over k_n (3, 2 and 1 m g), A's wall springs holding the whole weight. After 0.05 s: which of
+/// the bonds (top, middle, bottom) hold, and how far the lowest grain has moved relative to A
+/// against the column's stretch, m.
+fn hanging_column<D: Dim>(backend: Backend, strength: f64) -> ([bool; 3], f64, f64) {
+    let (big, r) = (2e-3, 1e-3);
+    let weight = 2500.0 * D::volume(r) * 9.81;
+    let k = if D::DIM == 2 { 1e5 } else { 1e3 };
+    let mat = bonding(k, 0.05, 1.0, strength * weight);
+    let total = 2500.0 * D::volume(big) * 9.81 + 3.0 * weight;
+    let wedge = 4.0 * total / (2.0 * 0.5 * k);
+    let mut walls = vec![];
+    for s in [1.0, -1.0] {
+        walls.push(Wall { point: vec_of::<D>(&[-s * (big - wedge)]), normal: vec_of::<D>(&[s]), velocity: D::zero(), material: 0 });
+    }
+    let mut p = Particles::<D>::default();
+    let (mut y, mut above) = (0.0, big);
+    for (k_th, radius) in [big, r, r, r].into_iter().enumerate() {
+        if k_th > 0 {
+            y -= above + radius + (4 - k_th) as f64 * weight / k;
+        }
+        above = radius;
+        let mut x = D::zero();
+        x[D::DIM - 1] = y;
+        p.push(x, radius, mat.density, D::zero(), Default::default(), 0);
+    }
+    let mut down = D::zero();
+    down[D::DIM - 1] = -0.5 * total / (2.0 / 7.0 * k);
+    let pairs = vec![[0, 1], [1, 0], [1, 2], [2, 1], [2, 3], [3, 2]];
+    let history = History::<D> {
+        pair_spring: vec![D::zero(); pairs.len()],
+        pair_bond: vec![true; pairs.len()],
+        pairs,
+        wall_pairs: vec![[0, 0], [0, 1]],
+        wall_spring: vec![down; 2],
+        ..Default::default()
+    };
+    let reduced = 0.5 * 2500.0 * D::volume(r);
+    let dt = std::f64::consts::PI * (reduced / k).sqrt() / 50.0;
+    let m = model(&mat, cube::<D>(-0.05, 0.05, false), walls, gravity::<D>(), dt, 0.2 * r);
+    let p = if backend == Backend::Gpu { f32_rounded(&p) } else { p };
+    let length = |q: &Particles<D>| q.position[0][D::DIM - 1] - q.position[3][D::DIM - 1];
+    let start = length(&p);
+    let mut eng = make_engine(backend, m, p, 0, &history).unwrap();
+    for _ in 0..(0.05 / dt) as usize {
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
+    }
+    let (h, q) = (eng.history().unwrap(), eng.snapshot().unwrap());
+    ([bonded(&h, 0, 1), bonded(&h, 1, 2), bonded(&h, 2, 3)], length(&q) - start, 6.0 * weight / k)
+}
+
+/// A hanging column, on both backends: bonds 2 % stronger than the top one's load (3 m g) hold
+/// it where it hangs (the lowest grain moves by less than 1 % of the column's stretch in 0.05 s);
+/// bonds 2 % weaker break at the top only, and the rest falls bonded.
+fn check_hanging_column<D: Dim>(backend: Backend) {
+    let (held, moved, stretch) = hanging_column::<D>(backend, 3.0 * 1.02);
+    let (broken, fell, _) = hanging_column::<D>(backend, 3.0 * 0.98);
+    eprintln!("{backend:?} {}D hanging column: bonds of 1.02 × 3 m g {held:?}, moved {moved:.2e} m of its stretch {stretch:.2e} m; of 0.98 × 3 m g {broken:?}, fell {fell:.2e} m", D::DIM);
+    assert_eq!(held, [true; 3], "{backend:?} {}D: bonds above the load hold", D::DIM);
+    assert!(moved.abs() < 0.01 * stretch, "{backend:?} {}D: moved {moved} of {stretch}", D::DIM);
+    assert_eq!(broken, [false, true, true], "{backend:?} {}D: bonds below the load break at the top", D::DIM);
+}
+
+#[test]
+fn a_hanging_column_breaks_where_its_bonds_are_weakest() {
+    on_backends("a_hanging_column_breaks_where_its_bonds_are_weakest", |b| {
+        check_hanging_column::<D2>(b);
+        check_hanging_column::<D3>(b);
+    });
 }

@@ -20,6 +20,10 @@ struct Params {
     n_cells: u32,           // cells of all levels
     one: f32,               // 1.0 (see compensated_add)
     increment: f32,         // s: the springs grow by the half-step contact velocity times this
+    bonding: u32,           // 1: the touching pairs of bonding materials are bonded at this step
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
     levels: array<Level, MAX_LEVELS>,
 }
 
@@ -51,6 +55,8 @@ struct PairParams {
     adhesion: f32,          // f_a, N
     rolling_friction: f32,  // μ_r
     rolling_damping: f32,   // η_r
+    bond_tensile_strength: f32,  // F_n, N (0: no bonds)
+    bond_shear_strength: f32,    // F_t, N
 }
 
 // Variants: one source, specialised by the scene.
@@ -61,9 +67,12 @@ override MINDLIN: bool = false;   // the tangential stiffness: linear (κ_t) or 
 override ADHESION: bool = false;  // a touching contact's constant pull f_a
 override HALF: bool = true;       // MD's half neighbour list (each pair once), else full (CD)
 override ROLLING: bool = false;   // rolling resistance: a rolling spring per slot after ξ_t
+override BONDS: bool = false;     // cohesive bonds: BOND_BIT of a spring's w (MD, with FRICTION)
 
 const WORKGROUP: u32 = 64u;
 const MAX_LEVELS: u32 = 12u;
+// A spring's w holds its row's particle (bits of a u32) and, in this bit, whether it is bonded.
+const BOND_BIT: u32 = 0x80000000u;
 // Search half-widths are widened by this factor (src/neighbor.rs: REACH_MARGIN).
 const REACH_MARGIN: f32 = 1.001;
 
@@ -220,6 +229,16 @@ fn reduced_radius(r_i: f32, r_j: f32) -> f32 {
     return r_i * r_j / (r_i + r_j);
 }
 
+// ξ_t turned into the tangent plane of n, keeping its length.
+fn turned_spring(spring: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let projected = spring - n * dot(spring, n);
+    let projected_len = length(projected);
+    if (projected_len > 0.0) {
+        return projected * (length(spring) / projected_len);
+    }
+    return projected;
+}
+
 // v_rel: U(t) at the contact point (the dashpots); displacement: the contact point's motion over
 // the last step (the spring's increment).
 fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec3<f32>, reduced_mass: f32,
@@ -238,14 +257,7 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec
         return out;
     }
     let u_t = v_rel - n * rate;
-    let len = length(spring_in);
-    let projected = spring_in - n * dot(spring_in, n);
-    let projected_len = length(projected);
-    var s = projected;
-    if (projected_len > 0.0) {
-        s = projected * (len / projected_len);
-    }
-    s = s + (displacement - n * dot(displacement, n));
+    var s = turned_spring(spring_in, n) + (displacement - n * dot(displacement, n));
     let gamma_t = p.tangential_damping_ratio * gamma;
     var f_t = -(s * k.y) - u_t * gamma_t;
     let trial = length(f_t);
@@ -262,6 +274,32 @@ fn contact_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec
     out.moment = cross(n, f_t);
     out.spring = s;
     return out;
+}
+
+// A bonded contact (src/contact/bond.rs): the spring-dashpot without its unilateral parts (f_n may
+// pull, ξ_t is not truncated), and whether the bond holds its springs: −k_n ξ_n ≤ F_n and
+// κ_t |ξ_t| ≤ F_t.
+struct BondForce {
+    contact: ContactForce,
+    holds: bool,
+}
+
+fn bonded_force(n: vec3<f32>, overlap: f32, v_rel: vec3<f32>, displacement: vec3<f32>, reduced_mass: f32,
+                reduced_radius: f32, p: PairParams, spring_in: vec3<f32>) -> BondForce {
+    let rate = dot(v_rel, n);
+    let k = stiffness(p, overlap, reduced_radius);
+    let gamma = p.damping_coefficient + 2.0 * p.damping_ratio * sqrt(k.x * reduced_mass);
+    let f_n = k.x * overlap + gamma * rate - select(0.0, p.adhesion, ADHESION);
+    let u_t = v_rel - n * rate;
+    let s = turned_spring(spring_in, n) + (displacement - n * dot(displacement, n));
+    let f_t = -(s * k.y) - u_t * (p.tangential_damping_ratio * gamma);
+    let holds = -k.x * overlap <= p.bond_tensile_strength && k.y * length(s) <= p.bond_shear_strength;
+    return BondForce(ContactForce(-f_n * n + f_t, cross(n, f_t), f_n, s), holds);
+}
+
+// Whether a pair of parameters p forms bonds.
+fn bonds(p: PairParams) -> bool {
+    return p.bond_tensile_strength > 0.0 && p.bond_shear_strength > 0.0;
 }
 
 // A slot's history: ξ_t, then with ROLLING the rolling spring M^k, in the two vec4 from this
@@ -288,7 +326,7 @@ fn rolling_torque(p: PairParams, overlap: f32, reduced_radius: f32, n: vec3<f32>
                   increment: vec3<f32>, spin: vec3<f32>, inertia: f32, pressing: f32) -> RollingTorque {
     let lever = p.rolling_friction * reduced_radius;
     let k_r = 2.25 * stiffness(p, overlap, reduced_radius).x * lever * lever;
-    let limit = lever * pressing;
+    let limit = lever * max(pressing, 0.0);   // a bond may pull: then nothing resists rolling
     let projected = rolling_part(spring_in, n);
     let projected_len = length(projected);
     var rotated = projected;

@@ -26,7 +26,7 @@ fn add_lower_pairs(i: u32, own: Resultant) -> Resultant {
         // and f_t = f + f_n n (zero, exactly, where the pair has no friction: the product is
         // rounded before the sum): the torque a_i n × f_t, the row's particle's times a_i / a_o.
         if (FRICTION) {
-            let o = bitcast<u32>(spring[slot].w);
+            let o = bitcast<u32>(spring[slot].w) & ~BOND_BIT;
             let xo = pos[o];
             let d = minimum_image((xi.xyz - xo.xyz) + (xi_lo - pos_lo[o].xyz));
             let dist = length(d);

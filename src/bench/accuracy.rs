@@ -65,6 +65,8 @@ pub fn collision_at<D: Dim>(
         adhesion: 0.0,
         rolling_friction: 0.0,
         rolling_damping: 0.0,
+        bond_tensile_strength: 0.0,
+        bond_shear_strength: 0.0,
     };
     let along_x = |x: f64| {
         let mut a = D::zero();
@@ -96,6 +98,7 @@ pub fn collision_at<D: Dim>(
         friction: false,
         method: Default::default(),
         integrator,
+        bond_step: None,
     };
     let clock = std::time::Instant::now();
     let mut eng = make_engine(backend, model, p, 0, &History::default())?;

@@ -67,6 +67,8 @@ pub fn standard_scene<D: Dim>(n: usize, friction: bool, gravity: bool) -> (Model
         adhesion: 0.0,
         rolling_friction: 0.0,
         rolling_damping: 0.0,
+        bond_tensile_strength: 0.0,
+        bond_shear_strength: 0.0,
     };
     let (diameters, _) = Grading::UniformVolume { d_min, d_max }.sample(n, 20, D::DIM, &mut rng);
     let radii: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();
@@ -87,7 +89,7 @@ pub fn standard_scene<D: Dim>(n: usize, friction: bool, gravity: bool) -> (Model
     let m_min = 2500.0 * D::volume(0.5 * d_min);
     let dt = pairs.get(0, 0).binary_collision(0.5 * m_min, 0.25 * d_min, 0.1).1 / 50.0;
     let friction = pairs.has_friction();
-    (Model { domain, walls, gravity: g, pairs, dt, skin: 0.2e-3, friction, method: Default::default(), integrator: Default::default() }, p)
+    (Model { domain, walls, gravity: g, pairs, dt, skin: 0.2e-3, friction, method: Default::default(), integrator: Default::default(), bond_step: None }, p)
 }
 
 /// One row of the table.

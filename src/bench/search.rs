@@ -76,6 +76,8 @@ pub fn packing<D: Dim>(n: usize, span: f64) -> Result<(Model<D>, Particles<D>), 
         adhesion: 0.0,
         rolling_friction: 0.0,
         rolling_damping: 0.0,
+        bond_tensile_strength: 0.0,
+        bond_shear_strength: 0.0,
     };
     let grow = (if D::DIM == 2 { 0.85 / 0.45 } else { 0.6 / 0.3f64 }).powf(1.0 / D::DIM as f64);
     let mut p = Particles::<D>::default();
@@ -88,7 +90,7 @@ pub fn packing<D: Dim>(n: usize, span: f64) -> Result<(Model<D>, Particles<D>), 
     if l <= 2.0 * (grow * d_max + skin) {
         return Err(format!("the periodic box ({l:.3e} m) is too small for the minimum image of d_max; use more grains"));
     }
-    Ok((Model { domain, walls: vec![], gravity: D::zero(), pairs, dt: 1e-5, skin, friction: false, method: Default::default(), integrator: Default::default() }, p))
+    Ok((Model { domain, walls: vec![], gravity: D::zero(), pairs, dt: 1e-5, skin, friction: false, method: Default::default(), integrator: Default::default(), bond_step: None }, p))
 }
 
 /// `uniform`: one level sized to the largest grain (CPU only), the grid the hierarchy replaces.

@@ -33,6 +33,7 @@ pub fn remove<D: Dim>(p: &Particles<D>, h: &History<D>, keep: &[bool]) -> (Parti
             g.pairs.push([a, b]);
             g.pair_spring.push(s);
             g.pair_rolling.extend(h.pair_rolling.get(k));
+            g.pair_bond.extend(h.pair_bond.get(k));
         }
     }
     for (k, (&[i, w], &s)) in h.wall_pairs.iter().zip(&h.wall_spring).enumerate() {
@@ -67,12 +68,13 @@ mod tests {
             wall_pairs: vec![[1, 0], [2, 1]],
             wall_spring: vec![DVec2::X, DVec2::Y],
             pair_rolling: vec![1.0, 2.0, 3.0],
+            pair_bond: vec![false, true, false],
             wall_rolling: vec![4.0, 5.0],
             cd_floor: 0.5,
         };
         let (q, g) = remove(&p, &h, &keep);
         assert_eq!(q.id, [0, 2]);
-        assert_eq!((g.pairs, g.pair_spring, g.pair_rolling), (vec![[0, 1]], vec![DVec2::Y], vec![2.0]));
+        assert_eq!((g.pairs, g.pair_spring, g.pair_rolling, g.pair_bond), (vec![[0, 1]], vec![DVec2::Y], vec![2.0], vec![true]));
         assert_eq!((g.wall_pairs, g.wall_spring, g.wall_rolling, g.cd_floor), (vec![[1, 1]], vec![DVec2::Y], vec![5.0], 0.5));
     }
 }

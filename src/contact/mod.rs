@@ -1,6 +1,6 @@
 //! Stateless contact laws, composed from sub-models as in LAMMPS GRANULAR: a normal law
 //! ([`normal`]: linear or Hertz), a tangential law ([`tangential`]: a Coulomb spring, linear or
-//! Mindlin), [`adhesion`] and [`rolling`] resistance. The GPU kernels use the same arithmetic (`contact_force` in
+//! Mindlin), [`adhesion`], [`rolling`] resistance and cohesive [`bond`]s. The GPU kernels use the same arithmetic (`contact_force` in
 //! `shaders/shared/common.wgsl`), each sub-model chosen by an override constant.
 //!
 //! The contact point is the overlap's midpoint, x_i + (r_i − ξ_n/2) n: the point where the
@@ -10,6 +10,7 @@
 //! angular momentum exactly.
 
 pub mod adhesion;
+pub mod bond;
 pub mod normal;
 pub mod rolling;
 pub mod tangential;

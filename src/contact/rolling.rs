@@ -64,7 +64,8 @@ pub fn contact_torque<D: Dim>(
 ) -> (D::AngVector, D::AngVector) {
     let (stiffness, lever) = stiffness(p, c.overlap, c.reduced_radius);
     let damping = p.rolling_damping * 2.0 * (spin.inertia * stiffness).sqrt();
-    elastic_plastic::<D>(spring, spin.turned, spin.rate, c.normal, stiffness, damping, lever * (normal_force + p.adhesion))
+    // A bond may pull (f_n + f_a < 0): then nothing resists rolling.
+    elastic_plastic::<D>(spring, spin.turned, spin.rate, c.normal, stiffness, damping, lever * (normal_force + p.adhesion).max(0.0))
 }
 
 /// (k_r = 2.25 k_n (μ_r R*)², μ_r R*) at overlap ξ_n and reduced radius R*: N m/rad, m.

@@ -11,6 +11,7 @@ use super::chunks::{DisjointSlots, SlotView, CHUNK};
 use super::motion::Motion;
 use super::neighbors::{NeighborList, PairSlots};
 use crate::boundary::Domain;
+use crate::contact::bond;
 use crate::contact::rolling::{self, Spin};
 use crate::contact::{contact_force, contact_velocity, lever, reduced_radius, ContactForce, ContactPoint};
 use crate::material::PairTable;
@@ -19,29 +20,38 @@ use crate::state::Particles;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// How one evaluation of the pairs runs.
+#[derive(Clone, Copy, Debug)]
+pub struct PairStep {
+    /// Some pair has friction: the springs are kept.
+    pub friction: bool,
+    /// The springs advance by this (s) times the half-step velocities (`Model::spring_increment`).
+    pub increment: f64,
+    /// How far (m) any two grains can have closed since the list's first evaluation (∞ at that
+    /// evaluation): a pair whose clearance at the build is larger has stayed apart since, its
+    /// slots hold that evaluation's zeros, and it is skipped with the rest of its row, which is
+    /// sorted by clearance (bonded pairs first).
+    pub closing: f64,
+    /// The touching pairs of bonding materials are bonded now (`Model::bonds_at`).
+    pub bonding: bool,
+}
+
 /// Evaluates the law of each pair in the row of its lower particle i (the slot of partner
-/// j > i, in `pair_slots.upper`), from the positions, both velocities and the slot's ξ_t, and
-/// writes both of the pair's slots: the force on the row's particle, its torque, f_n and ξ_t
-/// (zeros where the grains do not touch). The springs advance by `increment` (s) times the half-step
-/// velocities (`Model::spring_increment`). `closing` (m) bounds how far any two grains can have
-/// closed since the list's first evaluation (∞ at that evaluation): a pair whose clearance at the
-/// build is larger has stayed apart since, its slots hold that evaluation's zeros, and it is
-/// skipped with the rest of its row, which is sorted by clearance. Returns how many of the pairs
-/// tested were apart ([`PairStage::apart`]).
-#[allow(clippy::too_many_arguments)]
+/// j > i, in `pair_slots.upper`), from the positions, both velocities and the slot's ξ_t and
+/// bond, and writes both of the pair's slots: the force on the row's particle, its torque, f_n,
+/// ξ_t and the bond (zeros where the grains do not touch and are not bonded). Returns how many
+/// of the pairs tested were apart ([`PairStage::apart`]).
 pub fn pairs<D: Dim>(
     p: &mut Particles<D>,
     domain: &Domain<D>,
     table: &PairTable,
-    friction: bool,
-    increment: f64,
-    closing: f64,
+    step: PairStep,
     list: &mut NeighborList<D>,
     pair_slots: &mut PairSlots,
     outputs: (&mut Vec<D::Vector>, &mut Vec<D::AngVector>, &mut Vec<f64>),
 ) -> u64 {
     let motion = Motion::of(p);
-    let stage = PairStage::new(&motion, domain, table, (friction, increment, closing), list, pair_slots, outputs);
+    let stage = PairStage::new(&motion, domain, table, step, list, pair_slots, outputs);
     (0..stage.chunks()).into_par_iter().for_each(|c| stage.chunk(c));
     stage.apart()
 }
@@ -52,9 +62,7 @@ pub struct PairStage<'a, D: Dim> {
     p: &'a Motion<'a, D>,
     domain: &'a Domain<D>,
     table: &'a PairTable,
-    friction: bool,
-    increment: f64,
-    closing: f64,
+    step: PairStep,
     partner: &'a [u32],
     mirror: &'a [u32],
     upper: &'a [u32],
@@ -68,23 +76,24 @@ pub struct PairStage<'a, D: Dim> {
 
 impl<'a, D: Dim> PairStage<'a, D> {
     /// The stage over `list` and its `pair_slots`, writing `outputs` (force, torque and f_n per
-    /// slot, sized here) and the springs; `(friction, increment, closing)` as in [`pairs`].
+    /// slot, sized here), the springs and the bonds; `step` as in [`pairs`].
     pub fn new(
         p: &'a Motion<'a, D>,
         domain: &'a Domain<D>,
         table: &'a PairTable,
-        (friction, increment, closing): (bool, f64, f64),
+        step: PairStep,
         list: &'a mut NeighborList<D>,
         pair_slots: &'a mut PairSlots,
         (slot_force, slot_torque, normal_force): (&'a mut Vec<D::Vector>, &'a mut Vec<D::AngVector>, &'a mut Vec<f64>),
     ) -> Self {
-        let slots = list.partner.len();
+        let (slots, friction) = (list.partner.len(), step.friction);
         slot_force.resize(slots, D::zero());
         slot_torque.resize(if friction { slots } else { 0 }, Default::default());
         normal_force.resize(slots, 0.0);
         assert!(pair_slots.zero.len() == slots && pair_slots.mirror.len() == slots, "slot arrays of the list's length");
         assert!(!friction || list.spring.len() == slots, "a spring per slot");
         assert!(list.rolling.is_empty() || (friction && list.rolling.len() == slots), "a rolling spring per slot, or none");
+        assert!(list.bond.is_empty() || (friction && list.bond.len() == slots), "a bond per slot, or none");
         assert!(list.row_start.len() == p.len + 1 && pair_slots.upper_start.len() == p.len + 1, "a row per particle");
         let out = SlotOutputs::<D> {
             slots,
@@ -94,6 +103,8 @@ impl<'a, D: Dim> PairStage<'a, D> {
             spring: DisjointSlots::new(if friction { &mut list.spring[..] } else { &mut [] }),
             rolls: !list.rolling.is_empty(),
             rolling: DisjointSlots::new(&mut list.rolling[..]),
+            bonds: !list.bond.is_empty(),
+            bond: DisjointSlots::new(&mut list.bond[..]),
             zero: DisjointSlots::new(&mut pair_slots.zero),
             friction,
         };
@@ -101,9 +112,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
             p,
             domain,
             table,
-            friction,
-            increment,
-            closing,
+            step,
             partner: &list.partner,
             mirror: &pair_slots.mirror,
             upper: &pair_slots.upper,
@@ -135,7 +144,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
     /// pairs it found apart.
     #[inline(always)]
     fn rows<const PERIODIC: bool>(&self, c: usize) -> u64 {
-        let (p, n, out, friction) = (self.p, self.p.len, &self.out, self.friction);
+        let (p, n, out, PairStep { friction, increment, closing, bonding }) = (self.p, self.p.len, &self.out, self.step);
         // Every array cut to its length here, so that one test of an index bounds all its reads.
         let (r, inv_m, mat) = (&p.radius[..n], &p.inv_mass[..n], &p.material[..n]);
         let (partner, mirror) = (&self.partner[..out.slots], &self.mirror[..out.slots]);
@@ -146,7 +155,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
             // nothing moves the particles of this row and later ones while their pairs run.
             let x_i = unsafe { p.position.read(i) };
             for (&k, &clearance) in self.upper[row.clone()].iter().zip(&self.clearance[row]) {
-                if clearance > self.closing {
+                if clearance > closing {
                     break;
                 }
                 let (k, j) = (k as usize, partner[k as usize] as usize);
@@ -154,14 +163,17 @@ impl<'a, D: Dim> PairStage<'a, D> {
                 assert!(j < n && slots.1 < out.slots, "a list of the particles' length");
                 let x_j = unsafe { p.position.read(j) };
                 let d = if PERIODIC { self.domain.minimum_image(x_j - x_i) } else { x_j - x_i };
-                let (reach, d2) = (r[i] + r[j], D::dot(d, d));
-                let dist = if d2 > reach * reach * APART { f64::INFINITY } else { d2.sqrt() };
-                let overlap = reach - dist;
                 // SAFETY (the slots' reads and writes): k and its mirror are below `slots` (k
                 // from a row of the list, the mirror tested above); each slot belongs to one pair,
                 // and each pair is evaluated once, in the row of its lower particle, which writes
                 // its slot k and k's mirror.
-                if overlap <= 0.0 || dist == 0.0 {
+                let was_bonded = out.bonds && unsafe { out.bond.read(k) };
+                let (reach, d2) = (r[i] + r[j], D::dot(d, d));
+                let dist = if d2 > reach * reach * APART && !was_bonded { f64::INFINITY } else { d2.sqrt() };
+                let overlap = reach - dist;
+                let pair = self.table.get(mat[i], mat[j]);
+                let bonded = was_bonded || (bonding && overlap > 0.0 && bond::bonds(pair));
+                if (overlap <= 0.0 && !bonded) || dist == 0.0 {
                     apart += 1;
                     if !unsafe { out.zero.read(k) } {
                         unsafe { out.write(slots, None, None) };
@@ -178,7 +190,7 @@ impl<'a, D: Dim> PairStage<'a, D> {
                     relative_velocity: relative(now.0, now.1),
                     displacement: if friction {
                         let half = unsafe { ((p.velocity_half.read(i), p.angular_velocity_half.read(i)), (p.velocity_half.read(j), p.angular_velocity_half.read(j))) };
-                        relative(half.0, half.1) * self.increment
+                        relative(half.0, half.1) * increment
                     } else {
                         D::zero()
                     },
@@ -186,14 +198,23 @@ impl<'a, D: Dim> PairStage<'a, D> {
                     reduced_radius: reduced_radius(r[i], r[j]),
                 };
                 let spring = if friction { unsafe { out.spring.read(k) } } else { D::zero() };
-                let pair = self.table.get(mat[i], mat[j]);
-                let cf = contact_force(&c, pair, spring, friction);
+                let held = if bonded { bond::bonded_force(&c, pair, spring) } else { None };
+                if out.bonds && held.is_some() != was_bonded {
+                    unsafe { out.bond_both(slots, held.is_some()) };
+                }
+                if held.is_none() && overlap <= 0.0 {
+                    // A bond broke apart: nothing acts.
+                    apart += 1;
+                    unsafe { out.write(slots, None, None) };
+                    continue;
+                }
+                let cf = held.unwrap_or_else(|| contact_force(&c, pair, spring, friction));
                 let rolled = out.rolls.then(|| {
                     let (w, wh) = unsafe { ((p.angular_velocity.read(i), p.angular_velocity.read(j)), (p.angular_velocity_half.read(i), p.angular_velocity_half.read(j))) };
                     let about_contact = |k: usize, a: f64| 1.0 / p.inv_inertia[k] + a * a / inv_m[k];
                     let spin = Spin::<D> {
                         rate: w.0 - w.1,
-                        turned: (wh.0 - wh.1) * self.increment,
+                        turned: (wh.0 - wh.1) * increment,
                         inertia: 1.0 / (1.0 / about_contact(i, a_i) + 1.0 / about_contact(j, a_j)),
                     };
                     rolling::contact_torque(&c, &spin, pair, cf.normal_force, unsafe { out.rolling.read(k) })
@@ -234,11 +255,26 @@ struct SlotOutputs<'a, D: Dim> {
     /// The rolling springs' torques M^k, when some pair resists rolling (else empty).
     rolling: DisjointSlots<'a, D::AngVector>,
     rolls: bool,
+    /// Whether each slot is bonded, when some pair forms bonds (else empty).
+    bond: DisjointSlots<'a, bool>,
+    bonds: bool,
     zero: DisjointSlots<'a, bool>,
     friction: bool,
 }
 
 impl<D: Dim> SlotOutputs<'_, D> {
+    /// Bonds, or frees, both slots of a pair.
+    ///
+    /// # Safety
+    /// As for [`Self::write`].
+    #[inline(always)]
+    unsafe fn bond_both(&self, (k, twin): (usize, usize), bonded: bool) {
+        unsafe {
+            self.bond.write(k, bonded);
+            self.bond.write(twin, bonded);
+        }
+    }
+
     /// Writes a pair's slots (k, its mirror): the contact `cf` with the two grains' levers, as the
     /// grain of row k sees it and, negated where the law is odd, as its partner does, with the
     /// rolling torque on row k's grain and its new spring (`rolled`, when it resists rolling);

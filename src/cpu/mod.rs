@@ -115,13 +115,18 @@ impl<D: Dim> CpuEngine<D> {
                 wall_rolling[i as usize * nw + w as usize] = s;
             }
         }
+        let pair_bond = match model.pairs.has_bonds() {
+            true if history.pair_bond.len() == history.pairs.len() => history.pair_bond.clone(),
+            true => vec![false; history.pairs.len()],
+            false => vec![],
+        };
         let pair_rolling = match rolls {
             true if history.pair_rolling.len() == history.pairs.len() => history.pair_rolling.clone(),
             true => vec![Default::default(); history.pairs.len()],
             false => vec![],
         };
         Self {
-            list: NeighborList::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone(), pair_rolling),
+            list: NeighborList::from_sorted_pairs(n, &history.pairs, history.pair_spring.clone(), pair_rolling, pair_bond),
             order: Order::identity(n),
             model,
             particles,
@@ -209,6 +214,9 @@ impl<D: Dim> CpuEngine<D> {
         if m.pairs.has_rolling() && self.list.rolling.is_empty() {
             self.list.rolling = vec![Default::default(); self.list.partner.len()];
         }
+        if m.pairs.has_bonds() && self.list.bond.is_empty() {
+            self.list.bond = vec![false; self.list.partner.len()];
+        }
         self.pair_slots = neighbors::PairSlots::of(&self.list, &self.order.index, &m.domain, &p.position, &p.radius);
         self.position_at_build = self.particles.position.clone();
         self.reach_walls(t, &old_walls, &cells.particles);
@@ -293,7 +301,8 @@ impl<D: Dim> CpuEngine<D> {
         let increment = m.spring_increment(self.step);
         let t0 = self.stopwatch.start();
         let slots = (&mut self.slot_force, &mut self.slot_torque, &mut self.normal_force);
-        self.apart_since_build += forces::pairs(&mut self.particles, &m.domain, &m.pairs, m.friction, increment, closing, &mut self.list, &mut self.pair_slots, slots);
+        let step = forces::PairStep { friction: m.friction, increment, closing, bonding: m.bonds_at(self.step) };
+        self.apart_since_build += forces::pairs(&mut self.particles, &m.domain, &m.pairs, step, &mut self.list, &mut self.pair_slots, slots);
         self.stopwatch.stop("forces", t0);
         let t0 = self.stopwatch.start();
         let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
@@ -325,7 +334,8 @@ impl<D: Dim> CpuEngine<D> {
         let (increment, lag) = (m.spring_increment(self.step), m.velocity_lag(self.step));
         let slots = (&mut self.slot_force, &mut self.slot_torque, &mut self.normal_force);
         let motion = motion::Motion::of(&mut self.particles);
-        let pairs = forces::PairStage::new(&motion, &m.domain, &m.pairs, (m.friction, increment, closing), &mut self.list, &mut self.pair_slots, slots);
+        let step = forces::PairStep { friction: m.friction, increment, closing, bonding: m.bonds_at(self.step) };
+        let pairs = forces::PairStage::new(&motion, &m.domain, &m.pairs, step, &mut self.list, &mut self.pair_slots, slots);
         let wall_outputs = (&mut self.wall_force, &mut self.wall_torque, &mut self.wall_normal_force);
         let walls = walls::WallStage::new(&motion, &m.walls, &m.pairs, (m.friction, increment, t), &self.wall_slots, (&mut self.wall_spring, &mut self.wall_rolling), wall_outputs);
         // SAFETY: the sweep finishes (reads the sums of) a chunk only once every chunk up to it

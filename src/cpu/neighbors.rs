@@ -97,7 +97,8 @@ pub fn neighbors<D: Dim>(
     let rows = (&row_start[..], &partner[..], &cells.particles[..]);
     let spring = if friction { carry(&old.spring, lists, rows) } else { vec![] };
     let rolling = if friction && !old.rolling.is_empty() { carry(&old.rolling, lists, rows) } else { vec![] };
-    NeighborList { row_start, partner, spring, rolling }
+    let bond = if friction && !old.bond.is_empty() { carry(&old.bond, lists, rows) } else { vec![] };
+    NeighborList { row_start, partner, spring, rolling, bond }
 }
 
 /// A chunk's rows one after another, and where each row ends.
@@ -106,7 +107,8 @@ type ChunkRows<T> = (Vec<T>, Vec<u32>);
 /// The list's pairs, each once, and the way back to them from every slot: `upper` lists, row
 /// by row (row i: `upper[upper_start[i]..upper_start[i + 1]]`), the slots whose partner is a
 /// higher slot, where a pair is evaluated, in ascending order of `clearance`, the pair's gap
-/// |d| − (r_i + r_j) at the build, less a margin over the roundings ([`CLEARANCE_MARGIN`]);
+/// |d| − (r_i + r_j) at the build, less a margin over the roundings ([`CLEARANCE_MARGIN`]), or
+/// −∞ for a bonded pair;
 /// `mirror[k]` is the slot of slot k's pair in its partner's row; `zero[k]`: slot k holds the
 /// zeros of grains apart (false at the build, so that the first step writes them), which the
 /// gather need not read.
@@ -149,7 +151,9 @@ impl PairSlots {
                     upper.extend(list.row(i).filter(|&k| list.partner[k] as usize > i).map(|k| {
                         let j = list.partner[k] as usize;
                         let reach = radius[i] + radius[j];
-                        (squared_distance(domain, position[j], position[i]).sqrt() - reach * (1.0 + CLEARANCE_MARGIN), k as u32)
+                        let gap = squared_distance(domain, position[j], position[i]).sqrt() - reach * (1.0 + CLEARANCE_MARGIN);
+                        // A bonded pair acts apart too: never skipped.
+                        (if list.bond.get(k) == Some(&true) { f64::NEG_INFINITY } else { gap }, k as u32)
                     }));
                     upper[start..].sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                     ends.push(upper.len() as u32);

@@ -51,11 +51,16 @@ pub struct ReduceInput<'a, D: Dim> {
     pub time: f64,
 }
 
-/// (contacts, elastic energy, max overlap ratio) of a contact of overlap `ov` (ignored when ≤ 0),
-/// with the smaller and the reduced radius.
+/// (contacts, elastic energy, max overlap ratio) of a contact of overlap `ov` (ignored when ≤ 0
+/// unless `bonded`), with the smaller and the reduced radius.
 #[inline]
-fn contact_terms<D: Dim>(ov: f64, pair: &PairParams, (spring2, rolling): (f64, Option<D::AngVector>), (smaller_radius, reduced_radius): (f64, f64)) -> (usize, f64, f64) {
-    if ov <= 0.0 {
+fn contact_terms<D: Dim>(
+    (ov, bonded): (f64, bool),
+    pair: &PairParams,
+    (spring2, rolling): (f64, Option<D::AngVector>),
+    (smaller_radius, reduced_radius): (f64, f64),
+) -> (usize, f64, f64) {
+    if ov <= 0.0 && !bonded {
         return (0, 0.0, 0.0);
     }
     let rolled = rolling.map_or(0.0, |m| crate::contact::rolling::energy::<D>(pair, ov, reduced_radius, m));
@@ -96,14 +101,15 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
                 let d = D::norm(q.domain.minimum_image(p.position[j] - p.position[i]));
                 let pp = q.table.get(p.material[i], p.material[j]);
                 let (r_i, r_j) = (p.radius[i], p.radius[j]);
-                let t = contact_terms::<D>(r_i + r_j - d, pp, (spring2(&q.list.spring, k), q.list.rolling.get(k).copied()), (r_i.min(r_j), reduced_radius(r_i, r_j)));
+                let bonded = q.list.bond.get(k) == Some(&true);
+                let t = contact_terms::<D>((r_i + r_j - d, bonded), pp, (spring2(&q.list.spring, k), q.list.rolling.get(k).copied()), (r_i.min(r_j), reduced_radius(r_i, r_j)));
                 acc = merge(acc, t);
             }
             for (w, wall) in q.walls.iter().enumerate() {
                 let pw = q.table.get(p.material[i], wall.material);
                 let slot = q.wall_slots.slot(i, w);
                 let t = contact_terms::<D>(
-                    p.radius[i] - wall.distance(p.position[i], q.time),
+                    (p.radius[i] - wall.distance(p.position[i], q.time), false),
                     pw,
                     (slot.map_or(0.0, |s| spring2(q.wall_spring, s)), slot.and_then(|s| q.wall_rolling.get(s).copied())),
                     (p.radius[i], p.radius[i]),

@@ -218,6 +218,7 @@ impl<D: Dim> GpuEngine<D> {
             skin: m.skin as f32,
             one: 1.0,
             increment: m.spring_increment(self.step) as f32,
+            bonding: m.bonds_at(self.step) as u32,
             ..Default::default()
         };
         for a in 0..3 {

@@ -40,6 +40,9 @@ wgsl_struct! {
         pub one: f32,
         /// s: the springs grow by the half-step contact velocity times this (`Model::spring_increment`).
         pub increment: f32,
+        /// 1 at the step whose touching pairs of bonding materials are bonded (`Model::bonds_at`).
+        pub bonding: u32,
+        pub pad: [u32; 3],
         pub levels: [Level; MAX_LEVELS],
     }
 }
@@ -81,6 +84,9 @@ wgsl_struct! {
         /// μ_r and η_r of the rolling resistance.
         pub rolling_friction: f32,
         pub rolling_damping: f32,
+        /// F_n and F_t of a bond, N.
+        pub bond_tensile_strength: f32,
+        pub bond_shear_strength: f32,
     }
 }
 

@@ -235,12 +235,20 @@ pub fn spring_bytes(variant: Variant, capacity: u64) -> u64 {
     if variant.friction { capacity * 16 * variant.history_vectors() } else { 16 }
 }
 
-/// The history vectors of slots with springs `spring` and rolling springs `rolling` (empty:
-/// zero) as the GPU holds them: ξ_t, then with `rolls` M^k.
-pub fn history_vectors<D: Dim>(spring: &[D::Vector], rolling: &[D::AngVector], rolls: bool) -> Vec<[f32; 4]> {
+/// The bit of a spring's w that marks a bonded slot (`BOND_BIT` in shaders/shared/common.wgsl;
+/// the rest of w is the row's particle).
+pub const BOND_BIT: u32 = 0x8000_0000;
+
+/// The history vectors of slots with springs `spring`, rolling springs `rolling` and bonds
+/// `bond` (empty: zero, none) as the GPU holds them: ξ_t (w: [`BOND_BIT`] where bonded), then
+/// with `rolls` M^k.
+pub fn history_vectors<D: Dim>(spring: &[D::Vector], rolling: &[D::AngVector], bond: &[bool], rolls: bool) -> Vec<[f32; 4]> {
     let mut out = Vec::with_capacity(spring.len() * if rolls { 2 } else { 1 });
     for (k, &s) in spring.iter().enumerate() {
-        out.push(vec4::<D>(s, 0.0));
+        let bonded = bond.get(k) == Some(&true);
+        let mut h = vec4::<D>(s, 0.0);
+        h[3] = f32::from_bits(if bonded { BOND_BIT } else { 0 });
+        out.push(h);
         if rolls {
             out.push(ang4::<D>(rolling.get(k).copied().unwrap_or_default(), 0.0));
         }
@@ -248,12 +256,14 @@ pub fn history_vectors<D: Dim>(spring: &[D::Vector], rolling: &[D::AngVector], r
     out
 }
 
-/// [`history_vectors`] read back: (ξ_t, M^k) per slot (M^k empty unless `rolls`).
-pub fn split_history<D: Dim>(raw: &[[f32; 4]], rolls: bool) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-    if !rolls {
-        return (raw.iter().map(from4::<D>).collect(), vec![]);
-    }
-    raw.chunks_exact(2).map(|h| (from4::<D>(&h[0]), ang_from4::<D>(&h[1]))).unzip()
+/// [`history_vectors`] read back: (ξ_t, M^k, bond) per slot (M^k empty unless `rolls`, the
+/// bonds unless `bonds`).
+pub fn split_history<D: Dim>(raw: &[[f32; 4]], rolls: bool, bonds: bool) -> (Vec<D::Vector>, Vec<D::AngVector>, Vec<bool>) {
+    let stride = if rolls { 2 } else { 1 };
+    let spring = raw.iter().step_by(stride).map(from4::<D>).collect();
+    let rolling = if rolls { raw.iter().skip(1).step_by(2).map(ang_from4::<D>).collect() } else { vec![] };
+    let bond = if bonds { raw.iter().step_by(stride).map(|h| h[3].to_bits() & BOND_BIT != 0).collect() } else { vec![] };
+    (spring, rolling, bond)
 }
 
 /// GPU bytes a scene of `n` particles on `n_cells` cells whose list needs `slots` slots and
@@ -297,7 +307,7 @@ impl List {
         let capacity = (list.partner.len() as u64).max(1).next_multiple_of(4);
         let dev = &ctx.device;
         let with = |label: &str, bytes: u64, contents: &[u8]| with_room(ctx, label, bytes, contents);
-        let spring = history_vectors::<D>(&list.spring, &list.rolling, variant.rolling);
+        let spring = history_vectors::<D>(&list.spring, &list.rolling, &list.bond, variant.rolling);
         List {
             row_start: init_buffer(dev, "row_start", bytemuck::cast_slice(&list.row_start), STORAGE),
             partner: with("partner", capacity * 4, bytemuck::cast_slice(&list.partner)),
@@ -327,8 +337,12 @@ impl List {
         let row_start = read_u32(ctx, &self.row_start, n + 1)?;
         let slots = row_start[n] as usize;
         let partner = read_u32(ctx, &self.partner, slots)?;
-        let (spring, rolling) = if variant.friction { split_history::<D>(&read_f32x4(ctx, &self.spring, slots * variant.history_vectors() as usize)?, variant.rolling) } else { (vec![], vec![]) };
-        let (list, moved) = order.export_list(&NeighborList { row_start, partner, spring, rolling });
+        let (spring, rolling, bond) = if variant.friction {
+            split_history::<D>(&read_f32x4(ctx, &self.spring, slots * variant.history_vectors() as usize)?, variant.rolling, variant.bonds)
+        } else {
+            (vec![], vec![], vec![])
+        };
+        let (list, moved) = order.export_list(&NeighborList { row_start, partner, spring, rolling, bond });
         if !variant.half {
             return Ok((list, moved.into_iter().map(|k| (k, false)).collect()));
         }
@@ -388,9 +402,9 @@ impl Buffers {
         let kept: Vec<usize> = (0..history.pairs.len()).filter(|&k| !half_list(model) || history.pairs[k][0] < history.pairs[k][1]).collect();
         let kept_pairs: Vec<[u32; 2]> = kept.iter().map(|&k| history.pairs[k]).collect();
         let spring = if history.pair_spring.is_empty() { vec![] } else { kept.iter().map(|&k| history.pair_spring[k]).collect() };
-        let old = NeighborList::<D>::from_sorted_pairs(n, &kept_pairs, spring, vec![]);
         let rolling = if history.pair_rolling.is_empty() { vec![] } else { kept.iter().map(|&k| history.pair_rolling[k]).collect() };
-        let old = NeighborList { rolling, ..old };
+        let bond = if history.pair_bond.is_empty() { vec![] } else { kept.iter().map(|&k| history.pair_bond[k]).collect() };
+        let old = NeighborList::<D>::from_sorted_pairs(n, &kept_pairs, spring, rolling, bond);
         let lists = [List::upload(ctx, &NeighborList::<D>::empty(n), variant), List::upload(ctx, &old, variant)];
         let buffers = Buffers {
             params: init_buffer(dev, "params", bytemuck::cast_slice(&[layout::Params::default()]), BufferUsages::UNIFORM | BufferUsages::COPY_DST),
@@ -502,6 +516,8 @@ impl From<&crate::material::PairParams> for layout::PairParams {
             adhesion: q.adhesion as f32,
             rolling_friction: q.rolling_friction as f32,
             rolling_damping: q.rolling_damping as f32,
+            bond_tensile_strength: q.bond_tensile_strength as f32,
+            bond_shear_strength: q.bond_shear_strength as f32,
         }
     }
 }

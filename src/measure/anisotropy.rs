@@ -91,7 +91,7 @@ mod tests {
         for x in [DVec2::ZERO, DVec2::new(1.0, 0.0), DVec2::new(0.0, 1.0)] {
             p.push(x, 0.6, 1.0, DVec2::ZERO, 0.0, 0);
         }
-        let list = NeighborList::<D2> { row_start: vec![0, 2, 3, 4], partner: vec![1, 2, 0, 0], spring: vec![], rolling: vec![] };
+        let list = NeighborList::<D2> { row_start: vec![0, 2, 3, 4], partner: vec![1, 2, 0, 0], spring: vec![], rolling: vec![], bond: vec![] };
         let on_0 = [DVec2::new(-2.0, 0.0), DVec2::new(0.5, -1.0)];
         let slot_force = vec![on_0[0], on_0[1], -on_0[0], -on_0[1]];
         let c = ContactState { list, slot_force, wall_force: vec![] };

@@ -2,8 +2,8 @@
 //! versioned binary file (magic, the dimension as one byte, then postcard). A run resumed from
 //! one equals an uninterrupted run bit for bit: the forces of a step depend only on touching
 //! pairs, whose springs are stored. A checkpoint names what it was made from (the scene's physics,
-//! [`crate::scene::Setup::provenance`]), so a resume with other physics is refused. Format 4 (before
-//! rolling springs) is read too, as a checkpoint without them.
+//! [`crate::scene::Setup::provenance`]), so a resume with other physics is refused. Formats 4
+//! (before rolling springs) and 5 (before bonds) are read too, as checkpoints without them.
 
 use super::write_atomic;
 use crate::history::History;
@@ -12,8 +12,9 @@ use crate::state::Particles;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SABLECK5";
-/// The format before rolling springs, read and converted.
+const MAGIC: &[u8; 8] = b"SABLECK6";
+/// The formats before bonds (5) and before rolling springs (4), read and converted.
+const FORMAT_5: u8 = b'5';
 const FORMAT_4: u8 = b'4';
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,7 +26,7 @@ pub struct Checkpoint<D: Dim> {
     /// δt of the run that wrote it, s.
     pub dt: f64,
     pub particles: Particles<D>,
-    /// Springs of the touching contacts.
+    /// Springs of the touching contacts, and the bonds.
     pub history: History<D>,
     /// The walls as they are then (servo-controlled walls move as the run decides).
     pub walls: Vec<crate::boundary::Wall<D>>,
@@ -35,20 +36,21 @@ pub struct Checkpoint<D: Dim> {
     pub cd_since_row: crate::cd::Totals,
 }
 
-/// Format 4: the same but for its history, which had no rolling springs.
+/// An older format: the same but for its history `H`.
 #[derive(Deserialize)]
-#[serde(bound = "")]
-struct Checkpoint4<D: Dim> {
+#[serde(bound(deserialize = "H: Deserialize<'de>"))]
+struct Older<D: Dim, H> {
     dimension: u32,
     step: u64,
     dt: f64,
     particles: Particles<D>,
-    history: History4<D>,
+    history: H,
     walls: Vec<crate::boundary::Wall<D>>,
     made_from: Vec<(String, String)>,
     cd_since_row: crate::cd::Totals,
 }
 
+/// Format 4's history: no rolling springs, no bonds.
 #[derive(Deserialize)]
 #[serde(bound = "")]
 struct History4<D: Dim> {
@@ -59,10 +61,35 @@ struct History4<D: Dim> {
     cd_floor: f64,
 }
 
-impl<D: Dim> From<Checkpoint4<D>> for Checkpoint<D> {
-    fn from(c: Checkpoint4<D>) -> Self {
-        let h = c.history;
-        let history = History { pairs: h.pairs, pair_spring: h.pair_spring, wall_pairs: h.wall_pairs, wall_spring: h.wall_spring, cd_floor: h.cd_floor, ..Default::default() };
+/// Format 5's history: no bonds.
+#[derive(Deserialize)]
+#[serde(bound = "")]
+struct History5<D: Dim> {
+    pairs: Vec<[u32; 2]>,
+    pair_spring: Vec<D::Vector>,
+    pair_rolling: Vec<D::AngVector>,
+    wall_pairs: Vec<[u32; 2]>,
+    wall_spring: Vec<D::Vector>,
+    wall_rolling: Vec<D::AngVector>,
+    cd_floor: f64,
+}
+
+impl<D: Dim> From<History4<D>> for History<D> {
+    fn from(h: History4<D>) -> Self {
+        History { pairs: h.pairs, pair_spring: h.pair_spring, wall_pairs: h.wall_pairs, wall_spring: h.wall_spring, cd_floor: h.cd_floor, ..Default::default() }
+    }
+}
+
+impl<D: Dim> From<History5<D>> for History<D> {
+    fn from(h: History5<D>) -> Self {
+        let (pair_rolling, wall_rolling) = (h.pair_rolling, h.wall_rolling);
+        History { pair_rolling, wall_rolling, ..History4 { pairs: h.pairs, pair_spring: h.pair_spring, wall_pairs: h.wall_pairs, wall_spring: h.wall_spring, cd_floor: h.cd_floor }.into() }
+    }
+}
+
+impl<D: Dim, H: Into<History<D>>> From<Older<D, H>> for Checkpoint<D> {
+    fn from(c: Older<D, H>) -> Self {
+        let history = c.history.into();
         Self { dimension: c.dimension, step: c.step, dt: c.dt, particles: c.particles, history, walls: c.walls, made_from: c.made_from, cd_since_row: c.cd_since_row }
     }
 }
@@ -103,10 +130,10 @@ impl<D: Dim> Checkpoint<D> {
             return Err(invalid(format!("a {dimension}D checkpoint, the scene is {}D", D::DIM)));
         }
         let body = &bytes[MAGIC.len() + 1..];
-        let c: Self = if bytes[MAGIC.len() - 1] == FORMAT_4 {
-            postcard::from_bytes::<Checkpoint4<D>>(body).map(Self::from)
-        } else {
-            postcard::from_bytes(body)
+        let c: Self = match bytes[MAGIC.len() - 1] {
+            FORMAT_4 => postcard::from_bytes::<Older<D, History4<D>>>(body).map(Self::from),
+            FORMAT_5 => postcard::from_bytes::<Older<D, History5<D>>>(body).map(Self::from),
+            _ => postcard::from_bytes(body),
         }
         .map_err(|e| invalid(e.to_string()))?;
         if c.dimension as usize != D::DIM {
@@ -136,6 +163,7 @@ impl<D: Dim> Checkpoint<D> {
             || h.wall_pairs.len() != h.wall_spring.len()
             || !(h.pair_rolling.is_empty() || h.pair_rolling.len() == h.pairs.len())
             || !(h.wall_rolling.is_empty() || h.wall_rolling.len() == h.wall_pairs.len())
+            || !(h.pair_bond.is_empty() || h.pair_bond.len() == h.pairs.len())
             || h.pairs.iter().any(|&[i, j]| i as usize >= n || j as usize >= n || i == j)
             || h.wall_pairs.iter().any(|&[i, _]| i as usize >= n)
             || !sorted(&h.pairs)
@@ -159,11 +187,11 @@ pub fn dimension_of(path: &Path) -> Result<usize, CheckpointError> {
 
 /// The dimension in a checkpoint's header (magic, then one byte), or why it is not one.
 fn check_header(bytes: &[u8]) -> Result<usize, String> {
-    let readable = bytes.len() >= MAGIC.len() && bytes.starts_with(&MAGIC[..7]) && (bytes[7] == MAGIC[7] || bytes[7] == FORMAT_4);
+    let readable = bytes.len() >= MAGIC.len() && bytes.starts_with(&MAGIC[..7]) && [MAGIC[7], FORMAT_5, FORMAT_4].contains(&bytes[7]);
     if !readable {
         if bytes.starts_with(&MAGIC[..7]) && bytes.len() >= MAGIC.len() {
             return Err(format!(
-                "format {} (an older sable); this one reads formats {} and {}: run the scene again",
+                "format {} (an older sable); this one reads formats {} to {}: run the scene again",
                 bytes[7] as char, FORMAT_4 as char, MAGIC[7] as char
             ));
         }

@@ -178,6 +178,55 @@ impl Scene {
         Ok(Method::Cd(cd))
     }
 
+    /// The step at which bonds form (`[bonds] time`, default 0, rounded up to a step), if some
+    /// pair forms bonds. A bond needs linear springs (its pull stretches the normal spring past
+    /// contact, where Hertz's has no stiffness) and friction (its shear is the tangential spring),
+    /// and must break before its stretch F_n/k_n reaches half the least skin `skin` (m): a pair
+    /// apart by more than the skin at a list build leaves the list, and its bond with it.
+    fn bond_step(&self, spec: &Option<schema::BondsSpec>, pairs: &PairTable, method: &Method, dt: f64, skin: f64) -> Result<Option<u64>, SceneError> {
+        if !pairs.has_bonds() {
+            return match spec {
+                Some(_) => Err(self.err("bonds", "no material gives bond strengths (bond_tensile_strength, bond_shear_strength)")),
+                None => Ok(None),
+            };
+        }
+        if matches!(method, Method::Cd(_)) {
+            return Err(self.err("material", "bonds (bond_tensile_strength, bond_shear_strength) are built for method = \"md\" only: contact dynamics does not form them yet"));
+        }
+        let n = pairs.n_materials as u32;
+        for (a, b) in (0..n).flat_map(|a| (a..n).map(move |b| (a, b))) {
+            let p = pairs.get(a, b);
+            let name = |k: u32| self.file.materials[k as usize].name.clone();
+            let which = || format!("materials '{}' and '{}'", name(a), name(b));
+            if !crate::contact::bond::bonds(p) {
+                continue;
+            }
+            if p.normal_law != crate::contact::normal::NormalLaw::Linear {
+                return Err(self.err("material", format!("{}: bonds need linear springs (normal_stiffness): a bond's pull stretches the normal spring past contact, where Hertz's law has no stiffness", which())));
+            }
+            if p.friction == 0.0 {
+                return Err(self.err("material", format!("{}: bonds need friction > 0 (a bond's shear is carried by the tangential spring)", which())));
+            }
+            let stretch = p.bond_tensile_strength / p.normal_stiffness;
+            if stretch > 0.5 * skin {
+                return Err(self.err(
+                    "material",
+                    format!(
+                        "{}: a bond stretches F_n/k_n = {stretch:.3e} m before it breaks, more than half the neighbour list's least skin ({skin:.3e} m), \
+                         which would drop it from the list; lower bond_tensile_strength or raise neighbor.skin",
+                        which()
+                    ),
+                ));
+            }
+        }
+        let time = spec.as_ref().and_then(|b| b.time).unwrap_or(0.0);
+        if !(time >= 0.0 && time.is_finite()) {
+            return Err(self.err("bonds.time", format!("must be ≥ 0, got {time}")));
+        }
+        // The first step at or after `time` (a time on a step, within roundings, is that step).
+        Ok(Some((time / dt * (1.0 - 1e-12)).ceil() as u64))
+    }
+
     /// Validates the scene for dimension `D` (which must match `dimension`).
     pub fn build<D: Dim>(&self) -> Result<Setup<D>, SceneError> {
         let s = &self.file;
@@ -297,7 +346,12 @@ impl Scene {
                 adhesion: non_negative(&f("adhesion"), m.adhesion)?,
                 rolling_friction: non_negative(&f("rolling_friction"), m.rolling_friction)?,
                 rolling_damping: non_negative(&f("rolling_damping"), m.rolling_damping.unwrap_or(0.3))?,
+                bond_tensile_strength: non_negative(&f("bond_tensile_strength"), m.bond_tensile_strength)?,
+                bond_shear_strength: non_negative(&f("bond_shear_strength"), m.bond_shear_strength)?,
             });
+            if (m.bond_tensile_strength > 0.0) != (m.bond_shear_strength > 0.0) {
+                return Err(self.err(f("bond_shear_strength"), "give both bond_tensile_strength and bond_shear_strength (> 0), or neither"));
+            }
         }
         let pairs = PairTable::new(&materials).map_err(|e| self.err("material", e))?;
         let material_index = |field: &str, name: &Option<String>| -> Result<u32, SceneError> {
@@ -862,6 +916,7 @@ impl Scene {
         if pairs.has_rolling() && !friction {
             return Err(self.err("material", "rolling_friction needs friction > 0: without friction the grains' rotations are not integrated"));
         }
+        let bond_step = self.bond_step(&s.bonds, &pairs, &method, dt, skin_range.map_or(skin, |(least, _)| least))?;
         let wall_margin = match s.measure.wall_margin {
             Some(x) => non_negative("measure.wall_margin", x)?,
             None => 0.0,
@@ -904,7 +959,7 @@ impl Scene {
             gradings,
             warnings,
             history,
-            model: Model { domain, walls, gravity, pairs, dt, skin, friction, method, integrator },
+            model: Model { domain, walls, gravity, pairs, dt, skin, friction, method, integrator, bond_step },
             particles,
             plan,
             materials,
@@ -940,6 +995,7 @@ fn provenance<D: Dim>(setup: &Setup<D>) -> Vec<(String, String)> {
         ("the particle radii".into(), digest(&radii)),
         ("the initial packing (seed, [[particle]], [[lattice]], [[random]], [initial])".into(), digest(&packing)),
         ("compression".into(), format!("{:?}", setup.servo)),
+        ("bonds".into(), format!("at step {:?}", m.bond_step)),
         ("measure".into(), format!("wall_margin {:?} m, region {:?}", setup.wall_margin, setup.region.map(|(lo, hi)| (D::to_xyz(lo), D::to_xyz(hi))))),
     ];
     out.extend(setup.materials.iter().enumerate().map(|(k, x)| (format!("material[{k}]"), format!("{x:?}"))));

@@ -44,6 +44,17 @@ pub struct SceneFile {
     pub triaxial: Option<TriaxialSpec>,
     #[serde(default)]
     pub measure: MeasureSpec,
+    /// When the touching grains of materials with bond strengths are bonded.
+    pub bonds: Option<BondsSpec>,
+}
+
+/// Cohesive bonds (`contact::bond`): formed once, between every pair of bonding materials that
+/// touches at the first step at or after `time`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BondsSpec {
+    /// s; default 0 (the packing as the run starts).
+    pub time: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
@@ -179,6 +190,13 @@ pub struct MaterialSpec {
     pub rolling_friction: f64,
     /// η_r, the rolling dashpot's ratio to critical; default 0.3 (Ai et al. 2011).
     pub rolling_damping: Option<f64>,
+    /// F_n, N: the pull a bond carries before it breaks (cohesion; the pair's is the geometric
+    /// mean of its materials'); default 0: no bonds. Give it with `bond_shear_strength`.
+    #[serde(default)]
+    pub bond_tensile_strength: f64,
+    /// F_t, N: the tangential force a bond carries before it breaks.
+    #[serde(default)]
+    pub bond_shear_strength: f64,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -18,6 +18,8 @@ pub fn material(normal_stiffness: f64, restitution: f64, friction: f64, mapping:
         adhesion: 0.0,
         rolling_friction: 0.0,
         rolling_damping: 0.0,
+        bond_tensile_strength: 0.0,
+        bond_shear_strength: 0.0,
     }
 }
 
@@ -54,7 +56,7 @@ pub fn floor<D: Dim>() -> Wall<D> {
 pub fn model<D: Dim>(m: &Material, domain: Domain<D>, walls: Vec<Wall<D>>, gravity: D::Vector, dt: f64, skin: f64) -> Model<D> {
     let pairs = PairTable::new(std::slice::from_ref(m)).unwrap();
     let friction = pairs.has_friction();
-    Model { domain, walls, gravity, pairs, dt, skin, friction, method: Default::default(), integrator: Default::default() }
+    Model { domain, walls, gravity, pairs, dt, skin, friction, method: Default::default(), integrator: Default::default(), bond_step: None }
 }
 
 /// Gravity of 9.81 m/s² along −(last axis).

@@ -41,9 +41,10 @@ impl<D: Dim> GpuEngine<D> {
                 let s = from[k].0 as usize;
                 slots[s] = vec4::<D>(slot_force[k], normal_force[k]);
                 if friction {
-                    // The w of a spring: its row's particle (`shaders/forces.wgsl`).
+                    // The w of a spring: its row's particle and its bond (`shaders/forces.wgsl`).
+                    let bond = if list.bond.get(k) == Some(&true) { crate::gpu::state::BOND_BIT } else { 0 };
                     spring[s] = vec4::<D>(list.spring[k], 0.0);
-                    spring[s][3] = f32::from_bits(order.slot_of[i]);
+                    spring[s][3] = f32::from_bits(order.slot_of[i] | bond);
                 }
             }
         }

@@ -80,13 +80,17 @@ pub struct Variant {
     /// Some pair resists rolling (with friction): a rolling spring (MD) or torque (CD) per slot
     /// after ξ_t or the force.
     pub rolling: bool,
+    /// Some pair forms bonds (MD, with friction): a bit of each spring (`BOND_BIT`).
+    pub bonds: bool,
 }
 
 impl Variant {
-    /// Every variant there is, for the shader tests: the 32 without rolling resistance, then
-    /// the 16 with it (which needs friction).
-    pub const ALL: [Variant; 48] = {
-        let mut all = [Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false, rolling: false }; 48];
+    /// Every variant there is, for the shader tests: the 32 without rolling resistance or
+    /// bonds, the 16 with rolling resistance (which needs friction), then the 8 with bonds (which
+    /// need friction, linear springs and MD's half list).
+    pub const ALL: [Variant; 56] = {
+        let none = Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false, rolling: false, bonds: false };
+        let mut all = [none; 56];
         let mut k = 0;
         while k < 48 {
             let rolling = k >= 32;
@@ -97,7 +101,12 @@ impl Variant {
                 adhesion: k & 8 != 0,
                 half: k & 16 != 0,
                 rolling,
+                bonds: false,
             };
+            k += 1;
+        }
+        while k < 56 {
+            all[k] = Variant { friction: true, dim: 2 + (k & 1) as u32, adhesion: k & 2 != 0, half: true, rolling: k & 4 != 0, bonds: true, ..none };
             k += 1;
         }
         all
@@ -107,15 +116,15 @@ impl Variant {
     pub fn of<D: crate::math::Dim>(model: &crate::model::Model<D>) -> Self {
         let hertz_mindlin = model.pairs.laws().0 == crate::contact::normal::NormalLaw::Hertz;
         let adhesion = model.pairs.has_adhesion();
-        let rolling = model.pairs.has_rolling();
-        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion, half: crate::gpu::state::half_list(model), rolling }
+        let (rolling, bonds) = (model.pairs.has_rolling(), model.pairs.has_bonds());
+        Variant { friction: model.keeps_history(), dim: D::DIM as u32, hertz_mindlin, adhesion, half: crate::gpu::state::half_list(model), rolling, bonds }
     }
     /// Vectors of history per slot: ξ_t (or CD's force), then with rolling resistance the
     /// rolling spring (`history_slot` in shaders/shared/common.wgsl).
     pub fn history_vectors(&self) -> u64 {
         if self.rolling { 2 } else { 1 }
     }
-    pub fn constants(&self) -> [(&'static str, f64); 7] {
+    pub fn constants(&self) -> [(&'static str, f64); 8] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("FRICTION", flag(self.friction)),
@@ -125,6 +134,7 @@ impl Variant {
             ("ADHESION", flag(self.adhesion)),
             ("HALF", flag(self.half)),
             ("ROLLING", flag(self.rolling)),
+            ("BONDS", flag(self.bonds)),
         ]
     }
 }
