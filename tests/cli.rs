@@ -580,6 +580,46 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// Bonds form at `[bonds] time` between the grains that touch then, on both backends; a run
+/// resumed from a checkpoint written after they formed equals the uninterrupted one bit for bit on
+/// each (the bonds are in the checkpoint); scenes where bonds cannot work are refused with the
+/// reason: Hertz's law, bonds that would outstretch the skin, contact dynamics, `[bonds]` with no
+/// bonding material.
+#[test]
+fn bonds_form_and_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let bonds = BASE.replace("friction = 0.5", "friction = 0.5\nbond_tensile_strength = 0.2\nbond_shear_strength = 0.2") + "\n[bonds]\ntime = 0.09\n";
+    // Bonded as the grains land (some 50 contacts), resumed at 0.1 s.
+    let whole = write(dir.path(), "whole.toml", &bonds.replace("duration = 0.02", "duration = 0.12"));
+    let half = write(dir.path(), "half.toml", &bonds.replace("duration = 0.02", "duration = 0.1"));
+    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    let backends: &[&str] = if common::gpu_available("bonds_form_and_resume") { &["cpu", "gpu"] } else { &["cpu"] };
+    for &backend in backends {
+        let (a, b) = (dir.path().join(format!("a_{backend}")), dir.path().join(format!("b_{backend}")));
+        ok(sable(&["run", &whole, "--out", a.to_str().unwrap(), "--backend", backend]));
+        ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--backend", backend]));
+        let ckpt = b.join("checkpoint.bin");
+        let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&ckpt).unwrap();
+        let formed = c.history.pair_bond.iter().filter(|&&b| b).count();
+        assert!(formed >= 10, "{backend}: bonds formed by 0.1 s ({formed} slots)");
+        ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--backend", backend, "--resume", ckpt.to_str().unwrap()]));
+        assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "{backend}: final states differ");
+        assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "{backend}");
+    }
+    let refused = |name: &str, text: &str, reason: &str| {
+        let o = sable(&["check", &write(dir.path(), name, text)]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!o.status.success() && err.contains(reason), "{name}: {err}");
+    };
+    let hertz = bonds.replace("normal_stiffness = 1.0e5", "youngs_modulus = 1.0e8\npoisson_ratio = 0.3");
+    refused("hertz.toml", &hertz, "bonds need linear springs");
+    refused("stretch.toml", &bonds.replace("bond_tensile_strength = 0.2", "bond_tensile_strength = 20.0"), "least skin");
+    let cd = bonds.replace("dimension = 2", "dimension = 2\nmethod = \"cd\"").replace("[time]\n", "[time]\ndt = 1e-5\n");
+    refused("cd.toml", &cd, "contact dynamics does not form them");
+    refused("none.toml", &(BASE.to_string() + "\n[bonds]\ntime = 0.01\n"), "no material gives bond strengths");
+}
+
 /// Rolling resistance runs on both backends, a run resumed from a checkpoint equals the
 /// uninterrupted one bit for bit on each (the rolling springs are in the checkpoint), and a scene
 /// where it cannot act is refused (without friction); in contact dynamics too (the CPU resumes
