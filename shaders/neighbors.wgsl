@@ -220,7 +220,7 @@ fn carry_springs(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
             }
         }
         // The row's particle, and the carried bond.
-        spring[h] = vec4<f32>(carried.xyz, bitcast<f32>(i | (bitcast<u32>(carried.w) & BOND_BIT)));
+        spring[h] = vec4<f32>(carried.xyz, bitcast<f32>(i | (bitcast<u32>(carried.w) & select(0u, BOND_BIT, BONDS))));
         if (ROLLING) {
             spring[h + 1u] = rolled;
         }
