@@ -227,8 +227,9 @@ pub fn make_engine<D: Dim>(
     match backend {
         Backend::Cpu => Ok(cpu(model, particles)),
         Backend::Gpu => on_gpu(GpuEngine::with_history(model, particles, step, history)?),
-        Backend::Auto if model.integrator == crate::model::Integrator::Gear => {
-            eprintln!("sable: time.integrator = \"gear\" runs on the CPU reference path");
+        Backend::Auto if GpuEngine::supports(&model).is_err() => {
+            let why = GpuEngine::supports(&model).unwrap_err();
+            eprintln!("sable: {why}; running on the CPU reference path");
             Ok(cpu(model, particles))
         }
         Backend::Auto => {

@@ -3,6 +3,7 @@
 
 mod common;
 
+use sable::output::checkpoint::Checkpoint;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -580,33 +581,46 @@ fn gear_runs_on_the_cpu_only_and_is_not_resumed() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("time.integrator"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// Bonds form at `[bonds] time` between the grains that touch then, on both backends; a run
-/// resumed from a checkpoint written after they formed equals the uninterrupted one bit for bit on
-/// each (the bonds are in the checkpoint); scenes where bonds cannot work are refused with the
-/// reason: Hertz's law, bonds that would outstretch the skin, contact dynamics, `[bonds]` with no
-/// bonding material.
+/// Runs `scene` (BASE's duration replaced) for `whole` s, and for `half` s then resumed to
+/// `whole`, on `backend`, in folders under `dir` named by `tag`; asserts both end in the same
+/// checkpoint and series bit for bit, and returns (the checkpoint at `half`, the final one).
+fn assert_resumes_bit_for_bit(dir: &Path, scene: &str, (half, whole): (f64, f64), backend: &str, tag: &str) -> [Checkpoint<sable::math::D2>; 2] {
+    let ok = |o: Output| assert!(o.status.success(), "{tag}: {}", String::from_utf8_lossy(&o.stderr));
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    let lasting = |seconds: f64| write(dir, &format!("{tag}_{seconds}.toml"), &scene.replace("duration = 0.02", &format!("duration = {seconds}")));
+    let (long, short) = (lasting(whole), lasting(half));
+    let (a, b) = (dir.join(format!("a_{tag}")), dir.join(format!("b_{tag}")));
+    ok(sable(&["run", &long, "--out", a.to_str().unwrap(), "--backend", backend]));
+    ok(sable(&["run", &short, "--out", b.to_str().unwrap(), "--backend", backend]));
+    let ckpt = b.join("checkpoint.bin");
+    let at_half = Checkpoint::load(&ckpt).unwrap();
+    ok(sable(&["run", &long, "--out", b.to_str().unwrap(), "--backend", backend, "--resume", ckpt.to_str().unwrap()]));
+    assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "{tag}: final states differ");
+    assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "{tag}");
+    [at_half, Checkpoint::load(&a.join("checkpoint.bin")).unwrap()]
+}
+
+/// Bonds form at `[bonds] time` between the grains that touch then, on both backends in MD and on
+/// the CPU in contact dynamics; a run resumed from a checkpoint written after they formed equals
+/// the uninterrupted one bit for bit (the bonds are in the checkpoint); scenes where bonds cannot
+/// work are refused with the reason: Hertz's law in MD, bonds that would outstretch the skin,
+/// `[bonds]` with no bonding material, and the GPU's contact dynamics.
 #[test]
 fn bonds_form_and_resume() {
     let dir = tempfile::tempdir().unwrap();
     let bonds = BASE.replace("friction = 0.5", "friction = 0.5\nbond_tensile_strength = 0.2\nbond_shear_strength = 0.2") + "\n[bonds]\ntime = 0.09\n";
+    let formed = |c: &Checkpoint<sable::math::D2>| c.history.pair_bond.iter().filter(|&&b| b).count();
     // Bonded as the grains land (some 50 contacts), resumed at 0.1 s.
-    let whole = write(dir.path(), "whole.toml", &bonds.replace("duration = 0.02", "duration = 0.12"));
-    let half = write(dir.path(), "half.toml", &bonds.replace("duration = 0.02", "duration = 0.1"));
-    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let read = |p: &Path| std::fs::read(p).unwrap();
-    let backends: &[&str] = if common::gpu_available("bonds_form_and_resume") { &["cpu", "gpu"] } else { &["cpu"] };
-    for &backend in backends {
-        let (a, b) = (dir.path().join(format!("a_{backend}")), dir.path().join(format!("b_{backend}")));
-        ok(sable(&["run", &whole, "--out", a.to_str().unwrap(), "--backend", backend]));
-        ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--backend", backend]));
-        let ckpt = b.join("checkpoint.bin");
-        let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&ckpt).unwrap();
-        let formed = c.history.pair_bond.iter().filter(|&&b| b).count();
-        assert!(formed >= 10, "{backend}: bonds formed by 0.1 s ({formed} slots)");
-        ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--backend", backend, "--resume", ckpt.to_str().unwrap()]));
-        assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "{backend}: final states differ");
-        assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "{backend}");
+    for backend in backends("bonds_form_and_resume") {
+        let [half, _] = assert_resumes_bit_for_bit(dir.path(), &bonds, (0.1, 0.12), backend, backend);
+        assert!(formed(&half) >= 10, "{backend}: bonds formed by 0.1 s ({} slots)", formed(&half));
     }
+    let cd = bonds.replace("dimension = 2", "dimension = 2\nmethod = \"cd\"").replace("[time]\n", "[time]\ndt = 1e-4\n");
+    let [half, _] = assert_resumes_bit_for_bit(dir.path(), &cd, (0.1, 0.12), "cpu", "cd");
+    assert!(formed(&half) >= 10, "CD: bonds formed by 0.1 s ({} slots)", formed(&half));
+    let o = sable(&["run", &write(dir.path(), "cd.toml", &cd), "--out", dir.path().join("gpu_cd").to_str().unwrap(), "--backend", "gpu"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("bonds in contact dynamics (the CPU runs them"), "{err}");
     let refused = |name: &str, text: &str, reason: &str| {
         let o = sable(&["check", &write(dir.path(), name, text)]);
         let err = String::from_utf8_lossy(&o.stderr).to_string();
@@ -615,8 +629,6 @@ fn bonds_form_and_resume() {
     let hertz = bonds.replace("normal_stiffness = 1.0e5", "youngs_modulus = 1.0e8\npoisson_ratio = 0.3");
     refused("hertz.toml", &hertz, "bonds need linear springs");
     refused("stretch.toml", &bonds.replace("bond_tensile_strength = 0.2", "bond_tensile_strength = 20.0"), "least skin");
-    let cd = bonds.replace("dimension = 2", "dimension = 2\nmethod = \"cd\"").replace("[time]\n", "[time]\ndt = 1e-5\n");
-    refused("cd.toml", &cd, "contact dynamics does not form them");
     refused("none.toml", &(BASE.to_string() + "\n[bonds]\ntime = 0.01\n"), "no material gives bond strengths");
 }
 
@@ -629,21 +641,10 @@ fn rolling_resistance_runs_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
     // Long enough for the grains to land: resumed at 0.05 s, with ten contacts rolling.
     let rolling = BASE.replace("friction = 0.5", "friction = 0.5\nrolling_friction = 0.2");
-    let whole = write(dir.path(), "whole.toml", &rolling.replace("duration = 0.02", "duration = 0.06"));
-    let half = write(dir.path(), "half.toml", &rolling.replace("duration = 0.02", "duration = 0.05"));
-    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let read = |p: &Path| std::fs::read(p).unwrap();
-    let backends: &[&str] = if common::gpu_available("rolling_resistance_runs_and_resumes") { &["cpu", "gpu"] } else { &["cpu"] };
-    for &backend in backends {
-        let (a, b) = (dir.path().join(format!("a_{backend}")), dir.path().join(format!("b_{backend}")));
-        ok(sable(&["run", &whole, "--out", a.to_str().unwrap(), "--backend", backend]));
-        ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--backend", backend]));
-        let ckpt = b.join("checkpoint.bin");
-        ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--backend", backend, "--resume", ckpt.to_str().unwrap()]));
-        assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "{backend}: final states differ");
-        assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "{backend}");
-        let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&a.join("checkpoint.bin")).unwrap();
-        assert!(c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0), "{backend}: the run must keep rolling springs");
+    let rolls = |c: &Checkpoint<sable::math::D2>| c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0);
+    for backend in backends("rolling_resistance_runs_and_resumes") {
+        let [_, end] = assert_resumes_bit_for_bit(dir.path(), &rolling, (0.05, 0.06), backend, backend);
+        assert!(rolls(&end), "{backend}: the run must keep rolling springs");
     }
     let no_friction = write(dir.path(), "slick.toml", &rolling.replace("friction = 0.5\n", ""));
     let o = sable(&["check", &no_friction]);
@@ -653,24 +654,16 @@ fn rolling_resistance_runs_and_resumes() {
     assert!(o.status.success(), "Gauss–Seidel runs rolling resistance: {}", String::from_utf8_lossy(&o.stderr));
     // Contact dynamics resumes bit for bit too: the rolling torques are its warm start.
     let cd = cd.replace("dt = 1e-5", "dt = 1e-4");
-    let whole = write(dir.path(), "cd_whole.toml", &cd.replace("duration = 0.02", "duration = 0.06"));
-    let half = write(dir.path(), "cd_half.toml", &cd.replace("duration = 0.02", "duration = 0.05"));
-    let (a, b) = (dir.path().join("a_cd"), dir.path().join("b_cd"));
-    ok(sable(&["run", &whole, "--out", a.to_str().unwrap(), "--backend", "cpu"]));
-    ok(sable(&["run", &half, "--out", b.to_str().unwrap(), "--backend", "cpu"]));
-    ok(sable(&["run", &whole, "--out", b.to_str().unwrap(), "--backend", "cpu", "--resume", b.join("checkpoint.bin").to_str().unwrap()]));
-    assert_eq!(read(&a.join("checkpoint.bin")), read(&b.join("checkpoint.bin")), "CD: final states differ");
-    assert_eq!(read(&a.join("series.csv")), read(&b.join("series.csv")), "CD");
-    let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&a.join("checkpoint.bin")).unwrap();
-    assert!(c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0), "CD: the run must keep rolling torques");
+    let [_, end] = assert_resumes_bit_for_bit(dir.path(), &cd, (0.05, 0.06), "cpu", "cd");
+    assert!(rolls(&end), "CD: the run must keep rolling torques");
     if common::gpu_available("rolling_resistance_runs_and_resumes") {
         // The GPU's Jacobi runs it too (0.04 s, at most 500 iterations a step: the first
         // contacts), and keeps the torques in its checkpoint.
         let g = dir.path().join("g_cd");
         let short = write(dir.path(), "cd_gpu.toml", &format!("{}\n[cd]\nmax_iterations = 500\n", cd.replace("duration = 0.02", "duration = 0.04")));
-        ok(sable(&["run", &short, "--out", g.to_str().unwrap(), "--backend", "gpu"]));
-        let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&g.join("checkpoint.bin")).unwrap();
-        assert!(c.history.pair_rolling.iter().chain(&c.history.wall_rolling).any(|&m| m != 0.0), "GPU CD: the run must keep rolling torques");
+        let o = sable(&["run", &short, "--out", g.to_str().unwrap(), "--backend", "gpu"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(rolls(&Checkpoint::load(&g.join("checkpoint.bin")).unwrap()), "GPU CD: the run must keep rolling torques");
     }
 }
 
@@ -1097,7 +1090,7 @@ fn mutated_scenes_give_errors_not_panics() {
 #[test]
 fn format_4_checkpoints_are_read() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/format4_2d.bin");
-    let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&path).unwrap();
+    let c = Checkpoint::<sable::math::D2>::load(&path).unwrap();
     assert_eq!(c.particles.len(), 61);
     assert!(!c.history.pairs.is_empty() && !c.history.wall_pairs.is_empty(), "the file has pair and wall springs");
     assert_eq!(c.history.pairs.len(), c.history.pair_spring.len());
@@ -1135,7 +1128,7 @@ fn corrupted_checkpoints_give_errors_not_panics() {
             }
         }
         std::fs::write(&bad, &bytes).unwrap();
-        match std::panic::catch_unwind(|| sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&bad)) {
+        match std::panic::catch_unwind(|| Checkpoint::<sable::math::D2>::load(&bad)) {
             Ok(Err(e)) => {
                 assert!(e.to_string().contains("bad.bin"), "{e}");
                 errors += 1;
@@ -1360,7 +1353,7 @@ fn resume_equals_the_uninterrupted_run_after_any_interruption() {
             let stderr = String::from_utf8_lossy(&o.stderr);
             assert!(signal == "KILL" || (!o.status.success() && stderr.contains("interrupted at step")), "{name} {signal}: {stderr}");
             let ckpt = out.join("checkpoint.bin");
-            let at = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&ckpt).unwrap().step;
+            let at = Checkpoint::<sable::math::D2>::load(&ckpt).unwrap().step;
             let o = sable(&[&["run", scene.as_str(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--resume", ckpt.to_str().unwrap()], frames].concat());
             assert!(o.status.success(), "{name} {signal} after {delay:.3} s: {}", String::from_utf8_lossy(&o.stderr));
             let got = tree(&out);
@@ -1551,7 +1544,7 @@ fn a_biaxial_test_shows_a_peak_dilation_and_a_steady_state() {
         assert!((e + (1.0 - 0.1 * t).ln()).abs() < 1e-9, "ε₁ = −ln(1 − ε̇ t) at t = {t}: {e}");
     }
     // The side wall's stress, the force on it over the box's height h₀ e^(−ε₁), is held at σ₃.
-    let c = sable::output::checkpoint::Checkpoint::<sable::math::D2>::load(&prepare.join("checkpoint.bin")).unwrap();
+    let c = Checkpoint::<sable::math::D2>::load(&prepare.join("checkpoint.bin")).unwrap();
     let at = c.step as f64 * c.dt;
     let h0 = c.walls[3].point_at(at)[1] - c.walls[2].point_at(at)[1];
     let fx = after("wall0_fx");

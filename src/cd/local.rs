@@ -33,6 +33,10 @@ pub struct Contact<D: Dim> {
     pub rolling: f64,
     /// W_r = 1/I_i + 1/I_j (a wall: 1/I_i), the spin a unit angular impulse gives, 1/(kg m²).
     pub w_r: f64,
+    /// A bond's shear strength F_t, N, which caps the tangential force instead of μ (f_n + f_a)
+    /// (0: not bonded). A bonded contact's `adhesion` is the bond's tensile strength F_n and its
+    /// targets freeze it, u⁺ = 0 (`contact::bond`).
+    pub shear_limit: f64,
 }
 
 /// The targets of a contact from its gap g at r_m and its relative velocity u⁻ at the start of
@@ -65,28 +69,45 @@ pub fn targets<D: Dim>(gap: f64, u_before: D::Vector, normal: D::Vector, e_n: f6
 /// g_n ≤ 0 breaking (f = 0); |g_t| ≤ μ g_n rolling (sticking: f_t = g_t); else sliding,
 /// f_t = μ f_n g_t/|g_t| (the projection onto the Coulomb cone, exact as W_tt is isotropic).
 /// With adhesion the cases are shifted by f_a: g_n ≤ −f_a breaks with f_n = −f_a, and the cone's
-/// limit is μ (g_n + f_a).
+/// limit is μ (g_n + f_a). A bond shifts them by its F_n, and caps f_t at its F_t.
 #[inline]
 pub fn solve<D: Dim>(c: &Contact<D>, u: D::Vector, f_old: D::Vector, dt: f64) -> D::Vector {
     let n = c.normal;
-    let fn_old = D::dot(f_old, n);
-    let ft_old = f_old - n * fn_old;
-    let u_n = D::dot(u, n);
-    let u_t = u - n * u_n;
-    let b_n = u_n - dt * c.w_n * fn_old;
-    let g_n = (c.target_n - b_n) / (dt * c.w_n);
+    let (g_n, g_t) = axis_intersections(c, u, f_old, dt);
     if g_n <= -c.adhesion {
         return if c.adhesion > 0.0 { n * (-c.adhesion) } else { D::zero() };
     }
     if c.friction == 0.0 {
         return n * g_n;
     }
-    let b_t = u_t - ft_old * (dt * c.w_t);
-    let g_t = (c.target_t - b_t) * (1.0 / (dt * c.w_t));
-    let limit = c.friction * (g_n + c.adhesion);
+    let limit = if c.shear_limit > 0.0 { c.shear_limit } else { c.friction * (g_n + c.adhesion) };
     let size = D::norm(g_t);
     let f_t = if size <= limit { g_t } else { g_t * (limit / size) };
     n * g_n + f_t
+}
+
+/// Whether bonded contact `c`, at velocity `u` while it carries `f_old`, holds: the force that
+/// keeps it frozen, (g_n, g_t) of [`solve`], lies within the bond's strengths, g_n > −F_n and
+/// |g_t| ≤ F_t. Checked once a step's solve has converged: a bond whose frozen contact needs more
+/// than it carries has reached its strength, and breaks.
+#[inline]
+pub fn bond_holds<D: Dim>(c: &Contact<D>, u: D::Vector, f_old: D::Vector, dt: f64) -> bool {
+    let (g_n, g_t) = axis_intersections(c, u, f_old, dt);
+    g_n > -c.adhesion && D::norm(g_t) <= c.shear_limit
+}
+
+/// The force axis intersections (g_n, g_t) of [`solve`]: the force that brings contact `c`,
+/// at velocity `u` while it carries `f_old`, to its targets.
+#[inline(always)]
+fn axis_intersections<D: Dim>(c: &Contact<D>, u: D::Vector, f_old: D::Vector, dt: f64) -> (f64, D::Vector) {
+    let n = c.normal;
+    let fn_old = D::dot(f_old, n);
+    let ft_old = f_old - n * fn_old;
+    let u_n = D::dot(u, n);
+    let u_t = u - n * u_n;
+    let b_n = u_n - dt * c.w_n * fn_old;
+    let b_t = u_t - ft_old * (dt * c.w_t);
+    ((c.target_n - b_n) / (dt * c.w_n), (c.target_t - b_t) * (1.0 / (dt * c.w_t)))
 }
 
 /// The rolling friction law (seed, "Rolling friction law") at contact `c`: the torque M on i (−M

@@ -141,9 +141,9 @@ impl<D: Dim> Input<'_, D> {
         (if dist > 0.0 { d * (1.0 / dist) } else { D::zero() }, dist)
     }
 
-    /// The contact of particles i and j (n from i to j, minimum image).
+    /// The contact of particles i and j (n from i to j, minimum image), `bonded` or not.
     #[inline]
-    pub fn pair(&self, i: usize, j: usize) -> Contact<D> {
+    pub fn pair(&self, i: usize, j: usize, bonded: bool) -> Contact<D> {
         let p = self.particles;
         let (normal, dist) = self.normal(i, j);
         let pp = self.table.get(p.material[i], p.material[j]);
@@ -163,7 +163,13 @@ impl<D: Dim> Input<'_, D> {
             target_t: D::zero(),
             rolling: if self.rotation { pp.rolling_friction * crate::contact::reduced_radius(p.radius[i], p.radius[j]) } else { 0.0 },
             w_r: p.inv_inertia[i] + p.inv_inertia[j],
+            shear_limit: 0.0,
         };
+        if bonded {
+            // Frozen until its force reaches its strengths.
+            (c.adhesion, c.shear_limit) = (pp.bond_tensile_strength, pp.bond_shear_strength);
+            return c;
+        }
         self.set_targets(&mut c, pp.restitution.unwrap_or(0.0));
         c.adhesion = if c.gap <= 0.0 { pp.adhesion } else { 0.0 };
         c
@@ -190,6 +196,7 @@ impl<D: Dim> Input<'_, D> {
             target_t: D::zero(),
             rolling: if self.rotation { pw.rolling_friction * p.radius[i] } else { 0.0 },
             w_r: p.inv_inertia[i],
+            shear_limit: 0.0,
         };
         self.set_targets(&mut c, pw.restitution.unwrap_or(0.0));
         c.adhesion = if c.gap <= 0.0 { pw.adhesion } else { 0.0 };
@@ -222,7 +229,7 @@ pub fn build<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> (Vec<Contact<D
         for k in list.row(i) {
             let j = list.partner[k] as usize;
             if index[j] > index[i] {
-                contacts.push(input.pair(i, j));
+                contacts.push(input.pair(i, j, list.bond.get(k) == Some(&true)));
                 slots.push(k);
             }
         }
@@ -238,4 +245,37 @@ pub fn build<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> (Vec<Contact<D
         }
     }
     (contacts, slots)
+}
+
+/// Bonds every pair of bonding materials that touches: at r_m (g ≤ 0), or pressed by the last
+/// step's force `force[k]` on slot k's row particle (a rigid contact at rest sits at a gap of the
+/// solver's residual); in both of its slots (`Model::bonds_at`: once, at the scene's bond step).
+pub fn form_bonds<D: Dim>(input: &Input<D>, list: &mut NeighborList<D>, force: &[D::Vector]) {
+    let p = input.particles;
+    for i in 0..p.len() {
+        for k in list.row(i) {
+            let j = list.partner[k] as usize;
+            let c = input.pair(i, j, false);
+            if crate::contact::bond::bonds(input.table.get(p.material[i], p.material[j])) && (c.gap <= 0.0 || D::dot(force[k], c.normal) < 0.0) {
+                list.bond[k] = true;
+            }
+        }
+    }
+}
+
+/// Breaks, in both slots (`mirror`), each bond that no longer holds ([`local::bond_holds`]) at
+/// the velocities `v`, `w` a step's solve left, with `force[k]` on slot k's row particle.
+pub fn break_bonds<D: Dim>(input: &Input<D>, list: &mut NeighborList<D>, mirror: &[u32], force: &[D::Vector], (v, w): (&[D::Vector], &[D::AngVector])) {
+    let p = input.particles;
+    for i in 0..p.len() {
+        for k in list.row(i) {
+            let j = list.partner[k] as usize;
+            if j > i && list.bond[k] {
+                let c = input.pair(i, j, true);
+                if !local::bond_holds(&c, relative_velocity(&c, v, w, &p.radius, input.walls), -force[k], input.dt) {
+                    (list.bond[k], list.bond[mirror[k] as usize]) = (false, false);
+                }
+            }
+        }
+    }
 }

@@ -10,7 +10,7 @@
 //! most ω_α (1 + x)/(1 + x²) ≤ 1.21 ω_α to each of its grains' rows (x = √(m_i/m_j)), so
 //! ω_α = 1 / max(z_i, z_j) bounds the spectrum by 1.21 < 2: convergent for any network, where one
 //! ω near 1 diverges in dense packings (a triangular lattice needs ω < 2/3, fcc ω < 1/2).
-//! z counts a grain's near contacts (gap ≤ 5 % of the radii's sum) and walls, at least 1.
+//! z counts a grain's near contacts (gap ≤ 5 % of the radii's sum), its bonds and walls, at least 1.
 
 use crate::cd::local;
 use crate::cd::network::{relative_spin, relative_velocity, resolution, spin_change, Input};
@@ -32,8 +32,8 @@ pub fn coordination<D: Dim>(input: &Input<D>, list: &NeighborList<D>) -> Vec<u32
         .into_par_iter()
         .map(|i| {
             let pairs = list.row(i).filter(|&k| {
-                let c = input.pair(i, list.partner[k] as usize);
-                near(c.gap, p.radius[i] + p.radius[c.j as usize])
+                let c = input.pair(i, list.partner[k] as usize, false);
+                list.bond.get(k) == Some(&true) || near(c.gap, p.radius[i] + p.radius[c.j as usize])
             });
             let walls = (0..input.walls.len()).filter(|&w| near(input.wall(i, w).gap, p.radius[i]));
             (pairs.count() + walls.count()).max(1) as u32
@@ -134,7 +134,7 @@ pub fn solve_contacts<D: Dim>(
             for (s, k) in list.row(i).enumerate() {
                 let j = list.partner[k] as usize;
                 let stored_m = old.torque.get(k).copied().unwrap_or(zero);
-                update(&input.pair(i, j), (old.force[k], stored_m), (&mut force[s], torque.get_mut(s)), (&mut prev_force[s], prev_torque.get_mut(s)), z[j]);
+                update(&input.pair(i, j, list.bond.get(k) == Some(&true)), (old.force[k], stored_m), (&mut force[s], torque.get_mut(s)), (&mut prev_force[s], prev_torque.get_mut(s)), z[j]);
             }
             for k in 0..nw {
                 let c = input.wall(i, k);

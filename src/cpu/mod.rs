@@ -417,6 +417,9 @@ impl<D: Dim> CpuEngine<D> {
             tangential_restitution: cd.tangential_restitution,
             rotation: m.friction,
         };
+        if m.bonds_at(self.step) {
+            network::form_bonds(&input, &mut self.list, &slot_force);
+        }
         let mut v: Vec<D::Vector> = p.velocity.iter().map(|&v| v + m.gravity * dt).collect();
         let mut w = p.angular_velocity.clone();
         let t0 = self.stopwatch.start();
@@ -471,6 +474,9 @@ impl<D: Dim> CpuEngine<D> {
             for k in 0..nw {
                 self.wall_normal_force[i * nw + k] = D::dot(it.wall_force[i * nw + k], m.walls[k].normal);
             }
+        }
+        if !self.list.bond.is_empty() {
+            network::break_bonds(&input, &mut self.list, &self.pair_slots.mirror, &it.force, (&v, &w));
         }
         p.velocity_half.clone_from(&v);
         p.angular_velocity_half.clone_from(&w);

@@ -86,9 +86,12 @@ impl<D: Dim> GpuEngine<D> {
     }
 
     /// What the GPU path cannot run, refused before any adapter is asked.
-    fn supports(model: &Model<D>) -> Result<(), GpuError> {
+    pub fn supports(model: &Model<D>) -> Result<(), GpuError> {
         if model.integrator == crate::model::Integrator::Gear {
             return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
+        }
+        if model.cd().is_some() && model.pairs.has_bonds() {
+            return Err(GpuError::Unsupported("bonds in contact dynamics (the CPU runs them: --backend cpu)".into()));
         }
         Ok(())
     }

@@ -179,19 +179,18 @@ impl Scene {
     }
 
     /// The step at which bonds form (`[bonds] time`, default 0, rounded up to a step), if some
-    /// pair forms bonds. A bond needs linear springs (its pull stretches the normal spring past
-    /// contact, where Hertz's has no stiffness) and friction (its shear is the tangential spring),
-    /// and must break before its stretch F_n/k_n reaches half the least skin `skin` (m): a pair
-    /// apart by more than the skin at a list build leaves the list, and its bond with it.
+    /// pair forms bonds. A bond needs friction (its shear is the tangential spring, or in contact
+    /// dynamics the tangential force), and in MD linear springs (its pull stretches the normal
+    /// spring past contact, where Hertz's has no stiffness) and a break before its stretch
+    /// F_n/k_n reaches half the least skin `skin` (m): a pair apart by more than the skin at a
+    /// list build leaves the list, and its bond with it.
     fn bond_step(&self, spec: &Option<schema::BondsSpec>, pairs: &PairTable, method: &Method, dt: f64, skin: f64) -> Result<Option<u64>, SceneError> {
+        let rigid = matches!(method, Method::Cd(_));
         if !pairs.has_bonds() {
             return match spec {
                 Some(_) => Err(self.err("bonds", "no material gives bond strengths (bond_tensile_strength, bond_shear_strength)")),
                 None => Ok(None),
             };
-        }
-        if matches!(method, Method::Cd(_)) {
-            return Err(self.err("material", "bonds (bond_tensile_strength, bond_shear_strength) are built for method = \"md\" only: contact dynamics does not form them yet"));
         }
         let n = pairs.n_materials as u32;
         for (a, b) in (0..n).flat_map(|a| (a..n).map(move |b| (a, b))) {
@@ -201,14 +200,14 @@ impl Scene {
             if !crate::contact::bond::bonds(p) {
                 continue;
             }
-            if p.normal_law != crate::contact::normal::NormalLaw::Linear {
+            if p.normal_law != crate::contact::normal::NormalLaw::Linear && !rigid {
                 return Err(self.err("material", format!("{}: bonds need linear springs (normal_stiffness): a bond's pull stretches the normal spring past contact, where Hertz's law has no stiffness", which())));
             }
             if p.friction == 0.0 {
                 return Err(self.err("material", format!("{}: bonds need friction > 0 (a bond's shear is carried by the tangential spring)", which())));
             }
             let stretch = p.bond_tensile_strength / p.normal_stiffness;
-            if stretch > 0.5 * skin {
+            if stretch > 0.5 * skin && !rigid {
                 return Err(self.err(
                     "material",
                     format!(
