@@ -9,7 +9,10 @@
 // reduce_stats at a convergence check (per block: Σ(|Δf| − resolution)₊, Σ|f|, loaded slots,
 // worst relative change), finish (resultant force and torque, f_n per slot, U⁺ into the half-step buffers),
 // end (r = r_m + (δt/2) U⁺). With ROLLING a slot (and a wall slot) of every iterate holds two
-// vec4 (history_slot): the force, then the rolling torque on the row's particle.
+// vec4 (history_slot): the force, then the rolling torque on the row's particle. With BONDS the
+// force's w keeps the list's (its particle, BOND_BIT) in every iterate; form_bonds at the bond
+// step (before coordination) and break_bonds after the solve (on the list's buffer, the "out"
+// side of the reversed group) decide a pair's bond from its lower-index grain and set both slots.
 // keep in sync with src/cpu/cd_jacobi.rs (and src/cd/local.rs, src/cd/network.rs)
 
 struct CdInfo {
@@ -65,6 +68,12 @@ struct Contact {
     target_t: vec3<f32>,
     rolling: f32,           // μ_r R*: the rolling torque's limit per newton, m (0: none)
     w_r: f32,               // 1/I_i + 1/I_j (a wall: 1/I_i)
+    shear_limit: f32,       // a bond's F_t, capping f_t instead of μ (f_n + f_a) (0: not bonded)
+}
+
+// Whether a slot whose force has this w is bonded.
+fn bonded(w: f32) -> bool {
+    return BONDS && (bitcast<u32>(w) & BOND_BIT) != 0u;
 }
 
 // u = (j's contact point velocity) − (i's); a wall has vj = its velocity, no spin.
@@ -108,7 +117,9 @@ fn pair_normal(i: u32, j: u32) -> vec4<f32> {
     return vec4<f32>(0.0);
 }
 
-fn pair_contact(i: u32, j: u32) -> Contact {
+// The contact of i and j; a bonded one is frozen until its strengths: its adhesion F_n, its
+// shear limit F_t, no targets (src/cd/network.rs, pair).
+fn pair_contact(i: u32, j: u32, bond: bool) -> Contact {
     let xi = pos[i];
     let xj = pos[j];
     let nd = pair_normal(i, j);
@@ -122,6 +133,11 @@ fn pair_contact(i: u32, j: u32) -> Contact {
     c.adhesion = select(0.0, p.adhesion, ADHESION && c.gap <= 0.0);
     c.rolling = select(0.0, p.rolling_friction * reduced_radius(xi.w, xj.w), ROLLING);
     c.w_r = omega[i].w + omega[j].w;
+    if (bond) {
+        c.adhesion = p.bond_tensile_strength;
+        c.shear_limit = p.bond_shear_strength;
+        return c;
+    }
     let spin = omega_minus[i].xyz * xi.w + omega_minus[j].xyz * xj.w;
     set_targets(&c, relative(vel_minus[i].xyz, spin, vel_minus[j].xyz, c.normal), p.restitution);
     return c;
@@ -149,30 +165,46 @@ fn wall_eligible(c: Contact) -> bool {
     return c.gap <= params.skin || c.gap <= -c.target_n * params.dt;
 }
 
-// The local solution of src/cd/local.rs (solve): breaking, rolling or sliding, shifted by f_a.
-fn local_solve(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> vec3<f32> {
+// The force axis intersections of src/cd/local.rs (axis_intersections): the force (g_t, g_n)
+// that brings contact c, at velocity u while it carries f_old, to its targets.
+fn axis_intersections(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> vec4<f32> {
     let n = c.normal;
     let fn_old = dot(f_old, n);
     let ft_old = f_old - n * fn_old;
     let u_n = dot(u, n);
     let u_t = u - n * u_n;
     let b_n = u_n - params.dt * c.w_n * fn_old;
-    let g_n = (c.target_n - b_n) / (params.dt * c.w_n);
+    let b_t = u_t - ft_old * (params.dt * c.w_t);
+    return vec4<f32>((c.target_t - b_t) * (1.0 / (params.dt * c.w_t)), (c.target_n - b_n) / (params.dt * c.w_n));
+}
+
+// The local solution of src/cd/local.rs (solve): breaking, rolling or sliding, shifted by f_a;
+// a bond shifts by F_n and caps f_t at F_t.
+fn local_solve(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> vec3<f32> {
+    let n = c.normal;
+    let g = axis_intersections(c, u, f_old);
+    let g_n = g.w;
     if (g_n <= -c.adhesion) {
         return select(vec3<f32>(0.0), -c.adhesion * n, c.adhesion > 0.0);
     }
     if (c.friction == 0.0) {
         return n * g_n;
     }
-    let b_t = u_t - ft_old * (params.dt * c.w_t);
-    let g_t = (c.target_t - b_t) * (1.0 / (params.dt * c.w_t));
-    let limit = c.friction * (g_n + c.adhesion);
+    let g_t = g.xyz;
+    let limit = select(c.friction * (g_n + c.adhesion), c.shear_limit, c.shear_limit > 0.0);
     let size = length(g_t);
     var f_t = g_t;
     if (size > limit) {
         f_t = g_t * (limit / size);
     }
     return n * g_n + f_t;
+}
+
+// Whether bonded contact c holds (src/cd/local.rs, bond_holds): the force that keeps it frozen
+// lies within its strengths.
+fn bond_holds(c: Contact, u: vec3<f32>, f_old: vec3<f32>) -> bool {
+    let g = axis_intersections(c, u, f_old);
+    return g.w > -c.adhesion && length(g.xyz) <= c.shear_limit;
 }
 
 // The rolling friction law of src/cd/local.rs (solve_rolling): the torque on i that stops the
@@ -202,7 +234,7 @@ fn begin(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     atomicMax(&flags[1], bitcast<u32>(length(v.xyz)));
 }
 
-// Near contacts (gap ≤ 5 % of the radii's sum) and walls, at least 1.
+// Near contacts (gap ≤ 5 % of the radii's sum), bonds and walls, at least 1.
 @compute @workgroup_size(64)
 fn coordination(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = flat_index(gid, groups);
@@ -212,7 +244,7 @@ fn coordination(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     var count = 0u;
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
-        if (pair_contact(i, j).gap <= 0.05 * (pos[i].w + pos[j].w)) {
+        if (bonded(force_in[history_slot(k)].w) || pair_contact(i, j, false).gap <= 0.05 * (pos[i].w + pos[j].w)) {
             count++;
         }
     }
@@ -335,7 +367,8 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
         let j = partner[k];
         let h = history_slot(k);
-        let c = pair_contact(i, j);
+        let kept = force_in[h].w;
+        let c = pair_contact(i, j, bonded(kept));
         let u = relative(vi, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
         let res = resolution(speed_i + length(vel[j].xyz) + length(omega[j].xyz) * pos[j].w, c.w_n, length(force_in[h].xyz));
         var stored = Iterate(force_in[h].xyz, vec3<f32>(0.0));
@@ -351,9 +384,9 @@ fn solve_contacts(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         }
         let spin = omega[i].xyz - omega[j].xyz;
         let up = slot_step(c, u, spin, pos[i].w * omega[i].w - pos[j].w * omega[j].w, stored, last, relaxation(z[i], z[j]), beta, res);
-        force_out[h] = vec4<f32>(up.next.force, 0.0);
+        force_out[h] = vec4<f32>(up.next.force, kept);
         if (accelerated) {
-            previous[h] = vec4<f32>(up.x.force, 0.0);
+            previous[h] = vec4<f32>(up.x.force, kept);
         }
         if (ROLLING) {
             force_out[h + 1u] = vec4<f32>(up.next.torque, 0.0);
@@ -512,4 +545,61 @@ fn half_step(i: u32, v: vec3<f32>) {
     let r = compensated_add(x.xyz, pos_lo[i].xyz, v * (0.5 * params.dt));
     pos[i] = vec4<f32>(wrap(r.hi), x.w);
     pos_lo[i] = vec4<f32>(r.lo, 0.0);
+}
+
+// The slot of j's row whose partner is i.
+fn mirror_slot(i: u32, j: u32) -> u32 {
+    var m = row_start[j];
+    while (m < row_start[j + 1u] && partner[m] != i) {
+        m++;
+    }
+    return history_slot(m);
+}
+
+// Sets or clears BOND_BIT of a slot's force in the list's buffer (force_out).
+fn set_bond(h: u32, bond: bool) {
+    let w = bitcast<u32>(force_out[h].w) & ~BOND_BIT;
+    force_out[h].w = bitcast<f32>(w | select(0u, BOND_BIT, bond));
+}
+
+// At the bond step (src/cd/network.rs, form_bonds): bonds each pair of bonding materials that
+// touches at r_m or was pressed by the last step's force, in both of its slots.
+@compute @workgroup_size(64)
+fn form_bonds(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let j = partner[k];
+        let h = history_slot(k);
+        let c = pair_contact(i, j, false);
+        if (j > i && bonds(pairs[pair_params(material[i], material[j])]) && (c.gap <= 0.0 || dot(force_out[h].xyz, c.normal) < 0.0)) {
+            set_bond(h, true);
+            set_bond(mirror_slot(i, j), true);
+        }
+    }
+}
+
+// After the solve (src/cd/network.rs, break_bonds): breaks, in both slots, each bond whose
+// frozen contact needs more than its strengths at U⁺.
+@compute @workgroup_size(64)
+fn break_bonds(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = flat_index(gid, groups);
+    if (i >= params.n) {
+        return;
+    }
+    let spin_i = omega[i].xyz * pos[i].w;
+    for (var k = row_start[i]; k < row_start[i + 1u]; k++) {
+        let j = partner[k];
+        let h = history_slot(k);
+        if (j > i && bonded(force_out[h].w)) {
+            let c = pair_contact(i, j, true);
+            let u = relative(vel[i].xyz, spin_i + omega[j].xyz * pos[j].w, vel[j].xyz, c.normal);
+            if (!bond_holds(c, u, -force_out[h].xyz)) {
+                set_bond(h, false);
+                set_bond(mirror_slot(i, j), false);
+            }
+        }
+    }
 }

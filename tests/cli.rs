@@ -600,11 +600,11 @@ fn assert_resumes_bit_for_bit(dir: &Path, scene: &str, (half, whole): (f64, f64)
     [at_half, Checkpoint::load(&a.join("checkpoint.bin")).unwrap()]
 }
 
-/// Bonds form at `[bonds] time` between the grains that touch then, on both backends in MD and on
-/// the CPU in contact dynamics; a run resumed from a checkpoint written after they formed equals
+/// Bonds form at `[bonds] time` between the grains that touch then, on both backends in MD and
+/// on the CPU in contact dynamics; a run resumed from a checkpoint written after they formed equals
 /// the uninterrupted one bit for bit (the bonds are in the checkpoint); scenes where bonds cannot
 /// work are refused with the reason: Hertz's law in MD, bonds that would outstretch the skin,
-/// `[bonds]` with no bonding material, and the GPU's contact dynamics.
+/// `[bonds]` with no bonding material. The GPU's contact dynamics forms them too.
 #[test]
 fn bonds_form_and_resume() {
     let dir = tempfile::tempdir().unwrap();
@@ -618,9 +618,16 @@ fn bonds_form_and_resume() {
     let cd = bonds.replace("dimension = 2", "dimension = 2\nmethod = \"cd\"").replace("[time]\n", "[time]\ndt = 1e-4\n");
     let [half, _] = assert_resumes_bit_for_bit(dir.path(), &cd, (0.1, 0.12), "cpu", "cd");
     assert!(formed(&half) >= 10, "CD: bonds formed by 0.1 s ({} slots)", formed(&half));
-    let o = sable(&["run", &write(dir.path(), "cd.toml", &cd), "--out", dir.path().join("gpu_cd").to_str().unwrap(), "--backend", "gpu"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("bonds in contact dynamics (the CPU runs them"), "{err}");
+    if common::gpu_available("bonds_form_and_resume") {
+        // The GPU's Jacobi forms them too (bonded at 0.035 s, at most 500 iterations a step).
+        let early = cd.replace("time = 0.09", "time = 0.035").replace("duration = 0.02", "duration = 0.04");
+        let g = dir.path().join("gpu_cd");
+        let o = sable(&["run", &write(dir.path(), "cd_gpu.toml", &format!("{early}\n[cd]\nmax_iterations = 500\n")), "--out", g.to_str().unwrap(), "--backend", "gpu"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let c = Checkpoint::<sable::math::D2>::load(&g.join("checkpoint.bin")).unwrap();
+        eprintln!("GPU CD: {} bonded slots", formed(&c));
+        assert!(formed(&c) >= 2, "GPU CD: bonds formed by 0.04 s ({} slots)", formed(&c));
+    }
     let refused = |name: &str, text: &str, reason: &str| {
         let o = sable(&["check", &write(dir.path(), name, text)]);
         let err = String::from_utf8_lossy(&o.stderr).to_string();

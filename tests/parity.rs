@@ -555,13 +555,22 @@ fn with_cd<D: Dim>(mut m: Model<D>, dt: f64, iterations: u32, tolerance: f64) ->
 
 /// `cd_jacobi.wgsl` against `cpu/cd_jacobi.rs`: a fixed number of iterations per step on a
 /// random frictional packing (overlaps, moving walls or periodic), 5 steps, with and without
-/// momentum, and with rolling resistance (μ_r = 0.3). Velocities and spins agree to
+/// momentum, with rolling resistance (μ_r = 0.3), and with bonds too (formed at the second step,
+/// between the pairs the first one pressed, in 2D weak enough that some break; equal slot for
+/// slot). Velocities and spins agree to
 /// 10⁻³ of their scales (f32 forces summed over some 10² iterations); positions to the
 /// rounding of two half drifts per step, 10 ε L, plus what the velocity difference moves.
-fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration, rolling: bool) {
+fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration, laws: Laws) {
     let (mut model, p, mut mat) = packing::<D>(periodic, 150, 11);
+    let rolling = laws != Laws::Linear;
     if rolling {
         mat.rolling_friction = 0.3;
+        if laws == Laws::Bonded {
+            // About the force that stops the packing's relative speeds within a step.
+            let strength = if D::DIM == 2 { 1.0 } else { 1e-3 };
+            (mat.bond_tensile_strength, mat.bond_shear_strength) = (strength, strength);
+            model.bond_step = Some(1);
+        }
         model.pairs = PairTable::new(&[mat]).unwrap();
     }
     let mut model = with_cd(model, 1e-4, 40, 1e-12);
@@ -570,9 +579,14 @@ fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration
     }
     let mut cpu = CpuEngine::new(model.clone(), p.clone());
     let mut gpu = GpuEngine::new(model, p).unwrap();
-    for _ in 0..5 {
+    let bonded = |cpu: &CpuEngine<D>| cpu.list().0.bond.iter().filter(|&&b| b).count();
+    let mut formed = 0;
+    for step in 0..5 {
         cpu.step();
         gpu.step().unwrap();
+        if step == 1 {
+            formed = bonded(&cpu);
+        }
     }
     let g = gpu.snapshot().unwrap();
     let c = cpu.particles();
@@ -585,13 +599,21 @@ fn check_cd_jacobi<D: Dim>(periodic: bool, acceleration: sable::cd::Acceleration
         let (a, b) = (spin(&c, i), spin(&g, i));
         (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
     }));
-    eprintln!("{}D periodic {periodic}, {acceleration:?}, rolling {rolling}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δω| {dw:.2e} of {spin_scale:.2e} rad/s, |Δx| {dx:.2e} m", D::DIM);
+    eprintln!("{}D periodic {periodic}, {acceleration:?}, {laws:?}: CD Jacobi GPU − CPU: |Δv| {dv:.2e} of {scale:.2e} m/s, |Δω| {dw:.2e} of {spin_scale:.2e} rad/s, |Δx| {dx:.2e} m", D::DIM);
     assert!(dv < 1e-3 * scale, "velocities differ by {dv}");
     assert!(dw < 1e-3 * spin_scale, "spins differ by {dw}");
     if rolling {
         let h = cpu.history();
         let torques = h.pair_rolling.iter().chain(&h.wall_rolling).filter(|&&m| m != Default::default()).count();
         assert!(torques >= 10, "the test must exercise rolling torques ({torques})");
+    }
+    if laws == Laws::Bonded {
+        let (cl, gl) = (cpu.list().0, gpu.list().unwrap().0);
+        let bonds = bonded(&cpu);
+        eprintln!("{}D CD: {bonds} of {formed} bonded slots left", D::DIM);
+        assert_eq!(cl.bond, gl.bond, "{}D CD bonds", D::DIM);
+        // The 3D packing is sparse: its few bonded pairs hold once formed.
+        assert!(bonds > 20 && (D::DIM == 3 || bonds < formed), "the test must exercise bonds that hold and that break ({bonds} of {formed} left)");
     }
     assert!(dx < 20.0 * EPS * 0.02 + 5.0 * 1e-4 * dv, "positions differ by {dx}");
     // Contacts that carry a force f32 resolves (where the network has opened, forces of some
@@ -610,14 +632,16 @@ fn cd_jacobi_matches_cpu_twin() {
         return;
     }
     for a in [sable::cd::Acceleration::None, sable::cd::Acceleration::Nesterov] {
-        check_cd_jacobi::<D2>(false, a, false);
-        check_cd_jacobi::<D2>(true, a, false);
-        check_cd_jacobi::<D3>(false, a, false);
-        check_cd_jacobi::<D3>(true, a, false);
+        check_cd_jacobi::<D2>(false, a, Laws::Linear);
+        check_cd_jacobi::<D2>(true, a, Laws::Linear);
+        check_cd_jacobi::<D3>(false, a, Laws::Linear);
+        check_cd_jacobi::<D3>(true, a, Laws::Linear);
     }
-    check_cd_jacobi::<D2>(false, sable::cd::Acceleration::Nesterov, true);
-    check_cd_jacobi::<D3>(false, sable::cd::Acceleration::Nesterov, true);
-    check_cd_jacobi::<D3>(false, sable::cd::Acceleration::None, true);
+    check_cd_jacobi::<D2>(false, sable::cd::Acceleration::Nesterov, Laws::Rolling);
+    check_cd_jacobi::<D3>(false, sable::cd::Acceleration::Nesterov, Laws::Rolling);
+    check_cd_jacobi::<D3>(false, sable::cd::Acceleration::None, Laws::Rolling);
+    check_cd_jacobi::<D2>(false, sable::cd::Acceleration::Nesterov, Laws::Bonded);
+    check_cd_jacobi::<D3>(false, sable::cd::Acceleration::None, Laws::Bonded);
 }
 
 /// The 2D pile of 400 frictional disks of examples/pour_2d.toml settled by MD, at rest and rounded

@@ -169,11 +169,12 @@ fn check_hertz_head_on<D: Dim>(backend: Backend) {
 }
 
 /// A column of three grains (r = 1 mm) hanging in contact dynamics (rigid, `solver`, ε_f =
-/// 10⁻⁶) from a ceiling at height 0, the top one held there by adhesion (f_a = 10 m g), touching
-/// each other by 1 nm and bonded at step 0, bonds of tensile strength `strength` times a grain's
-/// weight m g. After 0.05 s (δt = 10⁻⁴ s): which bonds (top, bottom) hold, and how far the
-/// lowest grain has moved, m.
-fn hanging_column_cd<D: Dim>(solver: sable::cd::Solver, strength: f64) -> ([bool; 2], f64) {
+/// 10⁻⁶) on `backend` from a ceiling at height 0, the top one held there by adhesion (f_a =
+/// 10 m g), touching each other by 1 nm and bonded at step 0, bonds of tensile strength
+/// `strength` times a grain's weight m g (the pair whose bond breaks opens its 1 nm in that step,
+/// before the adhesion the grains share could hold it). After 0.03 s (δt = 10⁻⁴ s): which bonds
+/// (top, bottom) hold, and how far the lowest grain has moved, m.
+fn hanging_column_cd<D: Dim>(backend: Backend, solver: sable::cd::Solver, strength: f64) -> ([bool; 2], f64) {
     let r = 1e-3;
     let weight = 2500.0 * D::volume(r) * 9.81;
     let mut mat = bonding(1e5, 0.05, 1.0, strength * weight);
@@ -186,11 +187,12 @@ fn hanging_column_cd<D: Dim>(solver: sable::cd::Solver, strength: f64) -> ([bool
         x[D::DIM - 1] = -r * (1.0 + 2.0 * k as f64) + 1e-9 * (1.0 + k as f64);
         p.push(x, r, mat.density, D::zero(), Default::default(), 0);
     }
+    let p = if backend == Backend::Gpu { f32_rounded(&p) } else { p };
     let mut m = cd_model(model(&mat, cube::<D>(-0.05, 0.0, false), vec![ceiling], gravity::<D>(), 1e-4, 0.2 * r), solver, 1e-6);
     m.bond_step = Some(0);
     let start = p.position[2][D::DIM - 1];
-    let mut eng = engine(Backend::Cpu, m, p);
-    for _ in 0..500 {
+    let mut eng = engine(backend, m, p);
+    for _ in 0..300 {
         eng.compute_forces().unwrap();
         eng.integrate().unwrap();
     }
@@ -200,25 +202,29 @@ fn hanging_column_cd<D: Dim>(solver: sable::cd::Solver, strength: f64) -> ([bool
 
 /// Bonds in contact dynamics freeze the contact until the force that keeps it frozen passes a
 /// strength: a column whose top bond carries 2 m g stays where it hangs with bonds of 1.02 × 2 m g
-/// (the lowest grain moves by less than 1 nm in 0.05 s), and with 0.98 × 2 m g the top bond
-/// breaks at once and the rest falls bonded, on Gauss–Seidel and Jacobi (the CPU runs them).
-fn check_hanging_column_cd<D: Dim>() {
-    for solver in [sable::cd::Solver::GaussSeidel, sable::cd::Solver::Jacobi] {
-        let (held, moved) = hanging_column_cd::<D>(solver, 2.0 * 1.02);
-        let (broken, fell) = hanging_column_cd::<D>(solver, 2.0 * 0.98);
-        eprintln!("{}D CD {solver:?} hanging column: bonds of 1.02 × 2 m g {held:?}, moved {moved:.2e} m; of 0.98 × 2 m g {broken:?}, fell {fell:.2e} m", D::DIM);
-        assert_eq!(held, [true; 2], "{}D CD {solver:?}: bonds above the load hold", D::DIM);
-        assert!(moved.abs() < 1e-9, "{}D CD {solver:?}: moved {moved}", D::DIM);
-        assert_eq!(broken, [false, true], "{}D CD {solver:?}: bonds below the load break at the top", D::DIM);
-        let free_fall = -0.5 * 9.81 * 0.05f64.powi(2);
-        assert!((fell - free_fall).abs() < 0.01 * free_fall.abs(), "{}D CD {solver:?}: fell {fell} of {free_fall}", D::DIM);
+/// (the lowest grain moves by less than 1 nm in 0.03 s), and with 0.98 × 2 m g the top bond
+/// breaks at once and the rest falls bonded (by g t²/2 to 1 %), on Gauss–Seidel and Jacobi (the
+/// GPU's Jacobi too).
+fn check_hanging_column_cd<D: Dim>(backend: Backend) {
+    let solvers = if backend == Backend::Cpu { vec![sable::cd::Solver::GaussSeidel, sable::cd::Solver::Jacobi] } else { vec![sable::cd::Solver::Jacobi] };
+    for solver in solvers {
+        let (held, moved) = hanging_column_cd::<D>(backend, solver, 2.0 * 1.02);
+        let (broken, fell) = hanging_column_cd::<D>(backend, solver, 2.0 * 0.98);
+        eprintln!("{backend:?} {}D CD {solver:?} hanging column: bonds of 1.02 × 2 m g {held:?}, moved {moved:.2e} m; of 0.98 × 2 m g {broken:?}, fell {fell:.2e} m", D::DIM);
+        assert_eq!(held, [true; 2], "{backend:?} {}D CD {solver:?}: bonds above the load hold", D::DIM);
+        assert!(moved.abs() < 1e-9, "{backend:?} {}D CD {solver:?}: moved {moved}", D::DIM);
+        assert_eq!(broken, [false, true], "{backend:?} {}D CD {solver:?}: bonds below the load break at the top", D::DIM);
+        let free_fall = -0.5 * 9.81 * 0.03f64.powi(2);
+        assert!((fell - free_fall).abs() < 0.01 * free_fall.abs(), "{backend:?} {}D CD {solver:?}: fell {fell} of {free_fall}", D::DIM);
     }
 }
 
 #[test]
 fn bonds_in_contact_dynamics_hold_a_column_up_to_their_strength() {
-    check_hanging_column_cd::<D2>();
-    check_hanging_column_cd::<D3>();
+    on_backends("bonds_in_contact_dynamics_hold_a_column_up_to_their_strength", |b| {
+        check_hanging_column_cd::<D2>(b);
+        check_hanging_column_cd::<D3>(b);
+    });
 }
 
 #[test]

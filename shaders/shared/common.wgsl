@@ -67,7 +67,7 @@ override MINDLIN: bool = false;   // the tangential stiffness: linear (κ_t) or 
 override ADHESION: bool = false;  // a touching contact's constant pull f_a
 override HALF: bool = true;       // MD's half neighbour list (each pair once), else full (CD)
 override ROLLING: bool = false;   // rolling resistance: a rolling spring per slot after ξ_t
-override BONDS: bool = false;     // cohesive bonds: BOND_BIT of a spring's w (MD, with FRICTION)
+override BONDS: bool = false;     // cohesive bonds: BOND_BIT of a spring's (CD: a slot force's) w, with FRICTION
 
 const WORKGROUP: u32 = 64u;
 const MAX_LEVELS: u32 = 12u;

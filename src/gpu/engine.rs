@@ -90,9 +90,6 @@ impl<D: Dim> GpuEngine<D> {
         if model.integrator == crate::model::Integrator::Gear {
             return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
         }
-        if model.cd().is_some() && model.pairs.has_bonds() {
-            return Err(GpuError::Unsupported("bonds in contact dynamics (the CPU runs them: --backend cpu)".into()));
-        }
         Ok(())
     }
 

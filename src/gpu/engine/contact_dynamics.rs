@@ -2,6 +2,8 @@
 //! `src/cpu/cd_jacobi.rs` drives its CPU twin. The slot forces of the list (its
 //! `spring` buffer, carried across rebuilds by pair) are the warm start; a second buffer of the
 //! same size takes every other iterate (and, with momentum, a third the relaxed solutions x).
+//! With bonds, each slot's force keeps its bond bit in every iterate; bonds form on the list's
+//! forces before the solve and break on them after it.
 //! Per convergence check, one block sum per 256 particles comes back.
 
 use super::GpuEngine;
@@ -171,6 +173,10 @@ impl<D: Dim> GpuEngine<D> {
         let mut enc = self.encoder();
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
+            if self.model.bonds_at(self.step) {
+                // On the list's forces, the "out" side of the reversed group.
+                kernel.dispatch(&mut pass, "form_bonds", &binds[1], self.n, WORKGROUP);
+            }
             kernel.dispatch(&mut pass, "coordination", &binds[0], self.n, WORKGROUP);
             // U from the warm start (the list's forces are the "out" side of the reversed group).
             kernel.dispatch(&mut pass, "gather", &binds[1], self.n, WORKGROUP);
@@ -246,6 +252,10 @@ impl<D: Dim> GpuEngine<D> {
             if wall_slots > 0 {
                 enc.copy_buffer_to_buffer(&cd.buf.wall_next, 0, &self.buf.wall_spring, 0, wall_slots * 16);
             }
+        }
+        if self.variant.bonds {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            kernel.dispatch(&mut pass, "break_bonds", &binds[1], self.n, WORKGROUP);
         }
         self.submit(enc);
         let cd = self.cd.as_mut().expect("a CD engine");

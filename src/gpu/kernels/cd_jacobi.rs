@@ -5,7 +5,7 @@ use super::{read, read_write, uniform, KernelSpec};
 pub const SPEC: KernelSpec = KernelSpec {
     name: "cd_jacobi",
     source: include_str!("../../../shaders/cd_jacobi.wgsl"),
-    entries: &["begin", "coordination", "solve_contacts", "gather", "reduce_stats", "finish", "end"],
+    entries: &["begin", "coordination", "solve_contacts", "gather", "reduce_stats", "finish", "end", "form_bonds", "break_bonds"],
     bindings: &[
         uniform("params"),
         uniform("cd"),

@@ -80,17 +80,18 @@ pub struct Variant {
     /// Some pair resists rolling (with friction): a rolling spring (MD) or torque (CD) per slot
     /// after ξ_t or the force.
     pub rolling: bool,
-    /// Some pair forms bonds (MD, with friction): a bit of each spring (`BOND_BIT`).
+    /// Some pair forms bonds (with friction): a bit of each spring, or in CD of each slot's
+    /// force (`BOND_BIT`).
     pub bonds: bool,
 }
 
 impl Variant {
     /// Every variant there is, for the shader tests: the 32 without rolling resistance or
-    /// bonds, the 16 with rolling resistance (which needs friction), then the 8 with bonds (which
-    /// need friction, linear springs and MD's half list).
-    pub const ALL: [Variant; 56] = {
+    /// bonds, the 16 with rolling resistance (which needs friction), then the 16 with bonds (which
+    /// need friction; in MD linear springs).
+    pub const ALL: [Variant; 64] = {
         let none = Variant { friction: false, dim: 2, hertz_mindlin: false, adhesion: false, half: false, rolling: false, bonds: false };
-        let mut all = [none; 56];
+        let mut all = [none; 64];
         let mut k = 0;
         while k < 48 {
             let rolling = k >= 32;
@@ -105,8 +106,8 @@ impl Variant {
             };
             k += 1;
         }
-        while k < 56 {
-            all[k] = Variant { friction: true, dim: 2 + (k & 1) as u32, adhesion: k & 2 != 0, half: true, rolling: k & 4 != 0, bonds: true, ..none };
+        while k < 64 {
+            all[k] = Variant { friction: true, dim: 2 + (k & 1) as u32, adhesion: k & 2 != 0, rolling: k & 4 != 0, half: k & 8 != 0, bonds: true, ..none };
             k += 1;
         }
         all
