@@ -188,7 +188,7 @@ mod tests {
     }
 
     fn judge(p: &Particles<D2>, contacts: &ContactState<D2>, walls: &[Wall<D2>], max_overlap_ratio: f64, energy: Option<&EnergyBudget<D2>>) -> Option<(String, String)> {
-        let domain = Domain::<D2> { lo: D2::zero(), hi: v(0.02, 0.04), periodic: [false; 3] };
+        let domain = Domain::<D2> { lo: D2::zero(), hi: v(0.02, 0.04), periodic: [false; 3], shear: Default::default() };
         let o = observed(p, max_overlap_ratio);
         breakdown(&Checked { observation: &o, particles: p, contacts, domain: &domain, walls, max_overlap: 0.2, energy, rigid: false })
     }
@@ -205,7 +205,7 @@ mod tests {
     #[test]
     fn a_runaway_kinetic_energy_is_detected() {
         let g = v(0.0, -9.81);
-        let domain = Domain::<D2> { lo: D2::zero(), hi: v(0.02, 0.04), periodic: [false; 3] };
+        let domain = Domain::<D2> { lo: D2::zero(), hi: v(0.02, 0.04), periodic: [false; 3], shear: Default::default() };
         let none = ContactState { list: NeighborList::empty(1), slot_force: vec![], wall_force: vec![] };
         let p = grain_at(0.03, 0.0);
         let budget = EnergyBudget::new(0, &observed(&p, 0.0), &p, g, &domain);

@@ -128,7 +128,7 @@ impl<D: Dim> Hybrid<D> {
             friction: m.friction,
         };
         let lag = m.velocity_lag(self.gpu.step);
-        crate::cpu::integrate::integrate(&mut p, &resultant, &m.domain, (m.gravity, m.dt, lag, m.friction), &[]);
+        crate::cpu::integrate::integrate(&mut p, &resultant, &m.domain, (m.gravity, m.dt, lag, m.friction), (&[], 0.0));
         self.gpu.write_motion(&p)
     }
 }

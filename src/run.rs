@@ -465,7 +465,8 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     }
                     _ => e.snapshot()?,
                 };
-                let closed = servo.is_none() && e.model().walls.iter().all(|w| w.velocity == D::zero());
+                // Nothing supplies energy: no servo, no moving wall, no shear of the cell.
+                let closed = servo.is_none() && e.model().walls.iter().all(|w| w.velocity == D::zero()) && e.model().domain.shear.rate == 0.0;
                 if closed && budget.is_none() {
                     budget = Some(EnergyBudget::new(step, &o, &p, gravity, &e.model().domain));
                 }
@@ -489,7 +490,7 @@ pub fn run<D: Dim>(setup: Setup<D>, opts: &RunOptions) -> Result<RunSummary, Run
                     let anisotropy = crate::measure::anisotropy::anisotropy(&p, &m.domain, &contacts, strain_reference.axis);
                     let principal = crate::measure::anisotropy::principal_anisotropy(&p, &m.domain, &contacts);
                     series.write(&o, &measured, (&strain, &anisotropy, &principal), cd_totals).map_err(|e| (series_path.clone(), e))?;
-                    let (v, w) = velocities_at(&p, gravity, m.velocity_lag(step));
+                    let (v, w) = velocities_at(&p, (gravity, m.domain.shear.rate), m.velocity_lag(step));
                     let frame = Frame::<D> {
                         time: o.time,
                         id: &p.id,

@@ -70,6 +70,26 @@ fn neighbor_list_equals_brute_force() {
     }
 }
 
+/// Lees–Edwards: with the images across y shifted along x by δ, the list still equals brute
+/// force over the sheared minimum image, for offsets that put the images between cells and on
+/// them, in boxes of many cells and of 2 and 3 (rows reaching the whole axis).
+#[test]
+fn sheared_neighbor_list_equals_brute_force() {
+    fn check<D: Dim>(length: f64, n: usize, offset: f64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(n as u64 + 7);
+        let mut domain = cube::<D>(0.0, length, true);
+        domain.shear = sable::boundary::LeesEdwards { rate: 1.0, offset: offset * length };
+        let (x, r) = random_set::<D>(&mut rng, &domain, n, 0.1, 0.5);
+        check_against_brute_force(&domain, &x, &r, 0.07, 2);
+    }
+    for (length, n) in [(12.0, 600), (2.3, 40), (3.5, 60)] {
+        for offset in [0.37, 0.5, 0.91] {
+            check::<D2>(length, n, offset);
+            check::<D3>(length, n, offset);
+        }
+    }
+}
+
 /// A grading of span s = 0.97 (d_max/d_min ≈ 66, h(d) linear: most grains small, so a few of
 /// d_max are added): six or seven size levels, and the list still equals brute force, walled and periodic.
 fn check_wide_grading<D: Dim>(periodic: bool) {

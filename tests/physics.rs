@@ -25,7 +25,7 @@ fn engine<D: Dim>(backend: Backend, model: Model<D>, p: Particles<D>) -> Box<dyn
 fn state<D: Dim>(e: &mut Box<dyn Engine<D>>) -> (Vec<D::Vector>, Vec<D::Vector>) {
     let p = e.snapshot().unwrap();
     let lag = e.model().velocity_lag(e.step_index());
-    (p.position.clone(), velocities_at(&p, e.model().gravity, lag).0)
+    (p.position.clone(), velocities_at(&p, (e.model().gravity, e.model().domain.shear.rate), lag).0)
 }
 
 /// A scene of `examples/hard/`, built.
@@ -445,7 +445,7 @@ fn sticking_impact<D: Dim>(backend: Backend, steps_per_contact: f64) -> (f64, f6
     eng.compute_forces().unwrap();
     assert!(eng.contacts().unwrap().is_empty(), "the grain has left the wall");
     let q = eng.snapshot().unwrap();
-    let (v, w) = velocities_at(&q, D::zero(), eng.model().velocity_lag(eng.step_index()));
+    let (v, w) = velocities_at(&q, (D::zero(), 0.0), eng.model().velocity_lag(eng.step_index()));
     let n = -floor::<D>().normal;
     let slip = |v: D::Vector, w: D::AngVector| {
         let c = v + D::ang_cross(w * r, n);
@@ -519,7 +519,7 @@ fn oblique_impact<D: Dim>(backend: Backend, theta_deg: f64) -> ((f64, f64, f64, 
     eng.compute_forces().unwrap();
     assert!(eng.contacts().unwrap().is_empty(), "the sphere has left the plane at θ = {theta_deg}°");
     let q = eng.snapshot().unwrap();
-    let (v, w) = velocities_at(&q, D::zero(), eng.model().velocity_lag(eng.step_index()));
+    let (v, w) = velocities_at(&q, (D::zero(), 0.0), eng.model().velocity_lag(eng.step_index()));
     let n = -floor::<D>().normal;
     let spin = D::ang_cross(w[0] * r, n);
     let (tangential, normal) = (v[0][0], -D::dot(v[0], n));
@@ -1603,4 +1603,143 @@ fn a_hanging_column_breaks_where_its_bonds_are_weakest() {
         check_hanging_column::<D2>(b);
         check_hanging_column::<D3>(b);
     });
+}
+
+// ---- Lees–Edwards simple shear ---------------------------------------------------------------
+
+/// A periodic cube of 0.1 m sheared at γ̇ (1/s) with linear springs (k_n = 10⁴ N/m in 2D, 20 N/m
+/// in 3D: a collision of grains of 1 mm lasts some 150 steps; e_n = 0.5, μ = 0.5, no gravity),
+/// δt = 10⁻⁵ s.
+fn sheared_cell<D: Dim>(rate: f64) -> Model<D> {
+    let mat = material(if D::DIM == 2 { 1e4 } else { 20.0 }, 0.5, 0.5, RestitutionMapping::Seed);
+    let mut domain = cube::<D>(0.0, 0.1, true);
+    domain.shear.rate = rate;
+    model(&mat, domain, vec![], D::zero(), 1e-5, 2e-4)
+}
+
+/// Free grains in a sheared cell move in straight lines at their total velocity, the affine field
+/// at their start plus their fluctuation, across the sheared boundary too: after 0.2 s (a grain
+/// crosses y twice), each sits where that line's image in the cell is, to 10⁻¹² m, and its
+/// fluctuation is its total velocity less the affine field on the line, to 10⁻¹² m/s (its image
+/// in the cell moves γ̇ L_y slower per row it has crossed upwards).
+fn check_free_grains_in_a_sheared_cell<D: Dim>() {
+    let rate = 10.0;
+    let mut p = Particles::<D>::default();
+    let starts = [([0.02, 0.05, 0.05], [0.3, 1.1, 0.0]), ([0.07, 0.08, 0.03], [-0.2, -0.6, 0.1]), ([0.05, 0.02, 0.08], [0.0, 0.0, -0.2])];
+    for (x, v) in starts {
+        p.push(vec_of::<D>(&x), 1e-3, 2500.0, vec_of::<D>(&v), Default::default(), 0);
+    }
+    let m = sheared_cell::<D>(rate);
+    let centre = 0.05;
+    let total: Vec<D::Vector> = (0..3).map(|i| p.velocity[i] + m.domain.shear.affine_velocity::<D>(p.position[i], centre)).collect();
+    let start = p.position.clone();
+    let mut eng = engine(Backend::Cpu, m, p);
+    let steps = 20_000;
+    for _ in 0..steps {
+        eng.compute_forces().unwrap();
+        eng.integrate().unwrap();
+    }
+    let (x, v) = state(&mut eng);
+    let t = eng.model().time(steps);
+    let domain = eng.model().domain_at(steps);
+    for i in 0..3 {
+        let line = domain.wrap(start[i] + total[i] * t);
+        let fluctuation = total[i] - domain.shear.affine_velocity::<D>(start[i] + total[i] * t, centre);
+        eprintln!("{}D grain {i}: at {:?}, the line's image {:?}; U {:?} against {:?}", D::DIM, x[i], line, v[i], fluctuation);
+        assert!(D::norm(domain.minimum_image(x[i] - line)) < 1e-12, "{}D grain {i}: {:?} against {:?}", D::DIM, x[i], line);
+        assert!(D::norm(v[i] - fluctuation) < 1e-12, "{}D grain {i}: U {:?} against {:?}", D::DIM, v[i], fluctuation);
+    }
+}
+
+#[test]
+fn free_grains_cross_the_sheared_boundary_in_straight_lines() {
+    check_free_grains_in_a_sheared_cell::<D2>();
+    check_free_grains_in_a_sheared_cell::<D3>();
+}
+
+/// Two colliding grains (r = 1 mm, μ = 0.5, e_n = 0.5) with the same fluctuations and the same
+/// relative position, once in the middle of the sheared cell (γ̇ = 10/s) and once across its
+/// sheared boundary (one near the top, the other near the floor, where its image touches the
+/// first): the same force on the first grain at every step of the collision, to 10⁻⁹ of its
+/// largest, and the same relative motion.
+fn check_pair_across_the_boundary<D: Dim>() {
+    let r = 1e-3;
+    let run = |across: bool| {
+        let m = sheared_cell::<D>(10.0);
+        let mut p = Particles::<D>::default();
+        let (y_i, y_j) = if across { (0.1 - 0.4 * r, 1.55 * r) } else { (0.05, 0.05 + 1.95 * r) };
+        let shift = if across { m.domain.shear.offset } else { 0.0 };
+        p.push(vec_of::<D>(&[0.03, y_i, 0.05]), r, 2500.0, vec_of::<D>(&[0.05, 0.1, 0.02]), Default::default(), 0);
+        p.push(vec_of::<D>(&[0.03 + 0.4 * r - shift, y_j, 0.05]), r, 2500.0, vec_of::<D>(&[-0.05, -0.1, 0.0]), Default::default(), 0);
+        let mut eng = engine(Backend::Cpu, m, p);
+        let mut forces = vec![];
+        let mut gaps = vec![];
+        for _ in 0..400 {
+            eng.compute_forces().unwrap();
+            let q = eng.snapshot().unwrap();
+            forces.push(q.force[0]);
+            gaps.push(eng.model().domain.minimum_image(q.position[1] - q.position[0]));
+            eng.integrate().unwrap();
+        }
+        (forces, gaps)
+    };
+    let (inside, d_inside) = run(false);
+    let (across, d_across) = run(true);
+    let largest = inside.iter().map(|&f| D::norm(f)).fold(0.0, f64::max);
+    let touching = inside.iter().filter(|&&f| D::norm(f) > 0.0).count();
+    let worst = inside.iter().zip(&across).map(|(&a, &b)| D::norm(a - b)).fold(0.0, f64::max);
+    let apart = d_inside.iter().zip(&d_across).map(|(&a, &b)| D::norm(a - b)).fold(0.0, f64::max);
+    eprintln!("{}D pair across the Lees–Edwards boundary: {touching} steps in contact, largest force {largest:.3e} N, worst difference {worst:.2e} N, relative positions within {apart:.2e} m", D::DIM);
+    assert!(touching > 50 && touching < 400, "the test must span a collision ({touching} steps)");
+    assert!(worst < 1e-9 * largest, "{}D: forces differ by {worst} of {largest}", D::DIM);
+    assert!(apart < 1e-12, "{}D: relative positions differ by {apart}", D::DIM);
+}
+
+#[test]
+fn a_pair_across_the_sheared_boundary_acts_as_inside() {
+    check_pair_across_the_boundary::<D2>();
+    check_pair_across_the_boundary::<D3>();
+}
+
+/// A sheared polydisperse lattice (r = 0.9–1.1 mm, spacing 2.2 mm, jittered; 12² disks or 5³
+/// spheres) in a periodic cell at γ̇ = 10/s from rest, for a strain of 0.3: the fluctuations'
+/// momentum stays zero (the pair forces cancel across the sheared boundary as inside it, to
+/// 10⁻¹² of Σ m|U|), the grains collide, and the contact shear stress resists the shear
+/// (σ_xy γ̇ < 0 in sable's convention, compression positive: the shear does work on the grains).
+fn check_sheared_lattice<D: Dim>() {
+    let mut rng = ChaCha8Rng::seed_from_u64(19);
+    let (n, spacing) = (if D::DIM == 2 { 12usize } else { 5 }, 2.2e-3);
+    let mut m = sheared_cell::<D>(10.0);
+    m.domain.hi = vec_of::<D>(&[n as f64 * spacing; 3]);
+    let mut p = Particles::<D>::default();
+    for k in 0..n.pow(D::DIM as u32) {
+        let mut x = D::zero();
+        for a in 0..D::DIM {
+            x[a] = ((k / n.pow(a as u32)) % n) as f64 * spacing + 0.5 * spacing + rng.gen_range(-0.1e-3..0.1e-3);
+        }
+        p.push(x, rng.gen_range(0.9e-3..1.1e-3), 2500.0, D::zero(), Default::default(), 0);
+    }
+    let mut eng = CpuEngine::new(m, p);
+    let mut shear_stress = 0.0;
+    for step in 0..3000 {
+        eng.step();
+        if step >= 1500 {
+            let (q, c) = (eng.particles(), eng.contact_state());
+            let volume = eng.model.domain.volume();
+            shear_stress += sable::measure::stress::stress(&q, &eng.model.domain, &[], eng.time(), &c, volume)[0][1] / 1500.0;
+        }
+    }
+    let q = eng.particles();
+    let momentum = (0..q.len()).fold(D::zero(), |s, i| s + q.velocity[i] * q.mass(i));
+    let scale: f64 = (0..q.len()).map(|i| q.mass(i) * D::norm(q.velocity[i])).sum();
+    let contacts = eng.contacts().len();
+    eprintln!("{}D sheared lattice: |Σ m U| {:.2e} of Σ m|U| {scale:.2e}, {contacts} contacts, mean σ_xy over the last 0.15 of strain {shear_stress:.3e} Pa", D::DIM, D::norm(momentum));
+    assert!(scale > 0.0 && D::norm(momentum) < 1e-12 * scale, "{}D: momentum {:e} of {scale:e}", D::DIM, D::norm(momentum));
+    assert!(contacts > 0 && shear_stress < 0.0, "{}D: σ_xy {shear_stress} with {contacts} contacts", D::DIM);
+}
+
+#[test]
+fn a_sheared_cell_keeps_momentum_and_resists_the_shear() {
+    check_sheared_lattice::<D2>();
+    check_sheared_lattice::<D3>();
 }

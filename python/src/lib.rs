@@ -301,7 +301,7 @@ impl<D: Dim> Stepper<D> {
         self.evaluate()?;
         let p = self.evaluated_particles()?;
         let m = self.engine.model();
-        let (v, w) = sable::cpu::reduce::velocities_at(&p, m.gravity, m.velocity_lag(self.engine.step_index()));
+        let (v, w) = sable::cpu::reduce::velocities_at(&p, (m.gravity, m.domain.shear.rate), m.velocity_lag(self.engine.step_index()));
         Ok((p, v, w))
     }
 

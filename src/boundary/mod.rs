@@ -1,13 +1,16 @@
-//! Boundaries: the domain box with periodic axes ([`periodic`]), plane walls ([`wall`]) and
+//! Boundaries: the domain box with periodic axes ([`periodic`]) and their Lees–Edwards shear
+//! ([`lees_edwards`]), plane walls ([`wall`]) and
 //! their servo control ([`servo`]) and contact slots ([`wall_slots`]), and the outflow of grains
 //! that leave the domain ([`outflow`]).
 
+pub mod lees_edwards;
 pub mod outflow;
 pub mod periodic;
 pub mod servo;
 pub mod wall;
 pub mod wall_slots;
 
+pub use lees_edwards::LeesEdwards;
 pub use periodic::Domain;
 pub use wall::Wall;
 pub use wall_slots::WallSlots;

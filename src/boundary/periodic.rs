@@ -1,15 +1,32 @@
 //! The domain box and its periodic axes: wrapping and the minimum image convention.
 
+pub use super::lees_edwards::LeesEdwards;
 use crate::math::Dim;
 use serde::{Deserialize, Serialize};
 
 /// Axis-aligned box [lo, hi) in m; a periodic axis wraps positions and uses minimum images.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct Domain<D: Dim> {
     pub lo: D::Vector,
     pub hi: D::Vector,
     pub periodic: [bool; 3],
+    /// Lees–Edwards simple shear of the periodic x and y axes (none: rate 0).
+    #[serde(default)]
+    pub shear: LeesEdwards,
+}
+
+/// As derived, with the shear only where there is one: a checkpoint's record of an unsheared
+/// domain reads as before the shear was built.
+impl<D: Dim> std::fmt::Debug for Domain<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut s = f.debug_struct("Domain");
+        s.field("lo", &self.lo).field("hi", &self.hi).field("periodic", &self.periodic);
+        if self.shear != LeesEdwards::default() {
+            s.field("shear", &self.shear);
+        }
+        s.finish()
+    }
 }
 
 impl<D: Dim> Domain<D> {
@@ -21,6 +38,9 @@ impl<D: Dim> Domain<D> {
     /// rounding call (which costs a library call on baseline x86-64 and spills the caller).
     #[inline]
     pub fn minimum_image(&self, mut d: D::Vector) -> D::Vector {
+        if self.shear.offset != 0.0 {
+            d = self.shear.nearest_row::<D>(d, self.length(1));
+        }
         for a in 0..D::DIM {
             if self.periodic[a] {
                 let l = self.length(a);
@@ -35,6 +55,9 @@ impl<D: Dim> Domain<D> {
     /// floor gives 0 and x stays, without the call.
     #[inline]
     pub fn wrap(&self, mut x: D::Vector) -> D::Vector {
+        if self.shear.offset != 0.0 {
+            x = self.shear.into_row::<D>(x, self.lo[1], self.hi[1]);
+        }
         for a in 0..D::DIM {
             if self.periodic[a] {
                 let l = self.length(a);

@@ -18,18 +18,22 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// U(t + δt/2) = U(t − δt/2) + a(t) δt (a half kick δt/2 at the first step, `lag` = 0),
 /// r(t + δt) = r(t) + U(t + δt/2) δt, and the estimate U(t + δt) = U(t + δt/2) + a(t) δt/2 that
 /// the next force evaluation uses. Rotations only when `rotation` (something can spin them).
-/// Returns the largest displacement from `reference`, the positions at the list build (0 when
-/// there are none yet), as [`super::neighbors::max_displacement`] would find it after the step.
+/// With Lees–Edwards shear U is the fluctuation about the affine field u, whose Newtonian
+/// equation is dU/dt = F/m + g − L·U (SLLOD; −L·U = −γ̇ U_y e_x, from U(t − δt/2)), and the
+/// positions are advected by u too, r(t + δt) = r(t) + (U(t + δt/2) + u(r(t + δt/2))) δt.
+/// `domain` is the domain at t + δt, which wraps the positions. Returns the largest displacement from `reference`, the positions at the list
+/// build (0 when there are none yet) advected by the affine field for the `sheared` time since
+/// (s), as [`super::neighbors::max_displacement`] would find it after the step.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<D: Dim>(
     p: &mut Particles<D>,
     resultant: &Resultant<D>,
     domain: &Domain<D>,
     (gravity, dt, lag, rotation): (D::Vector, f64, f64, bool),
-    reference: &[D::Vector],
+    (reference, sheared): (&[D::Vector], f64),
 ) -> f64 {
     let motion = Motion::of(p);
-    let stage = IntegrateStage::new(&motion, *resultant, domain, (gravity, dt, lag, rotation), reference);
+    let stage = IntegrateStage::new(&motion, *resultant, domain, (gravity, dt, lag, rotation), (reference, sheared));
     (0..stage.chunks()).into_par_iter().for_each(|c| stage.chunk(c));
     stage.moved()
 }
@@ -41,6 +45,8 @@ pub struct IntegrateStage<'a, D: Dim> {
     domain: &'a Domain<D>,
     step: (D::Vector, f64, f64, bool),
     reference: &'a [D::Vector],
+    /// The time the reference has been sheared for since the build, s.
+    sheared: f64,
     /// Per chunk, the bits of its largest squared displacement.
     moved: Vec<AtomicU64>,
 }
@@ -52,7 +58,7 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
         resultant: Resultant<'a, D>,
         domain: &'a Domain<D>,
         step: (D::Vector, f64, f64, bool),
-        reference: &'a [D::Vector],
+        (reference, sheared): (&'a [D::Vector], f64),
     ) -> Self {
         let n = p.len;
         assert!(resultant.pairs.row_start.len() == n + 1 && resultant.wall_start.len() == n + 1, "a resultant of these particles");
@@ -62,6 +68,7 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
             domain,
             step,
             reference,
+            sheared,
             moved: (0..n.div_ceil(CHUNK)).map(|_| AtomicU64::new(0)).collect(),
         }
     }
@@ -73,7 +80,11 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
     /// Advances chunk c's particles.
     pub fn chunk(&self, c: usize) {
         let periodic = self.domain.periodic[..D::DIM].contains(&true);
-        let moved = if periodic { self.advance::<true>(c) } else { self.advance::<false>(c) };
+        let moved = match (periodic, self.domain.shear.rate != 0.0) {
+            (false, _) => self.advance::<false, false>(c),
+            (true, false) => self.advance::<true, false>(c),
+            (true, true) => self.advance::<true, true>(c),
+        };
         self.moved[c].store(moved.to_bits(), Ordering::Relaxed);
     }
 
@@ -83,11 +94,13 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
     }
 
     /// [`Self::chunk`], compiled for a domain with a periodic axis (`PERIODIC`: positions wrap and
-    /// displacements take the minimum image) or without one (the same arithmetic, less the tests);
-    /// returns the chunk's largest squared displacement.
+    /// displacements take the minimum image) or without one (the same arithmetic, less the tests),
+    /// and `SHEARED` (Lees–Edwards: advected by the affine field); returns the chunk's largest
+    /// squared displacement.
     #[inline(always)]
-    fn advance<const PERIODIC: bool>(&self, c: usize) -> f64 {
+    fn advance<const PERIODIC: bool, const SHEARED: bool>(&self, c: usize) -> f64 {
         let (p, domain, (gravity, dt, lag, rotation)) = (self.p, self.domain, self.step);
+        let centre = 0.5 * (domain.lo[1] + domain.hi[1]);
         let (kick, half) = (0.5 * dt + lag, 0.5 * dt);
         let chunk = c * CHUNK..(c * CHUNK + CHUNK).min(p.len);
         let inv_mass = &p.inv_mass[chunk.clone()];
@@ -99,11 +112,14 @@ impl<'a, D: Dim> IntegrateStage<'a, D> {
             // pair and wall that reads it has been evaluated.
             let (x, vh) = unsafe { (p.position.read(i), p.velocity_half.read(i)) };
             let a = force * inv_mass[l] + gravity;
+            let a = if SHEARED { a - domain.shear.relative_velocity::<D>(vh) } else { a };
             let vh_new = vh + a * kick;
-            let moved_to = x + vh_new * dt;
+            // Advected by the affine field at the step's midpoint (exact for a uniform motion).
+            let moved_to = if SHEARED { x + (vh_new + domain.shear.affine_velocity::<D>(x + vh_new * half, centre)) * dt } else { x + vh_new * dt };
             let x_new = if PERIODIC { domain.wrap(moved_to) } else { moved_to };
             if let Some(x0) = reference {
-                let d = if PERIODIC { domain.minimum_image(x_new - x0[l]) } else { x_new - x0[l] };
+                let x0 = if SHEARED { x0[l] + domain.shear.affine_velocity::<D>(x0[l], centre) * self.sheared } else { x0[l] };
+                let d = if PERIODIC { domain.minimum_image(x_new - x0) } else { x_new - x0 };
                 moved = largest(moved, D::dot(d, d));
             }
             // SAFETY: as above.

@@ -71,6 +71,8 @@ pub struct CpuEngine<D: Dim> {
     position_at_build: Vec<D::Vector>,
     /// Each wall plane's offset along its normal at the build, m.
     wall_offsets_at_build: Vec<f64>,
+    /// The step of the list's build.
+    built_at: u64,
     built: bool,
     /// The largest displacement since the build at the last check, m.
     pub(crate) displacement: f64,
@@ -98,7 +100,8 @@ pub struct CpuEngine<D: Dim> {
 
 impl<D: Dim> CpuEngine<D> {
     /// An engine at step `step` with the given particles and tangential springs.
-    pub fn with_history(model: Model<D>, particles: Particles<D>, step: u64, history: &History<D>) -> Self {
+    pub fn with_history(mut model: Model<D>, particles: Particles<D>, step: u64, history: &History<D>) -> Self {
+        model.domain = model.domain_at(step);
         let n = particles.len();
         let nw = model.walls.len();
         let grid = Hierarchy::new(&model.domain, &particles.radius, model.skin);
@@ -146,6 +149,7 @@ impl<D: Dim> CpuEngine<D> {
             forces_in_slots: false,
             position_at_build: vec![],
             wall_offsets_at_build: vec![],
+            built_at: 0,
             built: false,
             lookahead: 0.0,
             apart_since_build: 0,
@@ -173,16 +177,22 @@ impl<D: Dim> CpuEngine<D> {
     /// largest displacement since the build, ∞ when it builds now.
     fn update_list(&mut self) -> f64 {
         let t = self.time();
+        self.model.domain = self.model.domain_at(self.step);
         if self.built {
             // Leap-frog's integrate found it; Gear and contact dynamics move the grains elsewhere.
+            let sheared = t - self.model.time(self.built_at);
             let moved = self.moved.take().unwrap_or_else(|| {
                 let t0 = self.stopwatch.start();
-                let moved = neighbors::max_displacement(&self.model.domain, &self.particles.position, &self.position_at_build);
+                let moved = neighbors::max_displacement(&self.model.domain, &self.particles.position, (&self.position_at_build, sheared));
                 self.stopwatch.stop("max_displacement", t0);
                 moved
             });
             self.displacement = moved;
-            if moved + self.model.wall_displacement(&self.wall_offsets_at_build, t) + self.lookahead <= 0.5 * self.model.skin {
+            // Lees–Edwards: two listed grains drift apart by at most γ̇ t (r_i + r_j + skin) in t,
+            // and the reference's affine path parts from a grain's by γ̇ t times its own move.
+            let reach = 2.0 * self.grid.levels.last().map_or(0.0, |l| l.reach) + 2.0 * self.model.skin;
+            let drift = 0.5 * self.model.domain.shear.rate.abs() * sheared * reach;
+            if moved + drift + self.model.wall_displacement(&self.wall_offsets_at_build, t) + self.lookahead <= 0.5 * self.model.skin {
                 self.moved_since_build = neighbors::largest(self.moved_since_build, moved);
                 return 2.0 * self.moved_since_build;
             }
@@ -219,6 +229,7 @@ impl<D: Dim> CpuEngine<D> {
         }
         self.pair_slots = neighbors::PairSlots::of(&self.list, &self.order.index, &m.domain, &p.position, &p.radius);
         self.position_at_build = self.particles.position.clone();
+        self.built_at = self.step;
         self.reach_walls(t, &old_walls, &cells.particles);
         self.stopwatch.stop("neighbors", t0);
         self.wall_offsets_at_build = self.model.wall_offsets(t);
@@ -343,7 +354,8 @@ impl<D: Dim> CpuEngine<D> {
         let (pair_sums, (wall_start, wall_force, wall_torque)) = unsafe { (pairs.slot_sums(), walls.slot_sums()) };
         let resultant = forces::Resultant { pairs: pair_sums, wall_start, wall_force, wall_torque, friction: m.friction };
         let kinematics = (m.gravity, m.dt, lag, m.friction);
-        let stage = integrate::IntegrateStage::new(&motion, resultant, &m.domain, kinematics, &self.position_at_build);
+        let (after, sheared) = (m.domain_at(self.step + 1), m.time(self.step + 1) - m.time(self.built_at));
+        let stage = integrate::IntegrateStage::new(&motion, resultant, &after, kinematics, (&self.position_at_build, sheared));
         sweep::sweep(pairs.chunks(), &|c| pairs.chunk(c), &|c| {
             walls.chunk(c);
             stage.chunk(c);
@@ -352,6 +364,7 @@ impl<D: Dim> CpuEngine<D> {
         self.apart_since_build += pairs.apart();
         self.forces_in_slots = true;
         self.step += 1;
+        self.model.domain = self.model.domain_at(self.step);
         self.stopwatch.stop("sweep", t0);
         true
     }
@@ -508,9 +521,10 @@ impl<D: Dim> CpuEngine<D> {
         match m.integrator {
             Integrator::LeapFrog => {
                 let (lag, reference) = (m.velocity_lag(self.step), &self.position_at_build);
+                let (after, sheared) = (m.domain_at(self.step + 1), m.time(self.step + 1) - m.time(self.built_at));
                 let mut p = std::mem::take(&mut self.particles);
                 let kinematics = (m.gravity, m.dt, lag, m.friction);
-                self.moved = Some(integrate::integrate(&mut p, &self.resultant(), &m.domain, kinematics, reference));
+                self.moved = Some(integrate::integrate(&mut p, &self.resultant(), &after, kinematics, (reference, sheared)));
                 self.particles = p;
             }
             Integrator::Gear => {
@@ -521,6 +535,7 @@ impl<D: Dim> CpuEngine<D> {
         }
         self.stopwatch.stop("integrate", t0);
         self.step += 1;
+        self.model.domain = self.model.domain_at(self.step);
     }
 
     /// New wall positions and velocities (same walls, same order), from the next step on. The
@@ -604,7 +619,7 @@ impl<D: Dim> CpuEngine<D> {
     /// U(t) and ω(t) of every particle in input order (after [`Self::compute_forces`]).
     pub fn velocities_at_step(&self) -> (Vec<D::Vector>, Vec<D::AngVector>) {
         let (force, torque) = self.stored_forces();
-        let (v, w) = reduce::velocities_with(&self.particles, (&force, &torque), self.model.gravity, self.model.velocity_lag(self.step));
+        let (v, w) = reduce::velocities_with(&self.particles, (&force, &torque), (self.model.gravity, self.model.domain.shear.rate), self.model.velocity_lag(self.step));
         (self.order.export(&v), self.order.export(&w))
     }
 

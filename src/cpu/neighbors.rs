@@ -42,7 +42,7 @@ pub fn neighbors<D: Dim>(
             let (mut partners, mut ends) = (Vec::with_capacity(4 * rows.len()), Vec::with_capacity(rows.len()));
             for i in rows {
                 let (xi, ri) = (position[i], radius[i]);
-                grid.for_each_candidate_run(xi, ri, |first, count, own| {
+                grid.for_each_candidate_run(xi, ri, domain.shear.offset, |first, count, own| {
                     let (a, b) = (cells.cell_start[first as usize], cells.cell_start[(first + count) as usize]);
                     let a = if own { a.max(i as u32 + 1) } else { a };
                     for j in a..b {
@@ -218,13 +218,15 @@ pub fn list_of<D: Dim>(grid: &Hierarchy<D>, domain: &Domain<D>, position: &[D::V
     order.export_list(&list).0
 }
 
-/// Largest displacement (m) of a particle since `reference`, minimum image on periodic axes:
-/// the list is rebuilt once this plus the walls' own displacement exceeds half the skin.
-pub fn max_displacement<D: Dim>(domain: &Domain<D>, position: &[D::Vector], reference: &[D::Vector]) -> f64 {
+/// Largest displacement (m) of a particle since `reference`, minimum image on periodic axes, the
+/// reference advected by the Lees–Edwards affine field for the `sheared` time since (s): the list
+/// is rebuilt once this plus the walls' own displacement exceeds half the skin.
+pub fn max_displacement<D: Dim>(domain: &Domain<D>, position: &[D::Vector], (reference, sheared): (&[D::Vector], f64)) -> f64 {
+    let centre = 0.5 * (domain.lo[1] + domain.hi[1]);
     position
         .par_iter()
         .zip(reference.par_iter())
-        .map(|(&x, &x0)| squared_distance(domain, x, x0))
+        .map(|(&x, &x0)| squared_distance(domain, x, x0 + domain.shear.affine_velocity::<D>(x0, centre) * sheared))
         .reduce(|| 0.0, largest)
         .sqrt()
 }

@@ -76,7 +76,7 @@ pub fn reduce<D: Dim>(p: &Particles<D>, q: &ReduceInput<D>) -> Observation<D> {
     let (index, slot_of) = (&q.order.index, &q.order.slot_of);
     let ke_trans = chunked_sum(p.len(), |k| {
         let i = slot_of[k] as usize;
-        let v = velocity_at(p, q.force, q.gravity, q.lag, i);
+        let v = velocity_at(p, q.force, (q.gravity, q.domain.shear.rate), q.lag, i);
         0.5 * D::dot(v, v) / p.inv_mass[i]
     });
     let ke_rot = chunked_sum(p.len(), |k| {
@@ -153,27 +153,36 @@ impl<D: Dim> std::ops::Add for Sum<D> {
     }
 }
 
-/// U(t) and ω(t) of every particle once F(t) is known (`p.force`, `p.torque`).
-pub fn velocities_at<D: Dim>(p: &Particles<D>, gravity: D::Vector, lag: f64) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-    velocities_with(p, (&p.force, &p.torque), gravity, lag)
+/// U(t) and ω(t) of every particle once F(t) is known (`p.force`, `p.torque`), under gravity
+/// and a Lees–Edwards shear rate (1/s, 0: none): `field`.
+pub fn velocities_at<D: Dim>(p: &Particles<D>, field: (D::Vector, f64), lag: f64) -> (Vec<D::Vector>, Vec<D::AngVector>) {
+    velocities_with(p, (&p.force, &p.torque), field, lag)
 }
 
 /// U(t) and ω(t) of every particle from the force and torque F(t) on each.
 pub fn velocities_with<D: Dim>(
     p: &Particles<D>,
     (force, torque): (&[D::Vector], &[D::AngVector]),
-    gravity: D::Vector,
+    field: (D::Vector, f64),
     lag: f64,
 ) -> (Vec<D::Vector>, Vec<D::AngVector>) {
-    let v = (0..p.len()).map(|i| velocity_at(p, force, gravity, lag, i)).collect();
+    let v = (0..p.len()).map(|i| velocity_at(p, force, field, lag, i)).collect();
     let w = (0..p.len()).map(|i| angular_velocity_at(p, torque, lag, i)).collect();
     (v, w)
 }
 
-/// U(t) of particle i once F(t) is known: U(t − lag) + a(t) lag.
+/// U(t) of particle i once F(t) is known: U(t − lag) + a(t) lag, a = F/m + g, and with a shear
+/// rate γ̇ the fluctuation's −γ̇ U_y e_x (`cpu::integrate`).
 #[inline]
-fn velocity_at<D: Dim>(p: &Particles<D>, force: &[D::Vector], gravity: D::Vector, lag: f64, i: usize) -> D::Vector {
-    p.velocity_half[i] + (force[i] * p.inv_mass[i] + gravity) * lag
+fn velocity_at<D: Dim>(p: &Particles<D>, force: &[D::Vector], (gravity, shear): (D::Vector, f64), lag: f64, i: usize) -> D::Vector {
+    let vh = p.velocity_half[i];
+    let a = force[i] * p.inv_mass[i] + gravity;
+    if shear == 0.0 {
+        return vh + a * lag;
+    }
+    let mut sllod = D::zero();
+    sllod[0] = shear * vh[1];
+    vh + (a - sllod) * lag
 }
 
 /// ω(t) of particle i once the torque at t is known.

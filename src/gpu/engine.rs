@@ -90,6 +90,9 @@ impl<D: Dim> GpuEngine<D> {
         if model.integrator == crate::model::Integrator::Gear {
             return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
         }
+        if model.domain.shear.rate != 0.0 {
+            return Err(GpuError::Unsupported("Lees–Edwards shear (the CPU runs it: --backend cpu)".into()));
+        }
         Ok(())
     }
 

@@ -26,8 +26,8 @@ pub struct Measurements {
     /// The measurements in the box of `[measure] region`, where one is given.
     pub region: Option<Region>,
     pub network: network::Network,
-    /// I = ε̇ d √(ρ/p), ε̇ the walls' largest strain rate, d and ρ the mean diameter and density
-    /// (0 without moving walls or without pressure).
+    /// I = ε̇ d √(ρ/p), ε̇ the walls' largest strain rate or the Lees–Edwards shear rate γ̇, d and
+    /// ρ the mean diameter and density (0 without either or without pressure).
     pub inertial_number: f64,
 }
 
@@ -71,7 +71,7 @@ pub fn measure<D: Dim>(
     let volume = crate::boundary::servo::box_volume(domain, walls, time);
     let s = stress::stress(p, domain, walls, time, c, volume);
     let (pressure, deviator, sin_phi) = stress::invariants(&s, D::DIM);
-    let rate = crate::boundary::servo::strain_rate(domain, walls, time);
+    let rate = crate::boundary::servo::strain_rate(domain, walls, time).max(domain.shear.rate.abs());
     let n = p.len() as f64;
     let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n;
     let mass: f64 = p.inv_mass.iter().map(|m| 1.0 / m).sum();

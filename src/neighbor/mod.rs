@@ -93,24 +93,42 @@ impl<D: Dim> Grid<D> {
     /// Calls `visit(first, count)` for the runs of consecutive cells (in the linear order) that
     /// together hold each distinct cell with positions within `h` of `x` (per axis) once: a run
     /// per row of cells along the first axis, two where the row wraps around a periodic axis.
+    /// With a Lees–Edwards `shift` δ ≠ 0 (m), a row reached across the y boundary is searched
+    /// about x ∓ δ, where its images lie ([`crate::boundary::LeesEdwards`]); where the rows
+    /// reached cover the whole y axis, whole rows are searched.
     #[inline]
-    pub fn for_each_run_within(&self, x: D::Vector, h: f64, mut visit: impl FnMut(u32, u32)) {
-        let r: [(i64, i64); 3] = std::array::from_fn(|a| self.axis_range(a, if a < D::DIM { x[a] } else { 0.0 }, h));
+    pub fn for_each_run_within(&self, x: D::Vector, h: f64, shift: f64, mut visit: impl FnMut(u32, u32)) {
+        let mut r: [(i64, i64); 3] = std::array::from_fn(|a| self.axis_range(a, if a < D::DIM { x[a] } else { 0.0 }, h));
+        let (n_x, n_y) = (self.dims[0] as i64, self.dims[1] as i64);
+        let sheared = shift != 0.0 && r[1].1 < n_y;
+        if shift != 0.0 && !sheared {
+            r[0] = (0, n_x);
+        }
+        // A run of `count` cells along x from `first` (wrapped once), in row `row`.
+        let mut runs = |row: u32, (first, count): (i64, i64)| {
+            let (first, count) = (first.rem_euclid(n_x) as u32, count as u32);
+            let before_end = self.dims[0] - first;
+            if count <= before_end {
+                visit(row + first, count);
+            } else {
+                visit(row + first, before_end);
+                visit(row, count - before_end);
+            }
+        };
         // Each axis's first cell wrapped once; the next ones step on and wrap by a comparison
         // (a range holds each cell of its axis at most once).
         let first: [u32; 3] = std::array::from_fn(|a| r[a].0.rem_euclid(self.dims[a] as i64) as u32);
         let step = |a: usize, k: u32| if k + 1 == self.dims[a] { 0 } else { k + 1 };
-        let (count, before_end) = (r[0].1 as u32, self.dims[0] - first[0]);
         let mut z = first[2];
         for _ in 0..r[2].1 {
             let mut y = first[1];
-            for _ in 0..r[1].1 {
+            for raw in r[1].0..r[1].0 + r[1].1 {
                 let row = self.linear([0, y, z]);
-                if count <= before_end {
-                    visit(row + first[0], count);
+                let across = raw.div_euclid(n_y);
+                if sheared && across != 0 {
+                    runs(row, self.axis_range(0, x[0] - across as f64 * shift, h));
                 } else {
-                    visit(row + first[0], before_end);
-                    visit(row, count - before_end);
+                    runs(row, r[0]);
                 }
                 y = step(1, y);
             }
@@ -206,15 +224,15 @@ impl<D: Dim> Hierarchy<D> {
     /// Calls `visit(first, count, own)` with runs of consecutive cells (concatenated indices) that
     /// hold, once each, every cell of the grain's own and finer levels that may hold a partner of
     /// a grain of radius `r` at `x`: per level, the cells within (r + R_ℓ + skin) of x; `own`
-    /// marks the grain's own level. A pair of different levels is
+    /// marks the grain's own level; `shift` the domain's Lees–Edwards offset. A pair of different levels is
     /// found from the coarser grain and a pair in one level from both (keep the higher index):
     /// each pair once, and a small grain never walks the cells of the coarse levels.
     #[inline]
-    pub fn for_each_candidate_run(&self, x: D::Vector, r: f64, mut visit: impl FnMut(u32, u32, bool)) {
+    pub fn for_each_candidate_run(&self, x: D::Vector, r: f64, shift: f64, mut visit: impl FnMut(u32, u32, bool)) {
         let own = self.level_index(r);
         for (l, level) in self.levels[..=own].iter().enumerate() {
             let h = (r + level.reach + self.skin) * REACH_MARGIN;
-            level.grid.for_each_run_within(x, h, |first, count| visit(level.first_cell + first, count, l == own));
+            level.grid.for_each_run_within(x, h, shift, |first, count| visit(level.first_cell + first, count, l == own));
         }
     }
 }

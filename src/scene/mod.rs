@@ -274,7 +274,16 @@ impl Scene {
             }
             periodic[..D::DIM].copy_from_slice(p);
         }
-        let domain = Domain::<D> { lo, hi, periodic };
+        let mut domain = Domain::<D> { lo, hi, periodic, shear: Default::default() };
+        if let Some(shear) = &s.shear {
+            if !(periodic[0] && periodic[1]) {
+                return Err(self.err("shear", "Lees–Edwards shear needs a domain periodic along x and y (domain.periodic)"));
+            }
+            if !shear.rate.is_finite() {
+                return Err(self.err("shear.rate", format!("must be finite, got {}", shear.rate)));
+            }
+            domain.shear.rate = shear.rate;
+        }
         let gravity = opt_vector("gravity", &s.gravity)?;
 
         // Materials.
@@ -744,6 +753,17 @@ impl Scene {
         let integrator = s.time.integrator.unwrap_or_default();
         if integrator == crate::model::Integrator::Gear && method != Method::Md {
             return Err(self.err("time.integrator", "\"gear\" integrates MD; contact dynamics has its own scheme"));
+        }
+        if s.shear.is_some() {
+            // What the sheared cell is built for so far.
+            let refused = [
+                (method != Method::Md, "method = \"cd\" (contact dynamics)"),
+                (integrator != crate::model::Integrator::LeapFrog, "time.integrator = \"gear\""),
+                (!walls.is_empty(), "[[wall]] (a sheared cell has no walls)"),
+            ];
+            if let Some((_, what)) = refused.iter().find(|r| r.0) {
+                return Err(self.err("shear", format!("Lees–Edwards shear runs in MD with leap-frog on a wall-less cell: not with {what} yet")));
+            }
         }
         let dt = match (s.time.dt, s.time.steps_per_contact) {
             (Some(dt), None) => positive("time.dt", dt)?,

@@ -46,6 +46,17 @@ pub struct SceneFile {
     pub measure: MeasureSpec,
     /// When the touching grains of materials with bond strengths are bonded.
     pub bonds: Option<BondsSpec>,
+    /// Lees–Edwards simple shear of the periodic cell.
+    pub shear: Option<ShearSpec>,
+}
+
+/// Simple shear of a cell periodic along x and y by Lees–Edwards images
+/// (`boundary::lees_edwards`): the affine field u = γ̇ (y − y_c) e_x.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShearSpec {
+    /// γ̇, 1/s.
+    pub rate: f64,
 }
 
 /// Cohesive bonds (`contact::bond`): formed once, between every pair of bonding materials that
