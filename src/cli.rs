@@ -348,6 +348,9 @@ fn check<D: Dim>(scene: &Scene, backend: Backend) -> Result<(), RunError> {
     println!("mass            {m_min:.4e} .. {m_max:.4e} kg (total {:.4e} kg)", masses.iter().sum::<f64>());
     println!("materials       {}", s.materials.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "));
     println!("walls           {}", m.walls.len());
+    if m.domain.shear.rate != 0.0 {
+        println!("shear           Lees–Edwards, γ̇ = {:.4e} 1/s (u = γ̇ (y − y_c) e_x; velocities reported as fluctuations; the CPU runs it)", m.domain.shear.rate);
+    }
     let friction = match (m.friction, m.cd().is_some()) {
         (true, false) => "yes (tangential springs kept)",
         (true, true) => "yes (Coulomb cone; rotations integrated)",
@@ -360,7 +363,10 @@ fn check<D: Dim>(scene: &Scene, backend: Backend) -> Result<(), RunError> {
         laws.push("adhesion".into());
     }
     if m.pairs.has_rolling() {
-        laws.push("rolling resistance (MD)".into());
+        laws.push("rolling resistance".into());
+    }
+    if m.pairs.has_bonds() {
+        laws.push("cohesive bonds".into());
     }
     println!("contact law     {}", laws.join(", "));
     match m.cd() {
