@@ -1743,3 +1743,47 @@ fn a_sheared_cell_keeps_momentum_and_resists_the_shear() {
     check_sheared_lattice::<D2>();
     check_sheared_lattice::<D3>();
 }
+
+/// The list under shear misses no contact: the sheared lattice of [`check_sheared_lattice`] at
+/// γ̇ = 100/s to a strain of 2 (the rebuild criterion's affine drift at work), every 10 steps each
+/// pair that overlaps over the sheared minimum image (brute force) is in the engine's list.
+fn check_sheared_contacts<D: Dim>() {
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let (n, spacing) = (if D::DIM == 2 { 12usize } else { 5 }, 2.0e-3);
+    let mut m = sheared_cell::<D>(100.0);
+    m.domain.hi = vec_of::<D>(&[n as f64 * spacing; 3]);
+    let mut p = Particles::<D>::default();
+    for k in 0..n.pow(D::DIM as u32) {
+        let mut x = D::zero();
+        for a in 0..D::DIM {
+            x[a] = ((k / n.pow(a as u32)) % n) as f64 * spacing + 0.5 * spacing + rng.gen_range(-0.1e-3..0.1e-3);
+        }
+        p.push(x, rng.gen_range(0.85e-3..1.0e-3), 2500.0, D::zero(), Default::default(), 0);
+    }
+    let mut eng = CpuEngine::new(m, p);
+    let (mut checked, mut most) = (0, 0);
+    for step in 0..2000 {
+        eng.compute_forces();
+        if step % 10 == 0 {
+            let (q, (list, _)) = (eng.particles(), eng.list());
+            let domain = eng.model.domain;
+            let overlapping: Vec<(usize, usize)> = (0..q.len())
+                .flat_map(|i| (i + 1..q.len()).map(move |j| (i, j)))
+                .filter(|&(i, j)| D::norm(domain.minimum_image(q.position[j] - q.position[i])) < q.radius[i] + q.radius[j])
+                .collect();
+            for &(i, j) in &overlapping {
+                assert!(list.row(i).any(|k| list.partner[k] as usize == j), "{}D step {step}: the overlapping pair ({i}, {j}) is not listed", D::DIM);
+            }
+            (checked, most) = (checked + 1, most.max(overlapping.len()));
+        }
+        eng.integrate();
+    }
+    eprintln!("{}D sheared contacts: {checked} checks, up to {most} overlapping pairs, {} list builds", D::DIM, eng.rebuilds);
+    assert!(most > 10, "the test must exercise contacts ({most})");
+}
+
+#[test]
+fn a_sheared_list_misses_no_contact() {
+    check_sheared_contacts::<D2>();
+    check_sheared_contacts::<D3>();
+}
