@@ -67,12 +67,18 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         let vj = vel[j];
         let a_i = lever(xi.w, overlap);
         let a_j = lever(xj.w, overlap);
-        let v_rel = contact_velocity(vi.xyz, wi.xyz, a_i, vj.xyz, omega[j].xyz, a_j, n);
+        var v_rel = contact_velocity(vi.xyz, wi.xyz, a_i, vj.xyz, omega[j].xyz, a_j, n);
+        var affine = vec3<f32>(0.0);
+        if (params.shear_rate != 0.0) {
+            // Lees–Edwards: L·(x_i − x_j).
+            affine = affine_relative(d);
+            v_rel = v_rel - affine;
+        }
         var s = vec3<f32>(0.0);
         var moved = vec3<f32>(0.0);
         if (FRICTION) {
             s = spring[h].xyz;
-            moved = contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a_i, vel_half[j].xyz, omega_half[j].xyz, a_j, n)
+            moved = (contact_velocity(vel_half[i].xyz, omega_half[i].xyz, a_i, vel_half[j].xyz, omega_half[j].xyz, a_j, n) - affine)
                 * params.increment;
         }
         let p = pairs[pair_params(mi, material[j])];

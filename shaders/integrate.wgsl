@@ -1,5 +1,6 @@
 // Leap-frog (seed): one invocation per particle. U(t+δt/2) = U(t−lag) + a(t)(δt/2 + lag),
-// r(t+δt) = r(t) + U(t+δt/2)δt (wrapped on periodic axes), U(t+δt) ≈ U(t+δt/2) + a(t)δt/2.
+// r(t+δt) = r(t) + U(t+δt/2)δt (wrapped on periodic axes), U(t+δt) ≈ U(t+δt/2) + a(t)δt/2;
+// with Lees–Edwards shear a gains −L·U and r the affine field's advection (src/cpu/integrate.rs).
 // U(t+δt/2) and r are compensated sums (pos + pos_lo, vel_half + vel_half_lo). Then the rebuild
 // check's largest displacement since the list build (flags[0], as in neighbors' max_displacement).
 // keep in sync with src/cpu/integrate.rs
@@ -37,13 +38,23 @@ fn integrate(
 fn step_particle(i: u32) -> u32 {
     let kick = 0.5 * params.dt + params.lag;
     let v = vel[i];
-    let a = force[i].xyz * v.w + params.gravity.xyz;
+    var a = force[i].xyz * v.w + params.gravity.xyz;
+    let sheared = params.shear_rate != 0.0;
+    if (sheared) {
+        // The fluctuation's −L·U (SLLOD), from U(t − δt/2).
+        a = a - affine_relative(vel_half[i].xyz);
+    }
     let u = compensated_add(vel_half[i].xyz, vel_half_lo[i].xyz, a * kick);
     vel_half[i] = vec4<f32>(u.hi, 0.0);
     vel_half_lo[i] = vec4<f32>(u.lo, 0.0);
     let vh = u.hi + u.lo;
     let x = pos[i];
-    let r = compensated_add(x.xyz, pos_lo[i].xyz, vh * params.dt);
+    var advance = vh * params.dt;
+    if (sheared) {
+        // Advected by the affine field at the step's midpoint.
+        advance = (vh + affine_velocity(x.xyz + pos_lo[i].xyz + vh * (0.5 * params.dt))) * params.dt;
+    }
+    let r = compensated_add(x.xyz, pos_lo[i].xyz, advance);
     let moved = wrap(r.hi);
     pos[i] = vec4<f32>(moved, x.w);
     pos_lo[i] = vec4<f32>(r.lo, 0.0);

@@ -54,14 +54,26 @@ fn visit_candidates(i: u32, write: bool) {
     for (var l = 0u; l <= own; l++) {
         let level = params.levels[l];
         let h = (xi.w + level.cell_size.w + params.skin) * REACH_MARGIN;
-        let rx = axis_range(level, 0u, xi.x, h);
+        var rx = axis_range(level, 0u, xi.x, h);
         let ry = axis_range(level, 1u, xi.y, h);
         let rz = axis_range(level, 2u, xi.z, h);
+        // Lees–Edwards (src/neighbor/mod.rs, for_each_run_within): a row across the y boundary
+        // is searched about x ∓ δ; rows that reach the whole y axis search whole rows.
+        let shift = params.shear_offset;
+        let sheared = shift != 0.0 && ry.y < i32(level.dims.y);
+        if (shift != 0.0 && !sheared) {
+            rx = vec2<i32>(0, i32(level.dims.x));
+        }
         for (var kz = rz.x; kz < rz.x + rz.y; kz++) {
             let cz = wrap_cell(kz, level.dims.z);
             for (var ky = ry.x; ky < ry.x + ry.y; ky++) {
                 let cy = wrap_cell(ky, level.dims.y);
-                for (var kx = rx.x; kx < rx.x + rx.y; kx++) {
+                var row = rx;
+                let across = select(0, select(1, -1, ky < 0), ky < 0 || ky >= i32(level.dims.y));
+                if (sheared && across != 0) {
+                    row = axis_range(level, 0u, xi.x - f32(across) * shift, h);
+                }
+                for (var kx = row.x; kx < row.x + row.y; kx++) {
                     let cx = wrap_cell(kx, level.dims.x);
                     let cell = level.dims.w + cx + level.dims.x * (cy + level.dims.y * cz);
                     for (var j = cell_start[cell]; j < cell_start[cell + 1u]; j++) {

@@ -60,7 +60,11 @@ var<workgroup> tile: array<f32, 256>;
 fn own_columns(i: u32) -> array<f32, 5> {
     let xi = pos[i];
     let inv_m = vel[i].w;
-    let v = vel_half[i].xyz + (force[i].xyz * inv_m + params.gravity.xyz) * params.lag;
+    var a = force[i].xyz * inv_m + params.gravity.xyz;
+    if (params.shear_rate != 0.0) {
+        a = a - affine_relative(vel_half[i].xyz);
+    }
+    let v = vel_half[i].xyz + a * params.lag;
     let w = omega_half[i].xyz + torque[i].xyz * (omega[i].w * params.lag);
     var acc = Terms(0.0, 0.0, 0.0);
     for (var k = row_start[i]; k < row_start[i + 1u]; k++) {

@@ -349,7 +349,7 @@ fn check<D: Dim>(scene: &Scene, backend: Backend) -> Result<(), RunError> {
     println!("materials       {}", s.materials.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "));
     println!("walls           {}", m.walls.len());
     if m.domain.shear.rate != 0.0 {
-        println!("shear           Lees–Edwards, γ̇ = {:.4e} 1/s (u = γ̇ (y − y_c) e_x; velocities reported as fluctuations; the CPU runs it)", m.domain.shear.rate);
+        println!("shear           Lees–Edwards, γ̇ = {:.4e} 1/s (u = γ̇ (y − y_c) e_x; velocities reported as fluctuations)", m.domain.shear.rate);
     }
     let friction = match (m.friction, m.cd().is_some()) {
         (true, false) => "yes (tangential springs kept)",

@@ -674,21 +674,18 @@ fn rolling_resistance_runs_and_resumes() {
     }
 }
 
-/// A Lees–Edwards sheared cell (`examples/shear_2d.toml`, 0.05 s): `run` picks the CPU with a
-/// notice, a resumed run equals the uninterrupted one bit for bit (the images' offset follows
-/// from the step), and what the sheared cell is not built for is refused with the reason: the
-/// GPU, contact dynamics, walls, a cell not periodic along x and y.
+/// A Lees–Edwards sheared cell (`examples/shear_2d.toml`, 0.05 s): a resumed run equals the
+/// uninterrupted one bit for bit on each backend (the images' offset follows from the step), and
+/// what the sheared cell is not built for is refused with the reason: contact dynamics, walls, a
+/// cell not periodic along x and y.
 #[test]
-fn a_sheared_cell_runs_on_the_cpu_and_resumes() {
+fn a_sheared_cell_runs_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
     let scene = include_str!("../examples/shear_2d.toml").replace("duration = 0.5", "duration = 0.02").replace("output_interval = 0.025", "output_interval = 0.005");
-    let o = sable(&["run", &write(dir.path(), "auto.toml", &scene), "--out", dir.path().join("auto").to_str().unwrap(), "--frames", "none"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success() && err.contains("Lees–Edwards shear (the CPU runs it"), "{err}");
-    let [_, end] = assert_resumes_bit_for_bit(dir.path(), &scene, (0.03, 0.05), "cpu", "shear");
-    assert!(end.particles.velocity.iter().any(|v| v.x != 0.0), "the shear moves the grains");
-    let o = sable(&["run", &write(dir.path(), "gpu.toml", &scene), "--out", dir.path().join("gpu").to_str().unwrap(), "--backend", "gpu"]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("Lees–Edwards shear"));
+    for backend in backends("a_sheared_cell_runs_and_resumes") {
+        let [_, end] = assert_resumes_bit_for_bit(dir.path(), &scene, (0.03, 0.05), backend, &format!("shear_{backend}"));
+        assert!(end.particles.velocity.iter().any(|v| v.x != 0.0), "{backend}: the shear moves the grains");
+    }
     let refused = |name: &str, text: &str, reason: &str| {
         let o = sable(&["check", &write(dir.path(), name, text)]);
         let err = String::from_utf8_lossy(&o.stderr).to_string();

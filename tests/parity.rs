@@ -539,6 +539,53 @@ fn gpu_resume_equals_uninterrupted_run() {
     assert!(whole.snapshot().unwrap() == resumed.snapshot().unwrap(), "resumed GPU run differs");
 }
 
+/// A sheared packing (Lees–Edwards, γ̇ = 50/s, no gravity; the random frictional packing of
+/// [`packing`], periodic, its overlaps included: 150 disks or 800 spheres) on both backends for
+/// 300 steps from step 3700 (the images shifted by 0.37 L_x) and identical input: velocities to 10⁻⁴ of their scale, positions to 10⁻⁹ m plus
+/// 10⁻⁶ of the fastest grain's path (f32 against f64), and the same contacts.
+fn check_sheared<D: Dim>() {
+    let (mut model, p, _) = packing::<D>(true, if D::DIM == 2 { 150 } else { 800 }, 13);
+    (model.domain.shear.rate, model.gravity) = (50.0, D::zero());
+    // From step 3700, where the images are shifted by 0.37 L_x, several cells.
+    let start = 3700;
+    let mut cpu = CpuEngine::with_history(model.clone(), p.clone(), start, &Default::default());
+    let mut gpu = GpuEngine::with_history(model, p, start, &Default::default()).unwrap();
+    for _ in 0..300 {
+        cpu.step();
+        gpu.step().unwrap();
+    }
+    let (g, c) = (gpu.snapshot().unwrap(), cpu.particles());
+    let scale = c.velocity.iter().map(|&v| D::norm(v)).fold(0.0, f64::max);
+    let dv = worst((0..g.len()).map(|i| D::norm(c.velocity[i] - g.velocity[i])));
+    let dx = worst((0..g.len()).map(|i| D::norm(cpu.model.domain.minimum_image(c.position[i] - g.position[i]))));
+    let (nc, ng) = (cpu.contacts().len(), gpu.contacts().unwrap().len());
+    eprintln!("{}D sheared: GPU − CPU |Δv| {dv:.2e} of {scale:.2e} m/s, |Δx| {dx:.2e} m, contacts {nc} and {ng}", D::DIM);
+    assert!(dv < 1e-4 * scale, "{}D velocities differ by {dv}", D::DIM);
+    // f32's 10⁻⁶ or so of the distance the fastest grain went (its overlaps push it off at m/s).
+    let went = scale * 300.0 * cpu.model.dt;
+    assert!(dx < 1e-9 + 1e-6 * went, "{}D positions differ by {dx} (the fastest went {went} m)", D::DIM);
+    assert!(nc > 20 && nc == ng, "{}D contacts {nc} and {ng}", D::DIM);
+    // The GPU's list holds every pair that overlaps across the sheared boundary too.
+    let (list, _, _) = gpu.list().unwrap();
+    let domain = gpu.model.domain;
+    let crossing = (0..g.len())
+        .flat_map(|i| (0..g.len()).map(move |j| (i, j)))
+        .filter(|&(i, j)| i != j && D::norm(domain.minimum_image(g.position[j] - g.position[i])) < g.radius[i] + g.radius[j])
+        .inspect(|&(i, j)| assert!(list.row(i).any(|k| list.partner[k] as usize == j), "{}D: the GPU's list misses ({i}, {j})", D::DIM))
+        .filter(|&(i, j)| (g.position[j][1] - g.position[i][1]).abs() > 0.5 * domain.length(1))
+        .count();
+    assert!(crossing > 0, "{}D: the test must exercise pairs across the sheared boundary", D::DIM);
+}
+
+#[test]
+fn sheared_cell_matches_cpu() {
+    if !gpu_available("sheared_cell_matches_cpu") {
+        return;
+    }
+    check_sheared::<D2>();
+    check_sheared::<D3>();
+}
+
 /// The same model with contact dynamics: Jacobi with exactly `iterations` per step (one check, at
 /// the end) unless `tolerance` stops it first.
 fn with_cd<D: Dim>(mut m: Model<D>, dt: f64, iterations: u32, tolerance: f64) -> Model<D> {

@@ -1620,9 +1620,10 @@ fn sheared_cell<D: Dim>(rate: f64) -> Model<D> {
 /// Free grains in a sheared cell move in straight lines at their total velocity, the affine field
 /// at their start plus their fluctuation, across the sheared boundary too: after 0.2 s (a grain
 /// crosses y twice), each sits where that line's image in the cell is, to 10⁻¹² m, and its
-/// fluctuation is its total velocity less the affine field on the line, to 10⁻¹² m/s (its image
+/// fluctuation is its total velocity less the affine field on the line, to 10⁻¹² m/s (GPU: 10⁻⁷ m
+/// and 10⁻⁶ m/s; its image
 /// in the cell moves γ̇ L_y slower per row it has crossed upwards).
-fn check_free_grains_in_a_sheared_cell<D: Dim>() {
+fn check_free_grains_in_a_sheared_cell<D: Dim>(backend: Backend) {
     let rate = 10.0;
     let mut p = Particles::<D>::default();
     let starts = [([0.02, 0.05, 0.05], [0.3, 1.1, 0.0]), ([0.07, 0.08, 0.03], [-0.2, -0.6, 0.1]), ([0.05, 0.02, 0.08], [0.0, 0.0, -0.2])];
@@ -1630,10 +1631,14 @@ fn check_free_grains_in_a_sheared_cell<D: Dim>() {
         p.push(vec_of::<D>(&x), 1e-3, 2500.0, vec_of::<D>(&v), Default::default(), 0);
     }
     let m = sheared_cell::<D>(rate);
+    let p = if backend == Backend::Gpu { f32_rounded(&p) } else { p };
     let centre = 0.05;
     let total: Vec<D::Vector> = (0..3).map(|i| p.velocity[i] + m.domain.shear.affine_velocity::<D>(p.position[i], centre)).collect();
     let start = p.position.clone();
-    let mut eng = engine(Backend::Cpu, m, p);
+    let mut eng = engine(backend, m, p);
+    // The GPU holds the cell's lengths and offsets in f32 (10⁻⁸ of them per crossing) and the
+    // velocities in f32: to 10⁻⁷ m and 10⁻⁶ m/s.
+    let (tol, speed_tol) = if backend == Backend::Gpu { (1e-7, 1e-6) } else { (1e-12, 1e-12) };
     let steps = 20_000;
     for _ in 0..steps {
         eng.compute_forces().unwrap();
@@ -1645,16 +1650,18 @@ fn check_free_grains_in_a_sheared_cell<D: Dim>() {
     for i in 0..3 {
         let line = domain.wrap(start[i] + total[i] * t);
         let fluctuation = total[i] - domain.shear.affine_velocity::<D>(start[i] + total[i] * t, centre);
-        eprintln!("{}D grain {i}: at {:?}, the line's image {:?}; U {:?} against {:?}", D::DIM, x[i], line, v[i], fluctuation);
-        assert!(D::norm(domain.minimum_image(x[i] - line)) < 1e-12, "{}D grain {i}: {:?} against {:?}", D::DIM, x[i], line);
-        assert!(D::norm(v[i] - fluctuation) < 1e-12, "{}D grain {i}: U {:?} against {:?}", D::DIM, v[i], fluctuation);
+        eprintln!("{backend:?} {}D grain {i}: at {:?}, the line's image {:?}; U {:?} against {:?}", D::DIM, x[i], line, v[i], fluctuation);
+        assert!(D::norm(domain.minimum_image(x[i] - line)) < tol, "{backend:?} {}D grain {i}: {:?} against {:?}", D::DIM, x[i], line);
+        assert!(D::norm(v[i] - fluctuation) < speed_tol, "{backend:?} {}D grain {i}: U {:?} against {:?}", D::DIM, v[i], fluctuation);
     }
 }
 
 #[test]
 fn free_grains_cross_the_sheared_boundary_in_straight_lines() {
-    check_free_grains_in_a_sheared_cell::<D2>();
-    check_free_grains_in_a_sheared_cell::<D3>();
+    on_backends("free_grains_cross_the_sheared_boundary_in_straight_lines", |b| {
+        check_free_grains_in_a_sheared_cell::<D2>(b);
+        check_free_grains_in_a_sheared_cell::<D3>(b);
+    });
 }
 
 /// Two colliding grains (r = 1 mm, μ = 0.5, e_n = 0.5) with the same fluctuations and the same
@@ -1662,7 +1669,7 @@ fn free_grains_cross_the_sheared_boundary_in_straight_lines() {
 /// sheared boundary (one near the top, the other near the floor, where its image touches the
 /// first): the same force on the first grain at every step of the collision, to 10⁻⁹ of its
 /// largest, and the same relative motion.
-fn check_pair_across_the_boundary<D: Dim>() {
+fn check_pair_across_the_boundary<D: Dim>(backend: Backend) {
     let r = 1e-3;
     let run = |across: bool| {
         let m = sheared_cell::<D>(10.0);
@@ -1671,7 +1678,7 @@ fn check_pair_across_the_boundary<D: Dim>() {
         let shift = if across { m.domain.shear.offset } else { 0.0 };
         p.push(vec_of::<D>(&[0.03, y_i, 0.05]), r, 2500.0, vec_of::<D>(&[0.05, 0.1, 0.02]), Default::default(), 0);
         p.push(vec_of::<D>(&[0.03 + 0.4 * r - shift, y_j, 0.05]), r, 2500.0, vec_of::<D>(&[-0.05, -0.1, 0.0]), Default::default(), 0);
-        let mut eng = engine(Backend::Cpu, m, p);
+        let mut eng = engine(backend, m, p);
         let mut forces = vec![];
         let mut gaps = vec![];
         for _ in 0..400 {
@@ -1689,16 +1696,21 @@ fn check_pair_across_the_boundary<D: Dim>() {
     let touching = inside.iter().filter(|&&f| D::norm(f) > 0.0).count();
     let worst = inside.iter().zip(&across).map(|(&a, &b)| D::norm(a - b)).fold(0.0, f64::max);
     let apart = d_inside.iter().zip(&d_across).map(|(&a, &b)| D::norm(a - b)).fold(0.0, f64::max);
-    eprintln!("{}D pair across the Lees–Edwards boundary: {touching} steps in contact, largest force {largest:.3e} N, worst difference {worst:.2e} N, relative positions within {apart:.2e} m", D::DIM);
+    eprintln!("{backend:?} {}D pair across the Lees–Edwards boundary: {touching} steps in contact, largest force {largest:.3e} N, worst difference {worst:.2e} N, relative positions within {apart:.2e} m", D::DIM);
     assert!(touching > 50 && touching < 400, "the test must span a collision ({touching} steps)");
-    assert!(worst < 1e-9 * largest, "{}D: forces differ by {worst} of {largest}", D::DIM);
-    assert!(apart < 1e-12, "{}D: relative positions differ by {apart}", D::DIM);
+    // f32 on the GPU: the branch vector across the boundary is rounded apart from the inside one
+    // (some 10⁻⁹ m of the 10⁻² m positions), which the stiffness turns into forces.
+    let (force_tol, position_tol) = if backend == Backend::Gpu { (2e-4, 1e-8) } else { (1e-9, 1e-12) };
+    assert!(worst < force_tol * largest, "{backend:?} {}D: forces differ by {worst} of {largest}", D::DIM);
+    assert!(apart < position_tol, "{backend:?} {}D: relative positions differ by {apart}", D::DIM);
 }
 
 #[test]
 fn a_pair_across_the_sheared_boundary_acts_as_inside() {
-    check_pair_across_the_boundary::<D2>();
-    check_pair_across_the_boundary::<D3>();
+    on_backends("a_pair_across_the_sheared_boundary_acts_as_inside", |b| {
+        check_pair_across_the_boundary::<D2>(b);
+        check_pair_across_the_boundary::<D3>(b);
+    });
 }
 
 /// A sheared polydisperse lattice (r = 0.9–1.1 mm, spacing 2.2 mm, jittered; 12² disks or 5³

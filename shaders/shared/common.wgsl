@@ -21,6 +21,10 @@ struct Params {
     one: f32,               // 1.0 (see compensated_add)
     increment: f32,         // s: the springs grow by the half-step contact velocity times this
     bonding: u32,           // 1: the touching pairs of bonding materials are bonded at this step
+    shear_rate: f32,        // Lees–Edwards γ̇, 1/s (0: none; src/boundary/lees_edwards.rs)
+    shear_offset: f32,      // δ(t), m: the x shift of the image above the cell, at the step's forces
+    shear_next: f32,        // δ(t + δt), m: what integrate wraps with
+    sheared: f32,           // s: t + δt less the list build's time (the reference's advection)
     pad0: u32,
     pad1: u32,
     pad2: u32,
@@ -94,7 +98,16 @@ fn wall_slot_of(start: u32, reach: u32, w: u32) -> i32 {
 // |x − x_build| (minimum image) as the bits of a non-negative f32, whose u32 order is the f32
 // order, with a NaN above every number.
 fn displacement_bits(x: vec3<f32>, x_build: vec3<f32>) -> u32 {
-    return bitcast<u32>(length(minimum_image(x - x_build)));
+    let advected = x_build + affine_velocity(x_build) * params.sheared;
+    return bitcast<u32>(length(minimum_image(x - advected)));
+}
+
+// The Lees–Edwards affine field u(x) = γ̇ (y − y_c) e_x, and L·d = γ̇ d_y e_x (LeesEdwards).
+fn affine_velocity(x: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(params.shear_rate * (x.y - (params.lo.y + 0.5 * params.length.y)), 0.0, 0.0);
+}
+fn affine_relative(d: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(params.shear_rate * d.y, 0.0, 0.0);
 }
 
 // The largest of a workgroup's 64 values (each invocation's `value`; `l` its local index) by a
@@ -120,6 +133,12 @@ fn flat_index(gid: vec3<u32>, groups: vec3<u32>) -> u32 {
 // Minimum image of a separation along the periodic axes.
 fn minimum_image(d: vec3<f32>) -> vec3<f32> {
     var r = d;
+    if (params.shear_offset != 0.0) {
+        // The nearest row of images along y, shifted by δ per row (LeesEdwards::nearest_row).
+        let rows = round(r.y / params.length.y);
+        r.y = r.y - rows * params.length.y;
+        r.x = r.x - rows * params.shear_offset;
+    }
     for (var a = 0u; a < DIM; a++) {
         if (params.periodic[a] != 0u) {
             let l = params.length[a];
@@ -129,9 +148,19 @@ fn minimum_image(d: vec3<f32>) -> vec3<f32> {
     return r;
 }
 
-// A position brought back into [lo, lo + length) along the periodic axes.
+// A position brought back into [lo, lo + length) along the periodic axes; across a sheared y
+// boundary shifted by δ(t + δt) per row (LeesEdwards::into_row: integrate's wrap).
 fn wrap(x: vec3<f32>) -> vec3<f32> {
     var r = x;
+    if (params.shear_next != 0.0) {
+        let rows = floor((r.y - params.lo.y) / params.length.y);
+        r.y = r.y - rows * params.length.y;
+        r.x = r.x - rows * params.shear_next;
+        if (r.y >= params.lo.y + params.length.y) {
+            r.y = params.lo.y;
+            r.x = r.x - params.shear_next;
+        }
+    }
     for (var a = 0u; a < DIM; a++) {
         if (params.periodic[a] != 0u) {
             let l = params.length[a];

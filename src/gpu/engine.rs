@@ -69,6 +69,8 @@ pub struct GpuEngine<D: Dim> {
     pub(crate) displacement: f64,
     /// Each wall plane's offset along its normal at the build, m.
     pub(crate) wall_offsets_at_build: Vec<f64>,
+    /// The step of the list's build.
+    built_at: u64,
     /// Contact dynamics: its kernel, buffers and solve totals (none for MD).
     cd: Option<contact_dynamics::CdState>,
 }
@@ -90,15 +92,13 @@ impl<D: Dim> GpuEngine<D> {
         if model.integrator == crate::model::Integrator::Gear {
             return Err(GpuError::Unsupported("time.integrator = \"gear\" (the CPU runs it: --backend cpu)".into()));
         }
-        if model.domain.shear.rate != 0.0 {
-            return Err(GpuError::Unsupported("Lees–Edwards shear (the CPU runs it: --backend cpu)".into()));
-        }
         Ok(())
     }
 
     /// The same on a given device.
-    pub fn on(ctx: GpuContext, model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
+    pub fn on(ctx: GpuContext, mut model: Model<D>, p: Particles<D>, step: u64, history: &History<D>) -> Result<Self, GpuError> {
         Self::supports(&model)?;
+        model.domain = model.domain_at(step);
         let (n, n_walls) = (p.len(), model.walls.len());
         let variant = Variant::of(&model);
         let grid = Hierarchy::<D>::new(&model.domain, &p.radius, model.skin);
@@ -155,6 +155,7 @@ impl<D: Dim> GpuEngine<D> {
             need_rebuild: true,
             displacement: 0.0,
             wall_offsets_at_build: vec![],
+            built_at: step,
             cd: None,
             statics: p,
             ctx,
@@ -222,6 +223,10 @@ impl<D: Dim> GpuEngine<D> {
             one: 1.0,
             increment: m.spring_increment(self.step) as f32,
             bonding: m.bonds_at(self.step) as u32,
+            shear_rate: d.shear.rate as f32,
+            shear_offset: d.shear.offset as f32,
+            shear_next: m.domain_at(self.step + 1).shear.offset as f32,
+            sheared: (m.time(self.step + 1) - m.time(self.built_at)) as f32,
             ..Default::default()
         };
         for a in 0..3 {
@@ -398,6 +403,7 @@ impl<D: Dim> GpuEngine<D> {
         }
         self.binds = Some(self.step_binds());
         self.wall_offsets_at_build = self.model.wall_offsets(self.time());
+        self.built_at = self.step;
         self.rebuilds += 1;
         Ok(())
     }
@@ -454,6 +460,8 @@ impl<D: Dim> GpuEngine<D> {
         if self.need_rebuild {
             self.rebuild()?;
             self.need_rebuild = false;
+            // The time since the build, which the integrate's displacement reads, starts again.
+            self.write_params();
         }
         Ok(())
     }
@@ -500,10 +508,14 @@ impl<D: Dim> GpuEngine<D> {
     /// displacement the step left in `flags`.
     fn end_step(&mut self) -> Result<(), GpuError> {
         self.step += 1;
+        self.model.domain = self.model.domain_at(self.step);
         let bytes = state::read_via(&self.ctx, &self.flags_staging, &self.buf.flags, 0, 4)?;
         let moved = f32::from_bits(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes"))) as f64;
         self.displacement = moved;
-        self.need_rebuild = moved + self.model.wall_displacement(&self.wall_offsets_at_build, self.time()) > 0.5 * self.model.skin;
+        // Lees–Edwards: listed grains drift apart by at most γ̇ t (r_i + r_j + skin) (as the CPU).
+        let reach = 2.0 * self.grid.levels.last().map_or(0.0, |l| l.reach) + 2.0 * self.model.skin;
+        let drift = 0.5 * self.model.domain.shear.rate.abs() * (self.time() - self.model.time(self.built_at)) * reach;
+        self.need_rebuild = moved + drift + self.model.wall_displacement(&self.wall_offsets_at_build, self.time()) > 0.5 * self.model.skin;
         Ok(())
     }
 

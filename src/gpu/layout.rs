@@ -42,6 +42,12 @@ wgsl_struct! {
         pub increment: f32,
         /// 1 at the step whose touching pairs of bonding materials are bonded (`Model::bonds_at`).
         pub bonding: u32,
+        /// Lees–Edwards γ̇ (1/s), the images' offset δ at the step and at the next (m), and the
+        /// time from the list build to the next step (s) (`boundary::LeesEdwards`).
+        pub shear_rate: f32,
+        pub shear_offset: f32,
+        pub shear_next: f32,
+        pub sheared: f32,
         pub pad: [u32; 3],
         pub levels: [Level; MAX_LEVELS],
     }
