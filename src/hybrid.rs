@@ -128,7 +128,8 @@ impl<D: Dim> Hybrid<D> {
             friction: m.friction,
         };
         let lag = m.velocity_lag(self.gpu.step);
-        crate::cpu::integrate::integrate(&mut p, &resultant, &m.domain, (m.gravity, m.dt, lag, m.friction), (&[], 0.0));
+        // Wrapped with the domain at the step's end (a Lees–Edwards offset moves on).
+        crate::cpu::integrate::integrate(&mut p, &resultant, &m.domain_at(self.gpu.step + 1), (m.gravity, m.dt, lag, m.friction), (&[], 0.0));
         self.gpu.write_motion(&p)
     }
 }

@@ -1668,7 +1668,7 @@ fn free_grains_cross_the_sheared_boundary_in_straight_lines() {
 /// relative position, once in the middle of the sheared cell (γ̇ = 10/s) and once across its
 /// sheared boundary (one near the top, the other near the floor, where its image touches the
 /// first): the same force on the first grain at every step of the collision, to 10⁻⁹ of its
-/// largest, and the same relative motion.
+/// largest (GPU, f32: 2·10⁻⁴), and the same relative motion.
 fn check_pair_across_the_boundary<D: Dim>(backend: Backend) {
     let r = 1e-3;
     let run = |across: bool| {
